@@ -1,0 +1,435 @@
+"""Types of the firmware facade: commands in, results, telemetry snapshot and events out.
+
+Role: the contract between the firmware (``hgar_fc.firmware.Firmware``) and whoever drives it:
+the MAVLink endpoint, the in-process ``Simulation`` and tests. Nothing here knows MAVLink: units are
+SI, frames NED/FRD, angles radians. Enum values are chosen to equal their MAVLink counterparts
+where one exists (MAV_RESULT, MAV_LANDED_STATE, HGAR_CONFIGURATION) so that the wire layer maps
+them without tables of its own, but the wire layer still owns every conversion.
+
+Commands are small frozen dataclasses, one per intent; ``Firmware.handle_command`` dispatches on
+the type through a table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+from hgar_fc.interfaces import Quad, QuadBool, Vec3
+
+# --------------------------------------------------------------------------- enums
+
+
+class Result(IntEnum):
+    """Outcome of a command; values equal MAV_RESULT."""
+
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+    IN_PROGRESS = 5
+    CANCELLED = 6
+
+
+class Configuration(IntEnum):
+    """Ground/air configuration of the robot; values equal HGAR_CONFIGURATION."""
+
+    GROUND = 1
+    AIR = 2
+    TO_GROUND = 3
+    TO_AIR = 4
+
+
+CONFIGURATION_NAMES: dict[Configuration, str] = {
+    Configuration.GROUND: "ground",
+    Configuration.AIR: "air",
+    Configuration.TO_GROUND: "to_ground",
+    Configuration.TO_AIR: "to_air",
+}
+
+
+class LandedState(IntEnum):
+    """Values equal MAV_LANDED_STATE."""
+
+    UNDEFINED = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4
+
+
+class ModeId(IntEnum):
+    """Flight/drive modes (MAVLINK.md 4). The PX4 custom_mode mapping lives in mavlink/convert."""
+
+    POSITION = 1
+    ALTITUDE = 2
+    HOLD = 3
+    TAKEOFF = 4
+    LAND = 5
+    RETURN = 6
+    MISSION = 7
+    OFFBOARD = 8
+
+
+class PayloadSource(IntEnum):
+    """Where the believed payload comes from; values equal HGAR_PAYLOAD_SOURCE."""
+
+    COMMANDED = 0
+    GRIPPER = 1
+    ESTIMATED = 2
+
+
+class Severity(IntEnum):
+    """Values equal MAV_SEVERITY."""
+
+    EMERGENCY = 0
+    ALERT = 1
+    CRITICAL = 2
+    ERROR = 3
+    WARNING = 4
+    NOTICE = 5
+    INFO = 6
+    DEBUG = 7
+
+
+class MissionType(IntEnum):
+    """Values equal MAV_MISSION_TYPE."""
+
+    MISSION = 0
+    FENCE = 1
+    RALLY = 2
+
+
+# --------------------------------------------------------------------------- commands
+
+
+@dataclass(frozen=True)
+class Arm:
+    force: bool = False
+
+
+@dataclass(frozen=True)
+class Disarm:
+    force: bool = False
+
+
+@dataclass(frozen=True)
+class Takeoff:
+    """Climb to ``altitude_m`` above home (None: the MIS_TAKEOFF_ALT parameter)."""
+
+    altitude_m: float | None = None
+
+
+@dataclass(frozen=True)
+class Land:
+    pass
+
+
+@dataclass(frozen=True)
+class ReturnToLaunch:
+    pass
+
+
+@dataclass(frozen=True)
+class SetMode:
+    mode: ModeId
+
+
+@dataclass(frozen=True)
+class Reposition:
+    """Go to a point and hold there. None fields keep the current target component.
+
+    ``altitude_m`` is height above home (h = -z); ``speed_m_s`` None keeps the current limit.
+    """
+
+    north_m: float | None = None
+    east_m: float | None = None
+    altitude_m: float | None = None
+    yaw_rad: float | None = None
+    speed_m_s: float | None = None
+
+
+@dataclass(frozen=True)
+class ChangeAltitude:
+    altitude_m: float
+
+
+@dataclass(frozen=True)
+class ChangeSpeed:
+    speed_m_s: float
+
+
+@dataclass(frozen=True)
+class Transform:
+    """Fold for driving (GROUND) or unfold for flight (AIR)."""
+
+    target: Configuration
+
+
+@dataclass(frozen=True)
+class CancelTransform:
+    pass
+
+
+@dataclass(frozen=True)
+class SetPayload:
+    payload_kg: float
+
+
+@dataclass(frozen=True)
+class Gripper:
+    """grab=True closes the gripper and takes the payload from its force sensor; False releases."""
+
+    grab: bool
+
+
+@dataclass(frozen=True)
+class DriveTo:
+    """Ground mode: drive to a point (NED, m) and stop there."""
+
+    north_m: float
+    east_m: float
+
+
+@dataclass(frozen=True)
+class OffboardSetpoint:
+    """A streamed setpoint for Offboard mode; any field may be None (not controlled).
+
+    In AIR configuration position/velocity are NED; in GROUND configuration only the forward speed
+    (``vel_ned_m_s`` magnitude along the heading, or ``forward_speed_m_s``) and yaw rate are used.
+    """
+
+    pos_ned_m: Vec3 | None = None
+    vel_ned_m_s: Vec3 | None = None
+    yaw_rad: float | None = None
+    yaw_rate_rad_s: float | None = None
+    forward_speed_m_s: float | None = None
+
+
+@dataclass(frozen=True)
+class ManualControl:
+    """Normalised sticks: x forward, y right, z throttle 0..1 (0.5 centre), r yaw right, -1..1."""
+
+    x: float
+    y: float
+    z: float
+    r: float
+
+
+@dataclass(frozen=True)
+class GcsHeartbeat:
+    """A ground station's heartbeat arrived (for link-loss failsafe)."""
+
+
+@dataclass(frozen=True)
+class UploadPlan:
+    """Replace the stored plan of one mission type atomically."""
+
+    mission_type: MissionType
+    items: tuple[MissionItem, ...]
+
+
+@dataclass(frozen=True)
+class SetMissionCurrent:
+    seq: int
+
+
+@dataclass(frozen=True)
+class StartMission:
+    first_seq: int = 0
+
+
+Command = (
+    Arm
+    | Disarm
+    | Takeoff
+    | Land
+    | ReturnToLaunch
+    | SetMode
+    | Reposition
+    | ChangeAltitude
+    | ChangeSpeed
+    | Transform
+    | CancelTransform
+    | SetPayload
+    | Gripper
+    | DriveTo
+    | OffboardSetpoint
+    | ManualControl
+    | GcsHeartbeat
+    | UploadPlan
+    | SetMissionCurrent
+    | StartMission
+)
+
+
+@dataclass(frozen=True)
+class CommandResult:
+    result: Result
+    reason: str | None = None
+    progress: int | None = None
+    """0..100 for IN_PROGRESS."""
+
+    @property
+    def ok(self) -> bool:
+        return self.result in (Result.ACCEPTED, Result.IN_PROGRESS)
+
+
+ACCEPTED = CommandResult(Result.ACCEPTED)
+
+
+# --------------------------------------------------------------------------- missions
+
+
+class MissionItemKind(IntEnum):
+    WAYPOINT = 16
+    LOITER_TIME = 19
+    RETURN_TO_LAUNCH = 20
+    LAND = 21
+    TAKEOFF = 22
+    DELAY = 93
+    CHANGE_SPEED = 178
+    GRIPPER = 211
+    TRANSFORM = 31100
+    SET_PAYLOAD = 31101
+    FENCE_POLYGON_INCLUSION = 5001
+    FENCE_POLYGON_EXCLUSION = 5002
+    FENCE_CIRCLE_INCLUSION = 5003
+    FENCE_CIRCLE_EXCLUSION = 5004
+    RALLY_POINT = 5100
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One plan item, free of MAVLink types. Positions are NED from the origin, metres.
+
+    ``pos_ned_m`` None means "where the vehicle is" (e.g. LAND at the current position);
+    ``value`` is the item's scalar (seconds, m/s, kg, configuration, 1 grab / 0 release, radius).
+    ``vertex_count`` is the polygon size of fence vertices.
+    """
+
+    seq: int
+    kind: MissionItemKind
+    pos_ned_m: Vec3 | None = None
+    value: float = 0.0
+    yaw_rad: float | None = None
+    vertex_count: int = 0
+    autocontinue: bool = True
+
+
+# --------------------------------------------------------------------------- telemetry
+
+
+@dataclass(frozen=True)
+class GeoOrigin:
+    """Flat-earth origin of the NED frame (MODEL.md 1.4)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+
+@dataclass(frozen=True)
+class Health:
+    """Health flags: False == healthy (ARCHITECTURE.md style 7)."""
+
+    gps_unhealthy: bool = False
+    baro_unhealthy: bool = False
+    imu_unhealthy: bool = False
+    battery_low: bool = False
+    battery_critical: bool = False
+    gcs_link_lost: bool = False
+    manual_control_lost: bool = False
+    transform_fault: bool = False
+    arms_unlocked: bool = False
+
+
+@dataclass(frozen=True)
+class TelemetrySnapshot:
+    """All the telemetry streams read: one consistent view of the vehicle at ``t_us``."""
+
+    t_us: int
+    armed: bool
+    mode: ModeId
+    configuration: Configuration
+    landed_state: LandedState
+    pos_ned_m: Vec3
+    vel_ned_m_s: Vec3
+    euler_rad: Vec3
+    quat_wxyz: tuple[float, float, float, float]
+    omega_frd_rad_s: Vec3
+    origin: GeoOrigin
+    home_ned_m: Vec3
+    home_yaw_rad: float
+    gps_lat_deg: float
+    gps_lon_deg: float
+    gps_alt_amsl_m: float
+    gps_vel_ned_m_s: Vec3
+    gps_fix_type: int
+    gps_satellites: int
+    gps_eph_m: float
+    gps_epv_m: float
+    baro_pressure_pa: float
+    baro_temperature_c: float
+    battery_voltage_v: float
+    battery_current_a: float
+    battery_consumed_ah: float
+    battery_remaining_frac: float
+    rotor_omega_rad_s: Quad
+    rotor_omega_cmd_rad_s: Quad
+    throttle_frac: float
+    arm_angle_rad: Quad
+    arm_rate_rad_s: Quad
+    arm_locked: QuadBool
+    transform_phase: int
+    transform_phase_name: str
+    transform_progress: int
+    payload_kg: float
+    payload_source: PayloadSource
+    cg_frd_m: Vec3
+    gripper_closed: bool
+    gripper_force_n: float
+    health: Health
+    prearm_ok: bool
+    prearm_reason: str | None
+    mission_current_seq: int
+    mission_count: int
+    mission_active: bool
+    target_pos_ned_m: Vec3 | None
+    failsafe_active: str | None
+    plans: dict[MissionType, tuple[MissionItem, ...]] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- events
+
+
+@dataclass(frozen=True)
+class StatusEvent:
+    """A human-readable status message (STATUSTEXT on the wire)."""
+
+    severity: Severity
+    text: str
+
+
+@dataclass(frozen=True)
+class LongCommandFinished:
+    """A command answered IN_PROGRESS has ended (the final COMMAND_ACK on the wire)."""
+
+    command: str
+    """"transform" for the transformation."""
+    result: Result
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
+class MissionItemReached:
+    seq: int
+
+
+@dataclass(frozen=True)
+class MissionCurrentChanged:
+    seq: int
+
+
+Event = StatusEvent | LongCommandFinished | MissionItemReached | MissionCurrentChanged

@@ -1,0 +1,83 @@
+"""Import boundaries of ARCHITECTURE.md, enforced by scanning every module's imports."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGES = ("hgar_fc", "ground_station", "tools")
+
+
+def _modules() -> list[Path]:
+    files: list[Path] = []
+    for pkg in PACKAGES:
+        files.extend(p for p in (ROOT / pkg).rglob("*.py") if "dialect" not in p.parts)
+    return files
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+def _starts(name: str, prefix: str) -> bool:
+    return name == prefix or name.startswith(prefix + ".")
+
+
+LEAF_MODULES = ("hgar_fc/interfaces.py", "hgar_fc/params.py", "hgar_fc/airframe.py")
+ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe")
+
+
+@pytest.mark.parametrize("path", _modules(), ids=_rel)
+def test_module_respects_boundaries(path: Path) -> None:
+    rel = _rel(path)
+    imports = _imports(path)
+    internal = {n for n in imports if _starts(n, "hgar_fc")}
+    if rel in LEAF_MODULES:
+        assert not internal, f"{rel} must import nothing internal, imports {internal}"
+    if rel.startswith("hgar_fc/sim/"):
+        bad = {
+            n
+            for n in internal
+            if not _starts(n, "hgar_fc.sim") and not any(_starts(n, a) for a in ALLOWED_FOR_CORE)
+        }
+        assert not bad, f"{rel} (sim) imports {bad}"
+    if rel.startswith("hgar_fc/firmware/"):
+        bad = {
+            n
+            for n in internal
+            if not _starts(n, "hgar_fc.firmware")
+            and not any(_starts(n, a) for a in ALLOWED_FOR_CORE)
+        }
+        assert not bad, f"{rel} (firmware) imports {bad}"
+    if rel.startswith("hgar_fc/mavlink/"):
+        bad = {n for n in internal if _starts(n, "hgar_fc.sim")}
+        assert not bad, f"{rel} (mavlink) imports the plant: {bad}"
+    uses_pymavlink = any(_starts(n, "pymavlink") for n in imports)
+    if uses_pymavlink:
+        assert rel.startswith(("hgar_fc/mavlink/", "ground_station/", "tools/")), (
+            f"{rel} imports pymavlink outside mavlink/, ground_station/ and tools/"
+        )
+    touches_io = {n for n in imports if n in ("socket", "selectors", "asyncio")}
+    if touches_io:
+        assert rel in ("hgar_fc/scheduler.py", "hgar_fc/mavlink/transport.py") or rel.startswith(
+            ("ground_station/", "tools/")
+        ), f"{rel} touches sockets ({touches_io})"
+
+
+def test_scan_sees_the_packages() -> None:
+    rels = {_rel(p) for p in _modules()}
+    assert "hgar_fc/airframe.py" in rels and "hgar_fc/params.py" in rels
