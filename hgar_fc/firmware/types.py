@@ -283,21 +283,23 @@ ACCEPTED = CommandResult(Result.ACCEPTED)
 
 
 class MissionItemKind(IntEnum):
-    WAYPOINT = 16
-    LOITER_TIME = 19
-    RETURN_TO_LAUNCH = 20
-    LAND = 21
-    TAKEOFF = 22
-    DELAY = 93
-    CHANGE_SPEED = 178
-    GRIPPER = 211
-    TRANSFORM = 31100
-    SET_PAYLOAD = 31101
-    FENCE_POLYGON_INCLUSION = 5001
-    FENCE_POLYGON_EXCLUSION = 5002
-    FENCE_CIRCLE_INCLUSION = 5003
-    FENCE_CIRCLE_EXCLUSION = 5004
-    RALLY_POINT = 5100
+    """What a plan item does. Numbering is internal; mavlink/convert maps MAV_CMD ids to these."""
+
+    WAYPOINT = 1
+    TAKEOFF = 2
+    LAND = 3
+    RETURN_TO_LAUNCH = 4
+    LOITER_TIME = 5
+    DELAY = 6
+    CHANGE_SPEED = 7
+    TRANSFORM = 8
+    SET_PAYLOAD = 9
+    GRIPPER = 10
+    FENCE_POLYGON_INCLUSION = 20
+    FENCE_POLYGON_EXCLUSION = 21
+    FENCE_CIRCLE_INCLUSION = 22
+    FENCE_CIRCLE_EXCLUSION = 23
+    RALLY_POINT = 30
 
 
 @dataclass(frozen=True)
