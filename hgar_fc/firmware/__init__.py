@@ -1,0 +1,1 @@
+"""Onboard firmware of the HGAR: modes, controllers, mixer, sequencer, arming, failsafes, missions."""
