@@ -1,0 +1,459 @@
+"""Simulation clock, task table and runners: the loop that drives plant, firmware and MAVLink I/O.
+
+Role: the only module that decides *when* things run. Tasks are registered once, in one table
+(ArduCopter ``scheduler_tasks[]`` style), each with a rate that divides the base rate; a tick runs
+the tasks due at that tick in table order, then advances the simulation clock by one base period.
+Nothing below the scheduler reads the wall clock: every task gets the simulation time ``t_us``.
+
+Time (MODEL.md 4.5): fixed step, base rate 1000 Hz (the plant's RK4 step dt = 1 ms); the firmware
+runs at 500 Hz; slower tasks at any divisor of the base rate. ``t_us`` is an integer count of
+microseconds, so long runs do not drift.
+
+Runners:
+  * lockstep: as fast as possible, for N ticks, until a predicate holds, or until stopped;
+  * paced: tick k starts at wall time ``start + k * period / speedup`` (speedup 1.0 = real time).
+    Between ticks the runner sleeps by waiting on an I/O readiness callable (for example
+    ``UdpTransport.wait``); when it reports data, the tasks flagged ``runs_on_io`` run at once, at
+    the time of the coming tick, so a command is handled within the tick it arrives in.
+  * ``stop()`` only sets a flag, so it is safe to call from a signal handler.
+
+Statistics (``stats()``): tick-start jitter (actual minus ideal wall time) p50/p99/max, overruns
+(ticks that started more than one wall period late), slips (the runner fell more than
+``max_lag_s`` behind and re-anchored its timeline instead of racing to catch up), per-task cost
+median/p99/max, wall and simulated time, real-time factor, CPU share (process time / wall time).
+Percentiles come from log-bucketed histograms (1.6 % resolution), so memory stays bounded on
+runs of any length.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+BASE_RATE_HZ = 1000
+"""Physics rate: RK4 with dt = 1 ms (MODEL.md 4.5); every task rate must divide it."""
+
+DEFAULT_MAX_LAG_S = 0.1
+"""Paced runs further behind than this re-anchor rather than run a burst of catch-up ticks."""
+
+_US_PER_S = 1_000_000
+_NS_PER_US = 1_000
+_NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    """One row of the task table: ``run(t_us)`` is called ``rate_hz`` times per simulated second."""
+
+    name: str
+    """Short identifier used in statistics and start-up output."""
+    rate_hz: int
+    """Calls per simulated second; must divide the scheduler's base rate."""
+    run: Callable[[int], None]
+    """Called with the simulation time of the tick [us]."""
+    runs_on_io: bool = False
+    """Also run between ticks, as soon as the paced runner's I/O readiness callable reports data."""
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ValueError("a task needs a non-empty name")
+        rate = self.rate_hz
+        if isinstance(rate, bool) or not isinstance(rate, int | float):
+            raise ValueError(f"task {self.name!r}: rate_hz must be a number, got {rate!r}")
+        if not math.isfinite(rate) or rate <= 0 or rate != int(rate):
+            raise ValueError(f"task {self.name!r}: rate_hz must be a positive integer, got {rate}")
+        object.__setattr__(self, "rate_hz", int(rate))
+
+
+@dataclass(frozen=True, slots=True)
+class TaskStats:
+    """Cost of one task over the statistics window."""
+
+    name: str
+    rate_hz: int
+    runs: int
+    """Scheduled runs plus early I/O runs."""
+    median_us: float
+    p99_us: float
+    max_us: float
+    total_s: float
+    """Summed wall time spent in the task [s]."""
+
+
+@dataclass(frozen=True, slots=True)
+class SchedulerStats:
+    """Timing of the scheduler since construction or the last ``reset_stats()``."""
+
+    ticks: int
+    sim_time_s: float
+    """Simulated time covered by those ticks [s]."""
+    wall_time_s: float
+    """Wall time spent inside runners and ``tick()`` calls [s]."""
+    real_time_factor: float
+    """sim_time_s / wall_time_s (0.0 before any wall time has elapsed)."""
+    cpu_share: float
+    """Process CPU time / wall time over the same windows (1.0 = one core busy)."""
+    paced_ticks: int
+    """Ticks that had an ideal wall start time; the jitter and overrun sample count."""
+    jitter_p50_ms: float
+    """Tick start lateness, median [ms] (0.0 when paced_ticks == 0)."""
+    jitter_p99_ms: float
+    jitter_max_ms: float
+    overruns: int
+    """Paced ticks that started more than one wall period late."""
+    slips: int
+    """Times the paced runner re-anchored its timeline after falling behind by max_lag_s."""
+    io_wakeups: int
+    """Times the I/O readiness callable reported data between ticks."""
+    tasks: tuple[TaskStats, ...]
+
+    def summary(self) -> str:
+        """One line for logs: times, factor, CPU, jitter, overruns and per-task cost."""
+        parts = [
+            f"{self.ticks} ticks, sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
+            f"(x{self.real_time_factor:.2f}), cpu {100.0 * self.cpu_share:.0f}%"
+        ]
+        if self.paced_ticks:
+            parts.append(
+                f"jitter p50/p99/max {self.jitter_p50_ms:.3f}/{self.jitter_p99_ms:.3f}/"
+                f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns}, slips {self.slips}"
+            )
+        if self.io_wakeups:
+            parts.append(f"io wakeups {self.io_wakeups}")
+        costs = " ".join(f"{t.name} {t.median_us:.1f}/{t.p99_us:.1f}us" for t in self.tasks)
+        if costs:
+            parts.append(f"cost p50/p99: {costs}")
+        return "; ".join(parts)
+
+
+_SUB_BITS = 6
+_DIRECT = 1 << (_SUB_BITS + 1)
+_N_BUCKETS = (64 - _SUB_BITS) << _SUB_BITS
+
+
+class _Histogram:
+    """Non-negative integer samples in log buckets: values below 128 exact, above within 1.6 %."""
+
+    __slots__ = ("buckets", "count", "max_value", "min_value", "total")
+
+    def __init__(self) -> None:
+        self.buckets = [0] * _N_BUCKETS
+        self.count = 0
+        self.total = 0
+        self.max_value = 0
+        self.min_value = 0
+
+    def add(self, v: int) -> None:
+        if v < 0:
+            v = 0
+        if v < _DIRECT:
+            idx = v
+        else:
+            shift = v.bit_length() - _SUB_BITS - 1
+            idx = (shift << _SUB_BITS) + (v >> shift)
+            if idx >= _N_BUCKETS:
+                idx = _N_BUCKETS - 1
+        self.buckets[idx] += 1
+        if self.count == 0 or v < self.min_value:
+            self.min_value = v
+        if v > self.max_value:
+            self.max_value = v
+        self.count += 1
+        self.total += v
+
+    def quantile(self, q: float) -> float:
+        """Value below which a fraction q of the samples lie (bucket centre, within min..max)."""
+        if self.count == 0:
+            return 0.0
+        rank = max(1, math.ceil(q * self.count))
+        seen = 0
+        idx = 0
+        for n in self.buckets:
+            seen += n
+            if seen >= rank:
+                break
+            idx += 1
+        if idx < _DIRECT:
+            centre = float(idx)
+        else:
+            shift = (idx >> _SUB_BITS) - 1
+            low = (idx - (shift << _SUB_BITS)) << shift
+            centre = low + ((1 << shift) - 1) / 2.0
+        return min(max(centre, float(self.min_value)), float(self.max_value))
+
+
+class Scheduler:
+    """The simulation clock and the task table, with lockstep and paced runners."""
+
+    def __init__(
+        self,
+        tasks: Sequence[Task],
+        *,
+        base_rate_hz: int = BASE_RATE_HZ,
+        t0_us: int = 0,
+        max_lag_s: float = DEFAULT_MAX_LAG_S,
+    ) -> None:
+        if isinstance(base_rate_hz, bool) or not isinstance(base_rate_hz, int):
+            raise ValueError(f"base_rate_hz must be an integer, got {base_rate_hz!r}")
+        if base_rate_hz <= 0 or _US_PER_S % base_rate_hz:
+            raise ValueError(
+                f"base rate {base_rate_hz} Hz must be positive and divide 1000000 "
+                "so that the tick period is a whole number of microseconds"
+            )
+        if not (math.isfinite(max_lag_s) and max_lag_s > 0.0):
+            raise ValueError(f"max_lag_s must be positive, got {max_lag_s}")
+        names = [t.name for t in tasks]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"task names must be unique, repeated: {', '.join(duplicates)}")
+        bad = [t for t in tasks if base_rate_hz % t.rate_hz]
+        if bad:
+            listing = ", ".join(f"{t.name} at {t.rate_hz} Hz" for t in bad)
+            raise ValueError(
+                f"every task rate must divide the base rate {base_rate_hz} Hz: {listing} does not"
+            )
+        self._tasks = tuple(tasks)
+        self._base_rate_hz = base_rate_hz
+        self._period_us = _US_PER_S // base_rate_hz
+        self._t_us = int(t0_us)
+        self._tick = 0
+        self._max_lag_ns = int(max_lag_s * _NS_PER_S)
+        self._stop_requested = False
+        self._running = False
+        divisors = [base_rate_hz // t.rate_hz for t in self._tasks]
+        hyper = math.lcm(*divisors) if divisors else 1
+        self._schedule: tuple[tuple[tuple[int, Callable[[int], None]], ...], ...] = tuple(
+            tuple((i, t.run) for i, t in enumerate(self._tasks) if phase % divisors[i] == 0)
+            for phase in range(hyper)
+        )
+        self._io_runs = tuple((i, t.run) for i, t in enumerate(self._tasks) if t.runs_on_io)
+        self.reset_stats()
+
+    @property
+    def t_us(self) -> int:
+        """Simulation time of the next tick [us]."""
+        return self._t_us
+
+    @property
+    def tick_count(self) -> int:
+        """Ticks run since construction."""
+        return self._tick
+
+    @property
+    def period_us(self) -> int:
+        """Base tick period [us]."""
+        return self._period_us
+
+    @property
+    def base_rate_hz(self) -> int:
+        return self._base_rate_hz
+
+    @property
+    def tasks(self) -> tuple[Task, ...]:
+        return self._tasks
+
+    def table_description(self) -> list[str]:
+        """One line per task, in run order, for start-up output."""
+        return [
+            f"{t.name}: {t.rate_hz} Hz (every {self._base_rate_hz // t.rate_hz} ticks)"
+            + (", also on I/O" if t.runs_on_io else "")
+            for t in self._tasks
+        ]
+
+    def stop(self) -> None:
+        """Ask the running runner to return after its current tick (or the next runner at once).
+
+        Only sets a flag: safe from a signal handler and from inside a task.
+        """
+        self._stop_requested = True
+
+    def reset_stats(self) -> None:
+        """Start a new statistics window (clock and tick count are kept)."""
+        self._cost = [_Histogram() for _ in self._tasks]
+        self._jitter = _Histogram()
+        self._stats_ticks = 0
+        self._overruns = 0
+        self._slips = 0
+        self._io_wakeups = 0
+        self._wall_ns = 0
+        self._cpu_s = 0.0
+        self._segment_wall0 = time.perf_counter_ns()
+        self._segment_cpu0 = time.process_time()
+
+    def tick(self) -> None:
+        """Run the tasks due now in table order, then advance the clock by one period."""
+        if self._running:
+            raise RuntimeError("tick() called while a runner is running (from a task?)")
+        wall0 = time.perf_counter_ns()
+        cpu0 = time.process_time()
+        try:
+            self._run_tick()
+        finally:
+            self._wall_ns += time.perf_counter_ns() - wall0
+            self._cpu_s += time.process_time() - cpu0
+
+    def run_lockstep(
+        self, *, ticks: int | None = None, until: Callable[[], bool] | None = None
+    ) -> int:
+        """Run as fast as possible for ``ticks`` ticks, until ``until()`` is true, or until stopped.
+
+        ``until`` is checked before every tick. Returns the number of ticks run.
+        """
+        limit = self._check_limit(ticks)
+        self._begin()
+        n = 0
+        run_tick = self._run_tick
+        try:
+            while n < limit and not self._stop_requested and not (until is not None and until()):
+                run_tick()
+                n += 1
+        finally:
+            self._end()
+        return n
+
+    def run_paced(
+        self,
+        speedup: float = 1.0,
+        *,
+        wait: Callable[[float], bool] | None = None,
+        ticks: int | None = None,
+        until: Callable[[], bool] | None = None,
+    ) -> int:
+        """Run at ``speedup`` times real time, waiting on ``wait(timeout_s)`` between ticks.
+
+        ``wait`` returns True when I/O is ready; the ``runs_on_io`` tasks then run at once (with the
+        time of the coming tick) and the wait resumes until the tick is due. Without ``wait`` the
+        runner sleeps. Limits as for ``run_lockstep``. Returns the number of ticks run.
+        """
+        if isinstance(speedup, bool) or not isinstance(speedup, int | float):
+            raise ValueError(f"speedup must be a number, got {speedup!r}")
+        if not (math.isfinite(speedup) and speedup > 0.0):
+            raise ValueError(f"speedup must be a positive finite number, got {speedup}")
+        limit = self._check_limit(ticks)
+        period_ns = self._period_us * _NS_PER_US / speedup
+        max_lag_ns = self._max_lag_ns
+        clock = time.perf_counter_ns
+        sleep = time.sleep
+        jitter_add = self._jitter.add
+        io_runs = self._io_runs
+        run_tick = self._run_tick
+        self._begin()
+        n = 0
+        k = 0
+        anchor_ns = clock()
+        try:
+            while n < limit and not self._stop_requested and not (until is not None and until()):
+                ideal_ns = anchor_ns + int(k * period_ns)
+                now_ns = clock()
+                # Wait at least once per gap, even when late, so I/O is never left for a tick.
+                while True:
+                    remaining_ns = ideal_ns - now_ns
+                    if wait is not None:
+                        if wait(remaining_ns / _NS_PER_S if remaining_ns > 0 else 0.0):
+                            self._io_wakeups += 1
+                            if io_runs:
+                                self._run_io(io_runs)
+                    elif remaining_ns > 0:
+                        sleep(remaining_ns / _NS_PER_S)
+                    now_ns = clock()
+                    if now_ns >= ideal_ns or self._stop_requested:
+                        break
+                if self._stop_requested:
+                    break
+                late_ns = now_ns - ideal_ns
+                jitter_add(late_ns)
+                if late_ns > period_ns:
+                    self._overruns += 1
+                    if late_ns > max_lag_ns:
+                        self._slips += 1
+                        anchor_ns = now_ns - int(k * period_ns)
+                run_tick()
+                n += 1
+                k += 1
+        finally:
+            self._end()
+        return n
+
+    def stats(self) -> SchedulerStats:
+        """Statistics of the current window; valid mid-run (for example from a slow task)."""
+        wall_ns = self._wall_ns
+        cpu_s = self._cpu_s
+        if self._running:
+            wall_ns += time.perf_counter_ns() - self._segment_wall0
+            cpu_s += time.process_time() - self._segment_cpu0
+        wall_s = wall_ns / _NS_PER_S
+        sim_s = self._stats_ticks * self._period_us / _US_PER_S
+        jitter = self._jitter
+        tasks = tuple(
+            TaskStats(
+                name=t.name,
+                rate_hz=t.rate_hz,
+                runs=h.count,
+                median_us=h.quantile(0.5) / _NS_PER_US,
+                p99_us=h.quantile(0.99) / _NS_PER_US,
+                max_us=h.max_value / _NS_PER_US,
+                total_s=h.total / _NS_PER_S,
+            )
+            for t, h in zip(self._tasks, self._cost, strict=True)
+        )
+        return SchedulerStats(
+            ticks=self._stats_ticks,
+            sim_time_s=sim_s,
+            wall_time_s=wall_s,
+            real_time_factor=sim_s / wall_s if wall_s > 0.0 else 0.0,
+            cpu_share=cpu_s / wall_s if wall_s > 0.0 else 0.0,
+            paced_ticks=jitter.count,
+            jitter_p50_ms=jitter.quantile(0.5) / 1e6,
+            jitter_p99_ms=jitter.quantile(0.99) / 1e6,
+            jitter_max_ms=jitter.max_value / 1e6,
+            overruns=self._overruns,
+            slips=self._slips,
+            io_wakeups=self._io_wakeups,
+            tasks=tasks,
+        )
+
+    def _run_tick(self) -> None:
+        clock = time.perf_counter_ns
+        cost = self._cost
+        t_us = self._t_us
+        try:
+            for i, run in self._schedule[self._tick % len(self._schedule)]:
+                t0 = clock()
+                run(t_us)
+                cost[i].add(clock() - t0)
+        finally:
+            self._t_us = t_us + self._period_us
+            self._tick += 1
+            self._stats_ticks += 1
+
+    def _run_io(self, io_runs: tuple[tuple[int, Callable[[int], None]], ...]) -> None:
+        clock = time.perf_counter_ns
+        cost = self._cost
+        t_us = self._t_us
+        for i, run in io_runs:
+            t0 = clock()
+            run(t_us)
+            cost[i].add(clock() - t0)
+
+    @staticmethod
+    def _check_limit(ticks: int | None) -> float:
+        if ticks is None:
+            return math.inf
+        if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 0:
+            raise ValueError(f"ticks must be a non-negative integer or None, got {ticks!r}")
+        return ticks
+
+    def _begin(self) -> None:
+        if self._running:
+            raise RuntimeError("the scheduler is already running (a runner was called from a task)")
+        self._running = True
+        self._segment_wall0 = time.perf_counter_ns()
+        self._segment_cpu0 = time.process_time()
+
+    def _end(self) -> None:
+        self._wall_ns += time.perf_counter_ns() - self._segment_wall0
+        self._cpu_s += time.process_time() - self._segment_cpu0
+        self._running = False
+        self._stop_requested = False
