@@ -1,0 +1,335 @@
+"""Scheduler: task rates and order, refusals, lockstep and paced runs, I/O wake-up, statistics."""
+
+from __future__ import annotations
+
+import math
+import select
+import signal
+import socket
+import time
+
+import numpy as np
+import pytest
+
+from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, Task, _Histogram
+
+
+def _counter_tasks(rates: dict[str, int]) -> tuple[list[Task], dict[str, list[int]]]:
+    calls: dict[str, list[int]] = {name: [] for name in rates}
+    tasks = [Task(name, rate, calls[name].append) for name, rate in rates.items()]
+    return tasks, calls
+
+
+def test_tasks_run_at_their_rates_with_sim_time() -> None:
+    rates = {"physics": 1000, "firmware": 500, "streams": 100, "slow": 50, "once": 1}
+    tasks, calls = _counter_tasks(rates)
+    sched = Scheduler(tasks)
+    assert sched.run_lockstep(ticks=2000) == 2000
+    for name, rate in rates.items():
+        assert len(calls[name]) == 2 * rate, name
+        step_us = 1_000_000 // rate
+        assert calls[name] == list(range(0, 2_000_000, step_us)), name
+    assert sched.t_us == 2_000_000
+    assert sched.tick_count == 2000
+
+
+def test_tasks_run_in_table_order_within_a_tick() -> None:
+    order: list[tuple[int, str]] = []
+    tasks = [
+        Task(name, rate, lambda t, n=name: order.append((t, n)))
+        for name, rate in (("io", 1000), ("firmware", 500), ("physics", 1000))
+    ]
+    sched = Scheduler(tasks)
+    for _ in range(3):
+        sched.tick()
+    assert order == [
+        (0, "io"),
+        (0, "firmware"),
+        (0, "physics"),
+        (1000, "io"),
+        (1000, "physics"),
+        (2000, "io"),
+        (2000, "firmware"),
+        (2000, "physics"),
+    ]
+
+
+@pytest.mark.parametrize("rate", [300, 3, 7, 2000])
+def test_rates_that_do_not_divide_the_base_rate_are_refused(rate: int) -> None:
+    with pytest.raises(ValueError, match=rf"divide the base rate 1000 Hz: bad at {rate} Hz"):
+        Scheduler([Task("ok", 500, lambda t: None), Task("bad", rate, lambda t: None)])
+
+
+@pytest.mark.parametrize("rate", [0, -10, 2.5, math.nan, math.inf, True, "100"])
+def test_malformed_rates_are_refused(rate: object) -> None:
+    with pytest.raises(ValueError, match="rate_hz"):
+        Task("t", rate, lambda t: None)  # type: ignore[arg-type]
+
+
+def test_integral_float_rate_is_accepted_as_int() -> None:
+    assert Task("t", 250.0, lambda t: None).rate_hz == 250  # type: ignore[arg-type]
+
+
+def test_other_bad_configurations_are_refused() -> None:
+    noop = Task("a", 100, lambda t: None)
+    with pytest.raises(ValueError, match="unique, repeated: a"):
+        Scheduler([noop, Task("a", 10, lambda t: None)])
+    with pytest.raises(ValueError, match="divide 1000000"):
+        Scheduler([], base_rate_hz=3000)
+    with pytest.raises(ValueError, match="speedup"):
+        Scheduler([noop]).run_paced(0.0, ticks=1)
+    with pytest.raises(ValueError, match="speedup"):
+        Scheduler([noop]).run_paced(math.nan, ticks=1)
+    with pytest.raises(ValueError, match="ticks"):
+        Scheduler([noop]).run_lockstep(ticks=-1)
+
+
+def test_base_rate_is_the_physics_step() -> None:
+    sched = Scheduler([])
+    assert sched.base_rate_hz == BASE_RATE_HZ == 1000
+    assert sched.period_us == 1000
+
+
+def test_lockstep_runs_exactly_n_ticks_then_resumes() -> None:
+    tasks, calls = _counter_tasks({"physics": 1000, "firmware": 500})
+    sched = Scheduler(tasks, t0_us=5_000)
+    assert sched.run_lockstep(ticks=1234) == 1234
+    assert sched.t_us == 5_000 + 1_234_000
+    assert len(calls["physics"]) == 1234 and len(calls["firmware"]) == 617
+    assert sched.run_lockstep(ticks=0) == 0
+    assert sched.run_lockstep(ticks=6) == 6
+    assert len(calls["physics"]) == 1240
+    assert calls["physics"][-1] == 5_000 + 1_239_000
+
+
+def test_lockstep_until_predicate_is_checked_before_each_tick() -> None:
+    tasks, calls = _counter_tasks({"physics": 1000})
+    sched = Scheduler(tasks)
+    assert sched.run_lockstep(until=lambda: len(calls["physics"]) >= 50) == 50
+    assert sched.run_lockstep(until=lambda: True) == 0
+    assert len(calls["physics"]) == 50
+
+
+def test_stop_from_a_task_ends_the_run_after_that_tick() -> None:
+    sched: Scheduler
+
+    def maybe_stop(t_us: int) -> None:
+        if t_us == 10_000:
+            sched.stop()
+
+    sched = Scheduler([Task("stopper", 1000, maybe_stop)])
+    assert sched.run_lockstep() == 11
+    assert sched.run_lockstep(ticks=5) == 5, "the stop flag is cleared when the run ends"
+
+
+def test_stop_before_a_run_ends_it_at_once() -> None:
+    sched = Scheduler([Task("noop", 1000, lambda t: None)])
+    sched.stop()
+    assert sched.run_paced(1.0, ticks=100) == 0
+    assert sched.run_lockstep(ticks=3) == 3
+
+
+def test_stop_from_a_signal_handler() -> None:
+    sched: Scheduler
+
+    def raise_at_5ms(t_us: int) -> None:
+        if t_us == 5_000:
+            signal.raise_signal(signal.SIGUSR1)
+
+    sched = Scheduler([Task("raiser", 1000, raise_at_5ms)])
+    previous = signal.signal(signal.SIGUSR1, lambda signum, frame: sched.stop())
+    try:
+        assert sched.run_paced(1.0, ticks=1000) == 6
+    finally:
+        signal.signal(signal.SIGUSR1, previous)
+
+
+def test_a_failing_task_propagates_and_leaves_the_scheduler_usable() -> None:
+    def fail_at_3ms(t_us: int) -> None:
+        if t_us == 3_000:
+            raise RuntimeError("boom")
+
+    after: list[int] = []
+    sched = Scheduler([Task("fails", 1000, fail_at_3ms), Task("after", 1000, after.append)])
+    with pytest.raises(RuntimeError, match="boom"):
+        sched.run_lockstep(ticks=10)
+    assert sched.t_us == 4_000, "the failed tick still counts, so time never repeats"
+    assert after == [0, 1_000, 2_000]
+    assert sched.run_lockstep(ticks=2) == 2
+    assert after[-2:] == [4_000, 5_000]
+
+
+def test_runners_and_tick_refuse_reentry_from_a_task() -> None:
+    sched: Scheduler
+    errors: list[str] = []
+
+    def reenter(t_us: int) -> None:
+        for call in (sched.tick, lambda: sched.run_lockstep(ticks=1)):
+            try:
+                call()
+            except RuntimeError as exc:
+                errors.append(str(exc))
+
+    sched = Scheduler([Task("reenter", 1000, reenter)])
+    sched.run_lockstep(ticks=1)
+    assert len(errors) == 2 and all("running" in e for e in errors)
+    assert sched.run_lockstep(ticks=1) == 1
+
+
+def test_paced_speedup_10_keeps_sim_to_wall_ratio() -> None:
+    tasks, calls = _counter_tasks({"physics": 1000, "firmware": 500})
+    sched = Scheduler(tasks)
+    wall0 = time.perf_counter()
+    assert sched.run_paced(10.0, ticks=3000) == 3000
+    wall_s = time.perf_counter() - wall0
+    ratio = 3.0 / wall_s
+    assert 5.0 <= ratio <= 15.0, ratio
+    stats = sched.stats()
+    assert stats.real_time_factor == pytest.approx(ratio, rel=0.05)
+    assert stats.paced_ticks == 3000
+    assert len(calls["firmware"]) == 1500
+
+
+def test_paced_real_time_sleeps_instead_of_spinning() -> None:
+    sched = Scheduler([Task("noop", 1000, lambda t: None)])
+    sched.run_paced(1.0, ticks=100)
+    stats = sched.stats()
+    assert 0.09 <= stats.wall_time_s <= 0.2
+    assert stats.cpu_share < 0.5
+
+
+def test_io_task_runs_in_the_tick_after_data_arrives() -> None:
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        rx.bind(("127.0.0.1", 0))
+        rx.setblocking(False)
+        target = rx.getsockname()
+        received: list[tuple[int, bytes]] = []
+
+        def send_at_20ms(t_us: int) -> None:
+            if t_us == 20_000:
+                tx.sendto(b"command", target)
+
+        def io(t_us: int) -> None:
+            while True:
+                try:
+                    received.append((t_us, rx.recv(2048)))
+                except BlockingIOError:
+                    return
+
+        def wait(timeout_s: float) -> bool:
+            return bool(select.select([rx], [], [], timeout_s)[0])
+
+        tasks = [
+            Task("mavlink_io", 10, io, runs_on_io=True),
+            Task("sender", 1000, send_at_20ms),
+        ]
+        sched = Scheduler(tasks)
+        assert sched.run_paced(1.0, wait=wait, ticks=60) == 60
+        assert received == [(21_000, b"command")], "handled before tick 21, not at the 10 Hz slot"
+        stats = sched.stats()
+        assert stats.io_wakeups == 1
+        assert stats.tasks[0].runs == 1 + 1, "scheduled at t=0, plus the early run"
+    finally:
+        rx.close()
+        tx.close()
+
+
+def test_overruns_are_counted_for_a_slow_task() -> None:
+    sched = Scheduler([Task("slow", 1000, lambda t: time.sleep(0.003))])
+    sched.run_paced(1.0, ticks=10)
+    stats = sched.stats()
+    assert stats.overruns == 9, "every tick after the first starts > 1 period late"
+    assert stats.slips == 0
+    assert stats.jitter_max_ms >= 17.0, "tick 9 starts about 9 x 2 ms late"
+    assert stats.tasks[0].median_us >= 3000.0
+    assert stats.real_time_factor < 0.4
+
+
+def test_paced_runner_catches_up_a_short_stall() -> None:
+    sched = Scheduler([Task("stall", 1000, lambda t: time.sleep(0.02) if t == 2_000 else None)])
+    sched.run_paced(1.0, ticks=60)
+    stats = sched.stats()
+    assert stats.slips == 0
+    assert stats.wall_time_s < 0.072, "ticks after the stall run back to back until on time"
+
+
+def test_paced_runner_reanchors_after_a_long_stall() -> None:
+    sched = Scheduler(
+        [Task("stall", 1000, lambda t: time.sleep(0.08) if t == 2_000 else None)],
+        max_lag_s=0.05,
+    )
+    sched.run_paced(1.0, ticks=20)
+    stats = sched.stats()
+    assert stats.slips == 1
+    assert stats.overruns < 5, "after re-anchoring the ticks are on time again"
+    assert stats.wall_time_s >= 0.08 + 0.017
+
+
+def test_stats_are_consistent() -> None:
+    seen_mid_run: list[float] = []
+    sched: Scheduler
+
+    def report(t_us: int) -> None:
+        seen_mid_run.append(sched.stats().wall_time_s)
+
+    tasks = [
+        Task("physics", 1000, lambda t: None),
+        Task("firmware", 500, lambda t: None),
+        Task("report", 10, report),
+    ]
+    sched = Scheduler(tasks)
+    sched.run_lockstep(ticks=500)
+    sched.run_paced(2.0, ticks=200)
+    sched.tick()
+    s = sched.stats()
+    assert s.ticks == 701
+    assert s.sim_time_s == pytest.approx(0.701)
+    assert s.paced_ticks == 200
+    assert s.real_time_factor == pytest.approx(s.sim_time_s / s.wall_time_s)
+    assert 0.09 <= s.wall_time_s <= 0.5, "200 ticks at x2 take 0.1 s"
+    assert 0.0 < s.cpu_share <= 1.5
+    assert 0.0 <= s.jitter_p50_ms <= s.jitter_p99_ms <= s.jitter_max_ms
+    assert s.overruns <= s.paced_ticks
+    assert [t.runs for t in s.tasks] == [701, 351, 8]
+    for t in s.tasks:
+        assert 0.0 <= t.median_us <= t.p99_us <= t.max_us
+        assert t.total_s <= s.wall_time_s
+    assert seen_mid_run == sorted(seen_mid_run) and seen_mid_run[-1] > 0.0
+    line = s.summary()
+    assert "701 ticks" in line and "jitter" in line and "physics" in line and "\n" not in line
+
+    sched.reset_stats()
+    fresh = sched.stats()
+    assert fresh.ticks == 0 and fresh.paced_ticks == 0 and fresh.real_time_factor == 0.0
+    assert all(t.runs == 0 for t in fresh.tasks)
+    assert "jitter" not in fresh.summary()
+    assert sched.t_us == 701_000, "resetting statistics keeps the clock"
+
+
+def test_histogram_quantiles_match_numpy_within_resolution() -> None:
+    rng = np.random.default_rng(7)
+    samples = rng.lognormal(mean=11.0, sigma=1.5, size=20_000).astype(np.int64)
+    h = _Histogram()
+    for v in samples.tolist():
+        h.add(v)
+    assert h.count == samples.size and h.max_value == samples.max()
+    for q in (0.01, 0.5, 0.9, 0.99):
+        exact = float(np.quantile(samples, q, method="inverted_cdf"))
+        assert h.quantile(q) == pytest.approx(exact, rel=0.016), q
+    small = _Histogram()
+    for v in (5, 1, 3, 2, 4):
+        small.add(v)
+    assert small.quantile(0.5) == 3.0 and small.quantile(1.0) == 5.0
+    assert _Histogram().quantile(0.5) == 0.0
+
+
+def test_table_description_lists_every_task() -> None:
+    sched = Scheduler(
+        [Task("physics", 1000, lambda t: None), Task("io", 1000, lambda t: None, True)]
+    )
+    assert sched.table_description() == [
+        "physics: 1000 Hz (every 1 ticks)",
+        "io: 1000 Hz (every 1 ticks), also on I/O",
+    ]
