@@ -1,0 +1,408 @@
+"""Non-blocking UDP transport: the vehicle's sockets, its links, and the PX4-SITL port plan.
+
+Role: moves datagrams between the MAVLink endpoint (sans-IO bytes) and the network, and nothing
+more: it does not parse MAVLink. It implements MAVLINK.md section 2 (links and ports); no MODEL.md
+equation. Sockets live here and in the scheduler only (ARCHITECTURE.md boundaries). IPv4 only.
+
+Links. A link is (local socket, remote address). Configured targets are links from the start;
+every new peer that writes to one of our sockets becomes a link, and its replies go back to its
+address from the socket it used (so each client gets its own streams). Learned links are capped
+(``MAX_LEARNED_LINKS``); when full, the one heard from least recently is forgotten, so restarted
+clients on new ephemeral ports do not accumulate. Configured targets are never forgotten.
+
+Port plan (PX4 SITL convention, ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink and rcS), for
+``--instance N``:
+
+  =========  ===================  ===========================================  ===============
+  endpoint   bound on (local)     sends to                                     used by
+  =========  ===================  ===========================================  ===============
+  gcs        127.0.0.1:18570+N    127.0.0.1:14550 (the same for every N)       QGroundControl
+  api        127.0.0.1:14580+N    127.0.0.1:14540+N for N <= 9, 14549 above    MAVSDK, scripts
+  =========  ===================  ===========================================  ===============
+
+and sysid = 1 + N (rcS: ``param set MAV_SYS_ID $((px4_instance+1))``). All vehicles share the GCS
+port 14550; QGC tells them apart by sysid. PX4 clamps the API port at 14549 from instance 10 on so
+that 14540 + N never reaches QGC's 14550; we do the same. Instances 0..254 (sysid 1..255).
+
+``--out HOST:PORT`` adds a target: on a loopback host it is sent from the GCS socket; on any other
+host from an extra socket bound on 0.0.0.0 with an ephemeral port (a loopback-bound socket cannot
+reach another host, and naming a remote host is the user's opt-in). ``--listen HOST:PORT`` binds
+an extra socket with no targets; ``0.0.0.0`` exposes it on every interface (opt-in).
+
+Errors. Sending never raises: ECONNREFUSED on loopback when nobody listens is normal, and every
+OS error is counted and ignored. Binding fails with ``TransportError`` naming the endpoint, the
+address and a hint. Only this module and the scheduler read the wall clock.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import selectors
+import socket
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+LOOPBACK_HOST = "127.0.0.1"
+WILDCARD_HOST = "0.0.0.0"
+
+GCS_LOCAL_PORT_BASE = 18570
+"""PX4 ``udp_gcs_port_local``: the vehicle's GCS socket is bound on this + N."""
+GCS_REMOTE_PORT = 14550
+"""QGroundControl's autoconnect port; PX4's default remote port, shared by every instance."""
+API_LOCAL_PORT_BASE = 14580
+"""PX4 ``udp_offboard_port_local``: the API/offboard socket is bound on this + N."""
+API_REMOTE_PORT_BASE = 14540
+"""PX4 ``udp_offboard_port_remote``: MAVSDK's default ``udpin://:14540``, sent to at this + N."""
+API_REMOTE_PORT_CLAMP = 14549
+"""PX4 uses this API port for every instance from ``API_CLAMP_FROM_INSTANCE`` on."""
+API_CLAMP_FROM_INSTANCE = 10
+MAX_INSTANCE = 254
+"""sysid = 1 + N must fit MAVLink's 1..255."""
+
+MAX_LEARNED_LINKS = 32
+"""Peers that wrote to us and are remembered; beyond it the least recently heard is dropped."""
+MAX_DATAGRAMS_PER_SOCKET = 512
+"""Per socket and ``receive()`` call, so that a flooding peer cannot starve the loop."""
+_RECV_BUFFER_BYTES = 65535
+_FD_SETSIZE = 1024
+
+
+class TransportError(OSError):
+    """A socket could not be set up; the message names the endpoint, address and a hint."""
+
+
+class Address(NamedTuple):
+    """An IPv4 host and UDP port; a tuple, so it goes to the socket API unchanged."""
+
+    host: str
+    port: int
+
+    def __str__(self) -> str:
+        return f"{self.host}:{self.port}"
+
+
+def parse_address(text: str) -> Address:
+    """Parse ``HOST:PORT`` (port 1..65535); raises ValueError with the reason (argparse-ready)."""
+    host, sep, port_text = text.strip().rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"{text!r} is not HOST:PORT (for example 127.0.0.1:14550)")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise ValueError(f"{text!r}: port {port_text!r} is not a number") from None
+    if not 1 <= port <= 65535:
+        raise ValueError(f"{text!r}: port {port} is outside 1..65535")
+    return Address(host, port)
+
+
+def is_loopback_host(host: str) -> bool:
+    """True for ``localhost`` and 127.0.0.0/8 literals (no name lookup: plans are pure data)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+@dataclass(frozen=True, slots=True)
+class LinkId:
+    """One conversation: our socket's bound address and the peer's address."""
+
+    local: Address
+    remote: Address
+
+    def __str__(self) -> str:
+        return f"{self.local} <-> {self.remote}"
+
+
+@dataclass(frozen=True, slots=True)
+class EndpointSpec:
+    """A socket to bind and the targets it sends to from the start."""
+
+    name: str
+    bind: Address
+    """Local address; port 0 picks an ephemeral port."""
+    targets: tuple[Address, ...] = ()
+    purpose: str = ""
+    """Who is expected on the other side, for the start-up lines."""
+
+
+@dataclass(frozen=True, slots=True)
+class PortPlan:
+    """Endpoints and sysid of one vehicle instance (see the module docstring for the offsets)."""
+
+    instance: int
+    sysid: int
+    endpoints: tuple[EndpointSpec, ...]
+
+    @classmethod
+    def for_instance(
+        cls,
+        instance: int = 0,
+        *,
+        out: Iterable[Address] = (),
+        listen: Iterable[Address] = (),
+        host: str = LOOPBACK_HOST,
+    ) -> PortPlan:
+        """The PX4-SITL plan for ``--instance N``, plus ``--out`` targets and ``--listen``."""
+        if isinstance(instance, bool) or not isinstance(instance, int):
+            raise ValueError(f"instance must be an integer, got {instance!r}")
+        if not 0 <= instance <= MAX_INSTANCE:
+            raise ValueError(f"instance {instance} is outside 0..{MAX_INSTANCE} (sysid = 1 + N)")
+        api_remote = (
+            API_REMOTE_PORT_BASE + instance
+            if instance < API_CLAMP_FROM_INSTANCE
+            else API_REMOTE_PORT_CLAMP
+        )
+        out = tuple(out)
+        local_out = tuple(a for a in out if is_loopback_host(a.host))
+        remote_out = tuple(a for a in out if not is_loopback_host(a.host))
+        endpoints = [
+            EndpointSpec(
+                "gcs",
+                Address(host, GCS_LOCAL_PORT_BASE + instance),
+                (Address(LOOPBACK_HOST, GCS_REMOTE_PORT), *local_out),
+                "QGroundControl autoconnect" + (" and --out targets" if local_out else ""),
+            ),
+            EndpointSpec(
+                "api",
+                Address(host, API_LOCAL_PORT_BASE + instance),
+                (Address(LOOPBACK_HOST, api_remote),),
+                "MAVSDK / offboard API",
+            ),
+        ]
+        endpoints += [
+            EndpointSpec(f"out{i}", Address(WILDCARD_HOST, 0), (a,), "--out to another host")
+            for i, a in enumerate(remote_out, 1)
+        ]
+        endpoints += [
+            EndpointSpec(f"listen{i}", a, (), "--listen: any peer that writes becomes a link")
+            for i, a in enumerate(listen, 1)
+        ]
+        binds = [e.bind for e in endpoints if e.bind.port != 0]
+        clashes = sorted({str(b) for b in binds if binds.count(b) > 1})
+        if clashes:
+            raise ValueError(f"two endpoints would bind the same address: {', '.join(clashes)}")
+        return cls(instance=instance, sysid=1 + instance, endpoints=tuple(endpoints))
+
+
+@dataclass(frozen=True, slots=True)
+class TransportCounters:
+    """Traffic and error counts since the transport was opened."""
+
+    datagrams_in: int
+    bytes_in: int
+    datagrams_out: int
+    bytes_out: int
+    send_errors: int
+    """Sends refused by the OS (no listener, unreachable, buffer full, unknown link)."""
+    recv_errors: int
+    links: int
+    forgotten_links: int
+    """Learned links dropped to stay within MAX_LEARNED_LINKS."""
+
+
+@dataclass(slots=True)
+class _Endpoint:
+    spec: EndpointSpec
+    sock: socket.socket
+    local: Address
+    targets: tuple[Address, ...]
+    peers: dict[tuple[str, int], LinkId] = field(default_factory=dict)
+
+
+def _resolve(host: str, port: int, what: str) -> Address:
+    try:
+        info = socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
+    except (OSError, UnicodeError) as exc:
+        raise TransportError(f"{what}: cannot resolve host {host!r}: {exc}") from None
+    ip, resolved_port = info[0][4][:2]
+    return Address(ip, resolved_port)
+
+
+class UdpTransport:
+    """Non-blocking UDP sockets for a set of endpoints, with per-peer links."""
+
+    def __init__(
+        self, endpoints: Sequence[EndpointSpec], *, max_learned_links: int = MAX_LEARNED_LINKS
+    ) -> None:
+        if max_learned_links < 0:
+            raise ValueError(f"max_learned_links must be >= 0, got {max_learned_links}")
+        self._max_learned = max_learned_links
+        self._endpoints: list[_Endpoint] = []
+        self._sock_by_local: dict[tuple[str, int], socket.socket] = {}
+        self._links: dict[LinkId, None] = {}
+        self._learned: dict[LinkId, int] = {}
+        self._heard_seq = 0
+        self._buf = bytearray(_RECV_BUFFER_BYTES)
+        self._view = memoryview(self._buf)
+        self._closed = False
+        self._datagrams_in = 0
+        self._bytes_in = 0
+        self._datagrams_out = 0
+        self._bytes_out = 0
+        self._send_errors = 0
+        self._recv_errors = 0
+        self._forgotten = 0
+        try:
+            for spec in endpoints:
+                self._open(spec)
+        except BaseException:
+            self.close()
+            raise
+        big_fd = any(ep.sock.fileno() >= _FD_SETSIZE for ep in self._endpoints)
+        # select() has microsecond timeouts; epoll and poll round up to whole milliseconds,
+        # which would stretch every sub-millisecond wait of a fast paced run.
+        selector_cls = selectors.DefaultSelector if big_fd else selectors.SelectSelector
+        self._selector = selector_cls()
+        for ep in self._endpoints:
+            self._selector.register(ep.sock, selectors.EVENT_READ, ep)
+
+    def _open(self, spec: EndpointSpec) -> None:
+        what = f"endpoint {spec.name!r}"
+        bind = _resolve(spec.bind.host, spec.bind.port, what)
+        targets = [_resolve(t.host, t.port, f"{what} target {t}") for t in spec.targets]
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.setblocking(False)
+            sock.bind(bind)
+        except OSError as exc:
+            sock.close()
+            hint = " (another vehicle on this instance? try --instance N)"
+            raise TransportError(
+                f"{what}: cannot bind udp {bind}: {exc.strerror or exc}{hint}"
+            ) from None
+        local = Address(*sock.getsockname()[:2])
+        ep = _Endpoint(spec, sock, local, tuple(dict.fromkeys(targets)))
+        self._endpoints.append(ep)
+        self._sock_by_local[local] = sock
+        for target in ep.targets:
+            link = LinkId(local, target)
+            ep.peers[target] = link
+            self._links[link] = None
+
+    def links(self) -> tuple[LinkId, ...]:
+        """Known links: configured targets first, then peers in the order they first wrote."""
+        return tuple(self._links)
+
+    def local_addresses(self) -> dict[str, Address]:
+        """Bound address of each endpoint by name (ephemeral ports resolved)."""
+        return {ep.spec.name: ep.local for ep in self._endpoints}
+
+    def endpoints_description(self) -> list[str]:
+        """One line per endpoint for the start-up banner."""
+        lines = []
+        for ep in self._endpoints:
+            targets = [str(t) for t in ep.targets]
+            sends = f", sending to {', '.join(targets)}" if targets else ", replies to its peers"
+            purpose = f" ({ep.spec.purpose})" if ep.spec.purpose else ""
+            lines.append(f"{ep.spec.name}: udp {ep.local}{sends}{purpose}")
+        return lines
+
+    def receive(self) -> list[tuple[LinkId, bytes]]:
+        """Every datagram waiting on every socket, with its link; never blocks, never raises."""
+        out: list[tuple[LinkId, bytes]] = []
+        if self._closed:
+            return out
+        buf = self._buf
+        view = self._view
+        learned = self._learned
+        # One readiness poll is cheaper than a failing recvfrom (an exception) on every socket.
+        for key, _ in self._selector.select(0.0):
+            ep = key.data
+            recvfrom_into = ep.sock.recvfrom_into
+            peers = ep.peers
+            for _ in range(MAX_DATAGRAMS_PER_SOCKET):
+                try:
+                    n, addr = recvfrom_into(buf)
+                except BlockingIOError:
+                    break
+                except OSError:
+                    self._recv_errors += 1
+                    continue
+                if n == 0:
+                    continue
+                link = peers.get(addr)
+                if link is None:
+                    link = self._learn(ep, addr)
+                    if link is None:
+                        continue
+                if link in learned:
+                    self._heard_seq += 1
+                    learned[link] = self._heard_seq
+                self._datagrams_in += 1
+                self._bytes_in += n
+                out.append((link, bytes(view[:n])))
+        return out
+
+    def _learn(self, ep: _Endpoint, addr: tuple[str, int]) -> LinkId | None:
+        if self._max_learned == 0:
+            return None
+        if len(self._learned) >= self._max_learned:
+            stale = min(self._learned, key=self._learned.__getitem__)
+            del self._learned[stale]
+            del self._links[stale]
+            for other in self._endpoints:
+                if other.local == stale.local:
+                    other.peers.pop(stale.remote, None)
+            self._forgotten += 1
+        link = LinkId(ep.local, Address(*addr[:2]))
+        ep.peers[link.remote] = link
+        self._links[link] = None
+        self._learned[link] = self._heard_seq
+        return link
+
+    def send(self, link: LinkId, data: bytes) -> bool:
+        """Send one datagram on a link; False (and counted) on any error, never raises."""
+        sock = self._sock_by_local.get(link.local)
+        if sock is None or self._closed:
+            self._send_errors += 1
+            return False
+        try:
+            sock.sendto(data, link.remote)
+        except (OSError, TypeError, ValueError):
+            self._send_errors += 1
+            return False
+        self._datagrams_out += 1
+        self._bytes_out += len(data)
+        return True
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block up to ``timeout_s`` until a socket is readable; True if one is."""
+        if self._closed or not self._endpoints:
+            if timeout_s > 0.0:
+                time.sleep(timeout_s)
+            return False
+        return bool(self._selector.select(timeout_s if timeout_s > 0.0 else 0.0))
+
+    def counters(self) -> TransportCounters:
+        return TransportCounters(
+            datagrams_in=self._datagrams_in,
+            bytes_in=self._bytes_in,
+            datagrams_out=self._datagrams_out,
+            bytes_out=self._bytes_out,
+            send_errors=self._send_errors,
+            recv_errors=self._recv_errors,
+            links=len(self._links),
+            forgotten_links=self._forgotten,
+        )
+
+    def close(self) -> None:
+        """Close every socket; later calls to any method are harmless no-ops."""
+        if self._closed:
+            return
+        self._closed = True
+        selector = getattr(self, "_selector", None)
+        if selector is not None:
+            selector.close()
+        for ep in self._endpoints:
+            ep.sock.close()
+
+    def __enter__(self) -> UdpTransport:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
