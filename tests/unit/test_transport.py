@@ -18,6 +18,7 @@ from hgar_fc.mavlink.transport import (
     UdpTransport,
     parse_address,
 )
+from hgar_fc.scheduler import Scheduler, Task
 
 ANY_LOOPBACK = Address("127.0.0.1", 0)
 
@@ -295,3 +296,30 @@ def test_parse_address(text: str, expected: Address) -> None:
 def test_parse_address_refuses_with_a_reason(text: str, reason: str) -> None:
     with pytest.raises(ValueError, match=reason):
         parse_address(text)
+
+
+def test_paced_scheduler_waiting_on_the_transport_answers_in_the_next_tick(
+    client: socket.socket,
+) -> None:
+    with UdpTransport([EndpointSpec("gcs", ANY_LOOPBACK)]) as t:
+        gcs = t.local_addresses()["gcs"]
+        handled: list[int] = []
+
+        def client_sends_at_30ms(t_us: int) -> None:
+            if t_us == 30_000:
+                client.sendto(b"COMMAND_LONG", gcs)
+
+        def mavlink_io(t_us: int) -> None:
+            for link, data in t.receive():
+                handled.append(t_us)
+                t.send(link, data + b" ACK")
+
+        sched = Scheduler(
+            [
+                Task("mavlink_io", 50, mavlink_io, runs_on_io=True),
+                Task("client", 1000, client_sends_at_30ms),
+            ]
+        )
+        sched.run_paced(1.0, wait=t.wait, ticks=50)
+        assert handled == [31_000], "handled before the next tick, not at the 50 Hz slot (40 ms)"
+        assert client.recvfrom(100) == (b"COMMAND_LONG ACK", gcs)
