@@ -1,3 +1,20 @@
-"""hgar-fc: a MAVLink flight-controller emulator for the Hybrid Ground Aerial Robot."""
+"""hgar-fc: a MAVLink flight-controller emulator for the Hybrid Ground Aerial Robot.
+
+``hgar_fc.Simulation`` is the in-process closed loop (imported lazily, so that importing a leaf
+module such as ``hgar_fc.airframe`` does not pull in the plant and the firmware).
+"""
+
+from __future__ import annotations
+
+from typing import Any
 
 __version__ = "0.1.0"
+__all__ = ["CommandRefused", "Simulation", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("Simulation", "CommandRefused"):
+        from hgar_fc import simulation
+
+        return getattr(simulation, name)
+    raise AttributeError(f"module 'hgar_fc' has no attribute {name!r}")

@@ -1,1 +1,2 @@
-"""Onboard firmware of the HGAR: modes, controllers, mixer, sequencer, arming, failsafes, missions."""
+"""Onboard firmware of the HGAR: modes, controllers, mixer, sequencer, arming, failsafes,
+missions."""
