@@ -9,11 +9,11 @@ from __future__ import annotations
 from typing import Any
 
 __version__ = "0.1.0"
-__all__ = ["CommandRefused", "Simulation", "__version__"]
+__all__ = ["CommandRefusedError", "Simulation", "__version__"]
 
 
 def __getattr__(name: str) -> Any:
-    if name in ("Simulation", "CommandRefused"):
+    if name in ("Simulation", "CommandRefusedError"):
         from hgar_fc import simulation
 
         return getattr(simulation, name)
