@@ -355,6 +355,9 @@ class Scheduler:
                             self._io_wakeups += 1
                             if io_runs:
                                 self._run_io(io_runs)
+                            elif remaining_ns > 0:
+                                # Nobody drains the data early: sleep rather than spin on it.
+                                sleep(remaining_ns / _NS_PER_S)
                     elif remaining_ns > 0:
                         sleep(remaining_ns / _NS_PER_S)
                     now_ns = clock()

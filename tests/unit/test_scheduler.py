@@ -333,3 +333,16 @@ def test_table_description_lists_every_task() -> None:
         "physics: 1000 Hz (every 1 ticks)",
         "io: 1000 Hz (every 1 ticks), also on I/O",
     ]
+
+
+def test_ready_io_without_an_io_task_does_not_spin() -> None:
+    wakeups: list[float] = []
+
+    def always_ready(timeout_s: float) -> bool:
+        wakeups.append(timeout_s)
+        return True
+
+    sched = Scheduler([Task("physics", 1000, lambda t: None)])
+    sched.run_paced(1.0, wait=always_ready, ticks=50)
+    assert len(wakeups) <= 2 * 50, "one wait per gap, then a sleep to the tick"
+    assert sched.stats().cpu_share < 0.5
