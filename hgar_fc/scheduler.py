@@ -336,7 +336,6 @@ class Scheduler:
         max_lag_ns = self._max_lag_ns
         clock = time.perf_counter_ns
         sleep = time.sleep
-        jitter_add = self._jitter.add
         io_runs = self._io_runs
         run_tick = self._run_tick
         self._begin()
@@ -366,7 +365,7 @@ class Scheduler:
                 if self._stop_requested:
                     break
                 late_ns = now_ns - ideal_ns
-                jitter_add(late_ns)
+                self._jitter.add(late_ns)
                 if late_ns > period_ns:
                     self._overruns += 1
                     if late_ns > max_lag_ns:

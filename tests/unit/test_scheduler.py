@@ -346,3 +346,19 @@ def test_ready_io_without_an_io_task_does_not_spin() -> None:
     sched.run_paced(1.0, wait=always_ready, ticks=50)
     assert len(wakeups) <= 2 * 50, "one wait per gap, then a sleep to the tick"
     assert sched.stats().cpu_share < 0.5
+
+
+def test_reset_stats_from_a_task_starts_a_new_window_mid_run() -> None:
+    sched: Scheduler
+
+    def reset_at_20ms(t_us: int) -> None:
+        if t_us == 20_000:
+            sched.reset_stats()
+
+    sched = Scheduler([Task("reset", 1000, reset_at_20ms)])
+    sched.run_paced(4.0, ticks=50)
+    s = sched.stats()
+    assert s.ticks == 30, "the resetting tick itself completes in the new window"
+    assert s.paced_ticks == 29 and s.tasks[0].runs == 29
+    assert s.sim_time_s == pytest.approx(0.030)
+    assert 0.005 <= s.wall_time_s <= 0.05
