@@ -1,0 +1,214 @@
+"""Plant parameters (``SIM_*``) and the typed ``PlantConfig`` the simulator is built from.
+
+Role: declares every tunable of the simulated world once, with units, range and a one-line
+description, so that the composition root can put them in the MAVLink parameter table next to the
+firmware's own. ``PlantConfig.from_params`` turns a registry (or a plain mapping, for tests) into
+a frozen, typed configuration; the plant and the sensors read only that.
+
+Defaults follow MODEL.md: payload 0 (3.2), algebraic rotors (4, tau_m = 0), linear drag on (4.3),
+the 6S 5 Ah pack of ``airframe.BATTERY``, no noise, no model error, no fault.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from hgar_fc.airframe import BATTERY, NUM_ROTORS, PAYLOAD_MAX_KG, PAYLOAD_MIN_KG
+from hgar_fc.params import ParamDef, ParamRegistry, ParamType
+
+_OFF_ON = ((0, "off"), (1, "on"))
+_R = ParamType.REAL32
+_I = ParamType.INT32
+
+SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
+    ParamDef(
+        "SIM_PAYLOAD_KG", _R, 0.0, PAYLOAD_MIN_KG, PAYLOAD_MAX_KG, "kg",
+        "True mass of the object in the gripper (carried while the gripper is closed)",
+    ),
+    ParamDef(
+        "SIM_MOTOR_TAU_S", _R, 0.0, 0.0, 0.5, "s",
+        "Rotor speed first-order lag time constant; 0 = algebraic, as in the paper",
+    ),
+    ParamDef(
+        "SIM_DRAG_EN", _I, 1, 0, 1, "",
+        "Linear translational and rotational drag of MODEL.md 4.3; 0 = paper-ideal",
+        _OFF_ON,
+    ),
+    ParamDef(
+        "SIM_NOISE_EN", _I, 0, 0, 1, "",
+        "Sensor noise and turn-on biases (drawn from the seeded generator)",
+        _OFF_ON,
+    ),
+    ParamDef(
+        "SIM_ACC_NOISE", _R, 0.05, 0.0, 5.0, "m/s/s",
+        "Accelerometer white noise, 1-sigma per sample and axis",
+    ),
+    ParamDef(
+        "SIM_ACC_BIAS", _R, 0.05, 0.0, 2.0, "m/s/s",
+        "Accelerometer turn-on bias, 1-sigma per axis",
+    ),
+    ParamDef(
+        "SIM_GYR_NOISE", _R, 0.003, 0.0, 0.5, "rad/s",
+        "Gyroscope white noise, 1-sigma per sample and axis",
+    ),
+    ParamDef(
+        "SIM_GYR_BIAS", _R, 0.002, 0.0, 0.2, "rad/s",
+        "Gyroscope turn-on bias, 1-sigma per axis",
+    ),
+    ParamDef(
+        "SIM_GPS_NOISE_M", _R, 0.3, 0.0, 20.0, "m",
+        "GPS position white noise, 1-sigma per NED axis",
+    ),
+    ParamDef(
+        "SIM_GPS_VNOISE", _R, 0.05, 0.0, 5.0, "m/s",
+        "GPS velocity white noise, 1-sigma per NED axis",
+    ),
+    ParamDef(
+        "SIM_BARO_NOISE_M", _R, 0.1, 0.0, 10.0, "m",
+        "Barometric altitude white noise, 1-sigma",
+    ),
+    ParamDef(
+        "SIM_GPS_SATS", _I, 12, 0, 40, "",
+        "Number of satellites the GPS reports while it has a fix",
+    ),
+    ParamDef(
+        "SIM_GPS_EPH_M", _R, 0.5, 0.0, 100.0, "m",
+        "Horizontal accuracy (HDOP-style) the GPS reports while it has a fix",
+    ),
+    ParamDef(
+        "SIM_GPS_EPV_M", _R, 0.8, 0.0, 100.0, "m",
+        "Vertical accuracy (VDOP-style) the GPS reports while it has a fix",
+    ),
+    ParamDef(
+        "SIM_IDEAL_EN", _I, 1, 0, 1, "",
+        "Publish the ground-truth state (external AHRS) in every sensor frame",
+        _OFF_ON,
+    ),
+    ParamDef(
+        "SIM_ARM_J_SCL", _R, 1.0, 0.5, 2.0, "",
+        "Scale of the true arm inertia J_arm against the airframe value (model error)",
+    ),
+    ParamDef(
+        "SIM_ARM_MG_SCL", _R, 1.0, 0.5, 2.0, "",
+        "Scale of the true arm gravity moment M_g against the airframe value (model error)",
+    ),
+    ParamDef(
+        "SIM_BAT_CAP_AH", _R, BATTERY.capacity_ah, 0.1, 50.0, "Ah",
+        "Flight pack capacity",
+    ),
+    ParamDef(
+        "SIM_BAT_SOC0", _R, 1.0, 0.0, 1.0, "",
+        "State of charge of the pack at the start of a run",
+    ),
+    ParamDef(
+        "SIM_GPS_FAIL", _I, 0, 0, 1, "",
+        "Fault injection: the GPS loses its fix",
+        _OFF_ON,
+    ),
+    ParamDef(
+        "SIM_MOT_FAIL", _I, 0, 0, NUM_ROTORS, "",
+        "Fault injection: this rotor (1..4) stops and gives no thrust; 0 = none",
+        ((0, "none"), (1, "rotor 1"), (2, "rotor 2"), (3, "rotor 3"), (4, "rotor 4")),
+    ),
+    ParamDef(
+        "SIM_MANIP_FAULT", _I, 0, 0, 1, "",
+        "Fault injection: the manipulator reports that it is not in its home pose",
+        _OFF_ON,
+    ),
+)  # fmt: skip
+
+_DEFS_BY_NAME: dict[str, ParamDef] = {d.name: d for d in SIM_PARAM_DEFS}
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Typed view of the ``SIM_*`` parameters; the only configuration the plant reads."""
+
+    payload_kg: float
+    """SIM_PAYLOAD_KG: mass of the object in the gripper [kg]."""
+    motor_tau_s: float
+    """SIM_MOTOR_TAU_S: rotor lag [s]; 0 = algebraic."""
+    drag_enabled: bool
+    """SIM_DRAG_EN: linear drag of MODEL.md 4.3 on."""
+    noise_enabled: bool
+    """SIM_NOISE_EN: sensor noise and biases on."""
+    accel_noise_m_s2: float
+    accel_bias_m_s2: float
+    gyro_noise_rad_s: float
+    gyro_bias_rad_s: float
+    gps_noise_m: float
+    gps_vel_noise_m_s: float
+    baro_noise_m: float
+    gps_satellites: int
+    gps_eph_m: float
+    gps_epv_m: float
+    ideal_enabled: bool
+    """SIM_IDEAL_EN: publish the ground truth in every sensor frame."""
+    arm_inertia_scale: float
+    """SIM_ARM_J_SCL: true J_arm / airframe J_arm."""
+    arm_gravity_scale: float
+    """SIM_ARM_MG_SCL: true M_g / airframe M_g."""
+    battery_capacity_ah: float
+    battery_soc0: float
+    gps_fail: bool
+    motor_fail: int
+    """SIM_MOT_FAIL: failed rotor number 1..4, 0 = none."""
+    manipulator_fault: bool
+
+    @classmethod
+    def from_params(cls, params: ParamRegistry | Mapping[str, float]) -> PlantConfig:
+        """Build from a registry or a mapping of ``SIM_*`` names; missing names take defaults.
+
+        Names that do not start with ``SIM_`` are ignored (a registry also holds the firmware's).
+        A mapping value that its ``ParamDef`` refuses raises ``ValueError`` with every reason.
+        """
+        values: dict[str, float] = {}
+        problems: list[str] = []
+        for d in SIM_PARAM_DEFS:
+            value = params[d.name] if d.name in params else d.default
+            reason = d.check(value)
+            if reason is not None:
+                problems.append(reason)
+                continue
+            values[d.name] = d.coerce(value)
+        if isinstance(params, Mapping):
+            problems.extend(
+                f"unknown plant parameter {name!r}"
+                for name in params
+                if name.startswith("SIM_") and name not in _DEFS_BY_NAME
+            )
+        if problems:
+            raise ValueError("; ".join(problems))
+        return cls(**{field: conv(values[name]) for name, field, conv in _FIELD_MAP})
+
+    @classmethod
+    def default(cls) -> PlantConfig:
+        """Every ``SIM_*`` parameter at its default."""
+        return cls.from_params({})
+
+
+_FIELD_MAP: tuple[tuple[str, str, Callable[[float], object]], ...] = (
+    ("SIM_PAYLOAD_KG", "payload_kg", float),
+    ("SIM_MOTOR_TAU_S", "motor_tau_s", float),
+    ("SIM_DRAG_EN", "drag_enabled", bool),
+    ("SIM_NOISE_EN", "noise_enabled", bool),
+    ("SIM_ACC_NOISE", "accel_noise_m_s2", float),
+    ("SIM_ACC_BIAS", "accel_bias_m_s2", float),
+    ("SIM_GYR_NOISE", "gyro_noise_rad_s", float),
+    ("SIM_GYR_BIAS", "gyro_bias_rad_s", float),
+    ("SIM_GPS_NOISE_M", "gps_noise_m", float),
+    ("SIM_GPS_VNOISE", "gps_vel_noise_m_s", float),
+    ("SIM_BARO_NOISE_M", "baro_noise_m", float),
+    ("SIM_GPS_SATS", "gps_satellites", int),
+    ("SIM_GPS_EPH_M", "gps_eph_m", float),
+    ("SIM_GPS_EPV_M", "gps_epv_m", float),
+    ("SIM_IDEAL_EN", "ideal_enabled", bool),
+    ("SIM_ARM_J_SCL", "arm_inertia_scale", float),
+    ("SIM_ARM_MG_SCL", "arm_gravity_scale", float),
+    ("SIM_BAT_CAP_AH", "battery_capacity_ah", float),
+    ("SIM_BAT_SOC0", "battery_soc0", float),
+    ("SIM_GPS_FAIL", "gps_fail", bool),
+    ("SIM_MOT_FAIL", "motor_fail", int),
+    ("SIM_MANIP_FAULT", "manipulator_fault", bool),
+)

@@ -1,0 +1,342 @@
+"""The simulated HGAR: composes rotors, arms, rigid body, contact, wheels, battery and payload.
+
+Role: ``Plant.step(state, cmd, dt_s)`` advances the true state by one fixed step (RK4, 1 ms by
+default, MODEL.md 4.5). It is pure given the plant's configuration: no clock, no random numbers,
+no I/O, and the input state is a frozen value. Order within one step:
+
+1. payload: the carried mass follows SIM_PAYLOAD_KG while the gripper is closed, 0 while open;
+   a change moves the CG state by R * delta_r_cg (MODEL.md 3.2, ``payload.py``);
+2. rotors: clamp, optional lag solved exactly, sampled at the RK4 nodes (``rotors.py``);
+3. arms: eq. 46 with stops and locks (``arms.py``), giving beta at the nodes;
+4. body: while landed, lift-off if the vertical thrust exceeds m g, otherwise the ground model
+   (``wheels.py``, MODEL.md 7.2); in flight, the 6-DOF RK4 of MODEL.md 4.1-4.2
+   (``rigid_body.py``) and touchdown (``contact.py``, MODEL.md 4.4);
+5. battery: momentum-theory load at mid-step (``battery.py``, MODEL.md 3.4).
+
+Mass properties, the rotor geometry relative to the CG and the ground constants are cached per
+payload value; the Table II polynomials are never evaluated in the step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hgar_fc.airframe import HGAR, Airframe, MassProperties, mass_properties
+from hgar_fc.interfaces import ActuatorCommand, Quad
+from hgar_fc.sim.arms import ArmModel, step_arm
+from hgar_fc.sim.battery import BatteryModel
+from hgar_fc.sim.contact import (
+    level_quat,
+    lifts_off,
+    touchdown_body,
+    touches_down,
+    yaw_of_level_quat,
+)
+from hgar_fc.sim.params import PlantConfig
+from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
+from hgar_fc.sim.rigid_body import BodyDynamics, body_dynamics
+from hgar_fc.sim.rotors import (
+    ZERO_QUAD,
+    RotorGeometry,
+    clamp_commands,
+    lag_nodes,
+    rotor_geometry,
+    rotor_wrench,
+)
+from hgar_fc.sim.state import PlantState
+from hgar_fc.sim.wheels import GroundModel
+
+DEFAULT_DT_S = 1e-3
+"""Integration step of MODEL.md 4.5 [s]."""
+
+CONFIGURATIONS = ("ground", "air")
+"""Names accepted by ``Plant.initial_state``: arms folded and locked, or locked flat."""
+
+_PAYLOAD_CACHE_SIZE = 64
+"""Distinct payload values kept; SIM_PAYLOAD_KG takes few values in a run."""
+
+
+@dataclass(frozen=True)
+class PayloadModels:
+    """Everything that depends on the carried payload, built once per payload value."""
+
+    mass_props: MassProperties
+    body: BodyDynamics
+    rotors: RotorGeometry
+    ground: GroundModel
+
+
+class Plant:
+    """The HGAR plant for one configuration (``PlantConfig``) and one airframe."""
+
+    def __init__(self, config: PlantConfig, airframe: Airframe = HGAR) -> None:
+        self._airframe = airframe
+        self._models: dict[float, PayloadModels] = {}
+        self._config = config
+        self.reconfigure(config)
+
+    @property
+    def config(self) -> PlantConfig:
+        return self._config
+
+    @property
+    def airframe(self) -> Airframe:
+        return self._airframe
+
+    @property
+    def arm_model(self) -> ArmModel:
+        """The true arm constants (airframe values with the model-error scales applied)."""
+        return self._arm
+
+    @property
+    def battery_model(self) -> BatteryModel:
+        return self._battery
+
+    def reconfigure(self, config: PlantConfig) -> None:
+        """Apply new ``SIM_*`` values; they take effect at the next ``step``.
+
+        A new SIM_PAYLOAD_KG changes the carried payload (and shifts the CG state) on the next
+        step while the gripper is closed; the other values change the world from then on.
+        """
+        if config.drag_enabled != self._config.drag_enabled:
+            self._models.clear()
+        self._config = config
+        af = self._airframe
+        self._arm = ArmModel.from_mechanism(
+            af.arm, config.arm_inertia_scale, config.arm_gravity_scale
+        )
+        self._battery = BatteryModel.build(af.battery, config.battery_capacity_ah)
+
+    def models(self, payload_kg: float) -> PayloadModels:
+        """The cached per-payload models (built on first use)."""
+        found = self._models.get(payload_kg)
+        if found is not None:
+            return found
+        af = self._airframe
+        mp = mass_properties(payload_kg)
+        built = PayloadModels(
+            mass_props=mp,
+            body=body_dynamics(af, mp, self._config.drag_enabled),
+            rotors=rotor_geometry(af, mp),
+            ground=GroundModel.build(af.ground, mp, af.battery.wheel_drive_efficiency),
+        )
+        if len(self._models) >= _PAYLOAD_CACHE_SIZE:
+            self._models.clear()
+        self._models[payload_kg] = built
+        return built
+
+    # ------------------------------------------------------------------ initial state
+
+    def initial_state(self, configuration: str = "ground", yaw_rad: float = 0.0) -> PlantState:
+        """At rest on the wheels with the CG at the origin, heading ``yaw_rad``.
+
+        "ground": arms folded and locked at beta_lock; "air": arms locked flat at 0.
+        """
+        arm_angle = {"ground": self._airframe.arm.beta_lock_rad, "air": 0.0}.get(configuration)
+        if arm_angle is None:
+            raise ValueError(
+                f"unknown configuration {configuration!r}; choose one of {CONFIGURATIONS}"
+            )
+        if not math.isfinite(yaw_rad):
+            raise ValueError(f"yaw_rad must be finite, got {yaw_rad!r}")
+        cfg = self._config
+        yaw = math.atan2(math.sin(yaw_rad), math.cos(yaw_rad))
+        if yaw <= -math.pi:
+            yaw = math.pi
+        current, voltage = self._battery.current_a(
+            cfg.battery_soc0, self._airframe.battery.avionics_power_w
+        )
+        beta = (arm_angle, arm_angle, arm_angle, arm_angle)
+        return PlantState(
+            t_s=0.0,
+            pos_ned_m=(0.0, 0.0, 0.0),
+            vel_ned_m_s=(0.0, 0.0, 0.0),
+            quat_wxyz=level_quat(yaw),
+            omega_frd_rad_s=(0.0, 0.0, 0.0),
+            rotor_omega_rad_s=ZERO_QUAD,
+            arm_angle_rad=beta,
+            arm_rate_rad_s=ZERO_QUAD,
+            arm_locked=(True, True, True, True),
+            landed=True,
+            hard_landing=False,
+            touchdown_speed_m_s=0.0,
+            ground_speed_m_s=0.0,
+            ground_yaw_rate_rad_s=0.0,
+            wheel_angle_rad=(0.0, 0.0),
+            wheel_omega_rad_s=(0.0, 0.0),
+            battery_soc=cfg.battery_soc0,
+            consumed_ah=0.0,
+            voltage_v=voltage,
+            current_a=current,
+            payload_kg=cfg.payload_kg,
+            gripper_closed=True,
+            specific_force_frd_m_s2=(0.0, 0.0, -self._airframe.gravity_m_s2),
+        )
+
+    # ------------------------------------------------------------------ step
+
+    def step(
+        self, state: PlantState, cmd: ActuatorCommand, dt_s: float = DEFAULT_DT_S
+    ) -> PlantState:
+        """The state ``dt_s`` later with ``cmd`` held over the step (MODEL.md 4.5)."""
+        if not 0.0 < dt_s < math.inf:
+            raise ValueError(f"dt_s must be a positive finite step, got {dt_s!r}")
+        cfg = self._config
+        g = self._airframe.gravity_m_s2
+
+        # 1. payload
+        payload = carried_payload_kg(cfg.payload_kg, cmd.gripper_closed)
+        models = self._models.get(payload) or self.models(payload)
+        pos = state.pos_ned_m
+        if payload != state.payload_kg:
+            old_cg = self.models(state.payload_kg).mass_props.cg_frd_m
+            pos = shifted_cg_position(
+                pos, state.quat_wxyz, old_cg, models.mass_props.cg_frd_m, state.landed
+            )
+        geom = models.rotors
+        dyn = models.body
+
+        # 2. rotors at the RK4 nodes
+        target = clamp_commands(cmd.rotor_omega_rad_s, geom.omega_max_rad_s, cfg.motor_fail)
+        lagged = cfg.motor_tau_s > 0.0
+        if lagged:
+            w0, wm, w1, d0, dm, d1 = lag_nodes(
+                state.rotor_omega_rad_s, target, cfg.motor_tau_s, dt_s
+            )
+        else:
+            w0 = wm = w1 = target
+            d0 = dm = d1 = ZERO_QUAD
+        kt = geom.k_t_n_s2
+        thr0 = tuple(kt * w * w for w in w0)
+        thrm = thr0 if not lagged else tuple(kt * w * w for w in wm)
+        thr1 = thr0 if not lagged else tuple(kt * w * w for w in w1)
+
+        # 3. arms
+        arm = self._arm
+        beta0 = state.arm_angle_rad
+        steps = [
+            step_arm(arm, b, r, pin, (t0, tm, t1), dt_s)
+            for b, r, pin, t0, tm, t1 in zip(
+                beta0,
+                state.arm_rate_rad_s,
+                cmd.arm_lock_engaged,
+                thr0,
+                thrm,
+                thr1,
+                strict=True,
+            )
+        ]
+        beta1: Quad = (steps[0][0], steps[1][0], steps[2][0], steps[3][0])
+        rate1: Quad = (steps[0][1], steps[1][1], steps[2][1], steps[3][1])
+        betam: Quad = (steps[0][3], steps[1][3], steps[2][3], steps[3][3])
+        locked = (steps[0][2], steps[1][2], steps[2][2], steps[3][2])
+
+        # 4. body
+        cos, sin = math.cos, math.sin
+        cb0 = tuple(cos(b) for b in beta0)
+        sb0 = tuple(sin(b) for b in beta0)
+        wr0 = rotor_wrench(w0, d0, cb0, sb0, geom)  # type: ignore[arg-type]
+        if not lagged and beta1 == beta0 and betam == beta0:
+            wrm = wr1 = wr0
+        else:
+            wrm = rotor_wrench(
+                wm,
+                dm,
+                tuple(cos(b) for b in betam),
+                tuple(sin(b) for b in betam),
+                geom,  # type: ignore[arg-type]
+            )
+            wr1 = rotor_wrench(
+                w1,
+                d1,
+                tuple(cos(b) for b in beta1),
+                tuple(sin(b) for b in beta1),
+                geom,  # type: ignore[arg-type]
+            )
+
+        landed = state.landed
+        hard = state.hard_landing
+        touchdown_speed = state.touchdown_speed_m_s
+        wheel_angle = state.wheel_angle_rad
+        wheel_power = 0.0
+        ground_v = ground_r = 0.0
+        wheel_omega = (0.0, 0.0)
+        body = pos + state.vel_ned_m_s + state.quat_wxyz + state.omega_frd_rad_s
+        if landed and lifts_off(-wr0[2], dyn.mass_kg, g):
+            landed = False
+            gm = models.ground
+            psi = yaw_of_level_quat(state.quat_wxyz)
+            r = state.ground_yaw_rate_rad_s
+            vx, vy = gm.cg_velocity(state.ground_speed_m_s, r, psi)
+            body = (*pos, vx, vy, 0.0, *state.quat_wxyz, 0.0, 0.0, r)
+        if landed:
+            gm = models.ground
+            if cmd.wheel_brake:
+                specific_force = (0.0, 0.0, -g)
+                body = (*pos, 0.0, 0.0, 0.0, *state.quat_wxyz, 0.0, 0.0, 0.0)
+            else:
+                psi = yaw_of_level_quat(state.quat_wxyz)
+                v, r = state.ground_speed_m_s, state.ground_yaw_rate_rad_s
+                tau_l, tau_r = gm.applied_torques(cmd.wheel_torque_n_m, v, r)
+                force, moment = gm.drive_force_moment(tau_l, tau_r)
+                # rotor thrust along the wheels' rolling direction and its yaw moment about P
+                force += wrm[0]
+                moment += wrm[5] + gm.cg_ahead_m * wrm[1] - gm.cg_right_m * wrm[0]
+                xp, yp = gm.axle_from_cg(pos[0], pos[1], psi)
+                xp, yp, psi, v1, r1, al, ar = gm.step(
+                    (xp, yp, psi, v, r, wheel_angle[0], wheel_angle[1]), force, moment, dt_s
+                )
+                wheel_angle = (al, ar)
+                wheel_omega = gm.wheel_speeds(v1, r1)
+                wheel_power = gm.wheel_power_w(tau_l, tau_r, 0.5 * (v + v1), 0.5 * (r + r1))
+                ground_v, ground_r = v1, r1
+                cx, cy = gm.cg_from_axle(xp, yp, psi)
+                vx, vy = gm.cg_velocity(v1, r1, psi)
+                body = (cx, cy, 0.0, vx, vy, 0.0, *level_quat(psi), 0.0, 0.0, r1)
+                dv, dr = gm.accelerations(v1, r1, force, moment)
+                d = gm.cg_ahead_m
+                specific_force = (dv - r1 * r1 * d, v1 * r1 + dr * d, -g)
+        else:
+            body = dyn.rk4(body, wr0, wrm, wr1, dt_s)
+            if touches_down(body):
+                touchdown_speed = body[5]
+                hard = hard or touchdown_speed > self._airframe.hard_landing_speed_m_s
+                body = touchdown_body(body)
+                landed = True
+                specific_force = (0.0, 0.0, -g)
+            else:
+                specific_force = dyn.specific_force_frd(body, wr1)
+
+        # 5. battery
+        soc, consumed, voltage, current = self._battery.step(
+            state.battery_soc,
+            state.consumed_ah,
+            self._battery.rotor_power_w(thrm) + wheel_power,
+            dt_s,
+        )
+        return PlantState(
+            t_s=state.t_s + dt_s,
+            pos_ned_m=body[0:3],
+            vel_ned_m_s=body[3:6],
+            quat_wxyz=body[6:10],
+            omega_frd_rad_s=body[10:13],
+            rotor_omega_rad_s=w1,
+            arm_angle_rad=beta1,
+            arm_rate_rad_s=rate1,
+            arm_locked=locked,
+            landed=landed,
+            hard_landing=hard,
+            touchdown_speed_m_s=touchdown_speed,
+            ground_speed_m_s=ground_v,
+            ground_yaw_rate_rad_s=ground_r,
+            wheel_angle_rad=wheel_angle,
+            wheel_omega_rad_s=wheel_omega,
+            battery_soc=soc,
+            consumed_ah=consumed,
+            voltage_v=voltage,
+            current_a=current,
+            payload_kg=payload,
+            gripper_closed=cmd.gripper_closed,
+            specific_force_frd_m_s2=specific_force,
+        )

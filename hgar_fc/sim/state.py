@@ -1,0 +1,102 @@
+"""The simulated plant's true state (``PlantState``) and the attitude conversions it needs.
+
+Role: the frozen boundary type of ``Plant.step``. Inside the step everything is plain floats and
+tuples; this dataclass is built once per step. Frames and units (MODEL.md 1): position and
+velocity of the CG in NED [m, m/s], attitude as the unit quaternion (w, x, y, z) that maps FRD
+body components to NED, body rates in FRD [rad/s]. ``euler_rad`` gives the ZYX angles of
+MODEL.md 1.2, yaw wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hgar_fc.interfaces import Quad, QuadBool, Quat, Vec3
+
+
+def quat_to_euler_rad(q: Quat) -> Vec3:
+    """ZYX Euler angles (roll, pitch, yaw) of a unit quaternion; yaw in (-pi, pi] (MODEL.md 1.2)."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    sin_pitch = 2.0 * (w * y - z * x)
+    pitch = math.asin(1.0 if sin_pitch > 1.0 else -1.0 if sin_pitch < -1.0 else sin_pitch)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    if yaw <= -math.pi:
+        yaw = math.pi
+    return (roll, pitch, yaw)
+
+
+def euler_to_quat(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Quat:
+    """Unit quaternion of R = Rz(yaw) Ry(pitch) Rx(roll) (MODEL.md 1.2), w-x-y-z."""
+    cr, sr = math.cos(0.5 * roll_rad), math.sin(0.5 * roll_rad)
+    cp, sp = math.cos(0.5 * pitch_rad), math.sin(0.5 * pitch_rad)
+    cy, sy = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+def yaw_of_quat(q: Quat) -> float:
+    """Heading psi [rad] of a quaternion (the ZYX yaw), in (-pi, pi]."""
+    return quat_to_euler_rad(q)[2]
+
+
+@dataclass(frozen=True, slots=True)
+class PlantState:
+    """Ground truth of the simulated HGAR at time ``t_s``; rotor and arm tuples are 1..4."""
+
+    t_s: float
+    """Simulation time [s]."""
+    pos_ned_m: Vec3
+    """CG position in NED from the take-off point [m]; z = 0 while landed."""
+    vel_ned_m_s: Vec3
+    """CG velocity in NED [m/s]."""
+    quat_wxyz: Quat
+    """Attitude, unit quaternion mapping FRD to NED."""
+    omega_frd_rad_s: Vec3
+    """Body rates (p, q, r) in FRD [rad/s]."""
+    rotor_omega_rad_s: Quad
+    """Actual rotor speeds [rad/s] (after the lag, the clamp and any injected motor failure)."""
+    arm_angle_rad: Quad
+    """Fold angle beta [rad]: 0 = flight, beta_lock = folded (MODEL.md 6.1)."""
+    arm_rate_rad_s: Quad
+    """Fold rate [rad/s]."""
+    arm_locked: QuadBool
+    """Lock pin engaged and the arm seated at a stop, so the arm is held."""
+    landed: bool
+    """On the wheels: the flight dynamics are replaced by ground contact (MODEL.md 4.4, 7.2)."""
+    hard_landing: bool
+    """Latched: a touchdown happened faster than the airframe's hard-landing speed."""
+    touchdown_speed_m_s: float
+    """Vertical speed at the latest touchdown [m/s] (0 before the first)."""
+    ground_speed_m_s: float
+    """Forward speed v of the axle midpoint P while landed [m/s] (MODEL.md 7.2)."""
+    ground_yaw_rate_rad_s: float
+    """Yaw rate r while landed [rad/s], > 0 turns right."""
+    wheel_angle_rad: tuple[float, float]
+    """Driven-wheel angles (left, right) [rad]."""
+    wheel_omega_rad_s: tuple[float, float]
+    """Driven-wheel speeds (left, right) [rad/s], positive rolls forward."""
+    battery_soc: float
+    """Pack state of charge, 0..1."""
+    consumed_ah: float
+    """Charge drawn since the start [Ah]."""
+    voltage_v: float
+    """Pack terminal voltage [V]."""
+    current_a: float
+    """Pack current [A]."""
+    payload_kg: float
+    """Mass actually carried by the gripper [kg] (0 while open)."""
+    gripper_closed: bool
+    """Gripper state as last commanded."""
+    specific_force_frd_m_s2: Vec3
+    """Non-gravitational acceleration a - g in FRD [m/s^2], what an ideal accelerometer reads."""
+
+    @property
+    def euler_rad(self) -> Vec3:
+        """(roll, pitch, yaw) [rad], ZYX order, yaw in (-pi, pi]."""
+        return quat_to_euler_rad(self.quat_wxyz)
