@@ -19,6 +19,7 @@ class HoverAt:
     pos_ned_m: Vec3
     yaw_rad: float
     speed_m_s: float | None = None
+    min_duration_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -148,6 +148,8 @@ class Reposition:
     altitude_m: float | None = None
     yaw_rad: float | None = None
     speed_m_s: float | None = None
+    duration_s: float | None = None
+    """Research use: stretch the quintic to at least this duration (MODEL.md 8 manoeuvres)."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,224 @@
+"""Flight controller: references, the paper's feedback-linearising loops and the mixer, per update.
+
+Role: turn a flight setpoint (HoverAt, FlyVelocity, FlyAttitude) into four rotor speeds at 500 Hz.
+The chain is MODEL.md 5: rest-to-rest quintic references (5.1) -> x/y PD outer loop and corrected
+nonholonomic mapping with the tilt reference filter (5.3) -> altitude feedback linearisation (5.2)
+-> exact attitude feedback linearisation (5.4) -> mixer with yaw-last saturation (5.6).
+
+Each new HoverAt target starts quintics from the current reference (``PositionReference``):
+north/east/altitude share one duration (a straight path) set by the speed and acceleration limits,
+yaw has its own from the yaw-authority rule of MODEL.md 3.5. Velocity setpoints ramp the reference
+rates. Attitude setpoints (Altitude mode) replace the position loop's tilt by the sticks' tilt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hgar_fc.airframe import MassProperties, RotorConstants
+from hgar_fc.firmware.control.altitude import altitude_thrust
+from hgar_fc.firmware.control.attitude import attitude_torque
+from hgar_fc.firmware.control.position import TiltFilter, horizontal_accel, tilt_from_accel
+from hgar_fc.firmware.estimate import Estimate
+from hgar_fc.firmware.mixer import Mixer
+from hgar_fc.firmware.setpoints import FlyAttitude, FlyVelocity, HoverAt
+from hgar_fc.firmware.trajectory import PositionReference, ReferenceLimits
+from hgar_fc.interfaces import Quad, Vec3
+
+
+@dataclass(frozen=True, slots=True)
+class FlightLimits:
+    """Reference limits, from parameters (MPC_*, HGAR_YAW_ACC_MAX, HGAR_TILT_MAX)."""
+
+    speed_xy_m_s: float
+    speed_up_m_s: float
+    speed_down_m_s: float
+    accel_xy_m_s2: float
+    accel_z_m_s2: float
+    yaw_accel_rad_s2: float
+    tilt_rad: float
+
+
+@dataclass(frozen=True, slots=True)
+class FlightGains:
+    """(Kp, Kd) per loop, and the drag the controller cancels (MODEL.md 3.3, 4.3)."""
+
+    kp_att: Vec3
+    kd_att: Vec3
+    kp_alt: float
+    kd_alt: float
+    kp_xy: float
+    kd_xy: float
+    k_f: Vec3
+    k_fa: Vec3
+
+
+class FlightController:
+    """Stateful flight control chain; ``update`` is the 500 Hz fast loop."""
+
+    def __init__(
+        self,
+        mass: MassProperties,
+        rotor: RotorConstants,
+        gravity_m_s2: float,
+        spin: tuple[int, int, int, int],
+    ) -> None:
+        self.rotor = rotor
+        self.g = gravity_m_s2
+        self.spin = spin
+        self.mixer = Mixer(mass, rotor)
+        self.mass = mass
+        self._inertia = mass.inertia_frd_kg_m2
+        self._roll_f = TiltFilter()
+        self._pitch_f = TiltFilter()
+        self.limits: FlightLimits | None = None
+        self.ref = PositionReference(ReferenceLimits(1.0, 1.0, 1.0, 1.0, 1.0, 0.025))
+        self._target: tuple[float, ...] | None = None
+        self._velocity: tuple[float, float, float, float] | None = None
+        self._att_cmd: tuple[float, float] | None = None
+        self._h_r = 0.0
+        self.last_omega_rad_s: Quad = (0.0, 0.0, 0.0, 0.0)
+        self.ref_pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
+        self.ref_euler_rad: Vec3 = (0.0, 0.0, 0.0)
+        self.thrust_n = 0.0
+
+    # -- configuration
+    def set_mass(self, mass: MassProperties) -> None:
+        """The believed payload changed: re-derive inertia and rebuild the mixer (MODEL.md 5.6)."""
+        self.mass = mass
+        self._inertia = mass.inertia_frd_kg_m2
+        self.mixer.rebuild(mass)
+
+    def set_limits(self, limits: FlightLimits) -> None:
+        self.limits = limits
+        self.ref.set_limits(
+            ReferenceLimits(
+                speed_max_m_s=limits.speed_xy_m_s,
+                accel_max_m_s2=limits.accel_xy_m_s2,
+                climb_speed_max_m_s=limits.speed_up_m_s,
+                descent_speed_max_m_s=limits.speed_down_m_s,
+                vert_accel_max_m_s2=limits.accel_z_m_s2,
+                yaw_accel_max_rad_s2=limits.yaw_accel_rad_s2,
+            )
+        )
+
+    def set_filter_bandwidth(self, omega_f_rad_s: float) -> None:
+        """Tilt reference filter bandwidth (MODEL.md 5.3: 15 rad/s)."""
+        self._roll_f.set_bandwidth(omega_f_rad_s)
+        self._pitch_f.set_bandwidth(omega_f_rad_s)
+
+    def reset_at(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
+        """Start holding exactly here (used when flight control starts from the ground)."""
+        self.ref.reset(t_s, n, e, h, yaw)
+        self._target = None
+        self._velocity = None
+        self._att_cmd = None
+        self._roll_f.reset(0.0)
+        self._pitch_f.reset(0.0)
+
+    # -- references
+    def reference_done(self, t_s: float) -> bool:
+        """True when the quintic references have reached their target and rest."""
+        return self._velocity is None and self.ref.done(t_s)
+
+    def go_to(self, sp: HoverAt, t_s: float) -> None:
+        """Start quintics from the current reference to ``sp`` when the target changes."""
+        n, e, d = sp.pos_ned_m
+        target = (n, e, -d, sp.yaw_rad, sp.speed_m_s, sp.min_duration_s)
+        if target == self._target:
+            return
+        self._target = target
+        self._velocity = None
+        self._att_cmd = None
+        self.ref.start(
+            t_s, n, e, -d, sp.yaw_rad, speed_max_m_s=sp.speed_m_s, min_duration_s=sp.min_duration_s
+        )
+
+    def step_reference(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
+        """Put the reference at a point at once (a step): the paper's initial-error runs."""
+        self.ref.reset(t_s, n, e, h, yaw)
+        self._target = None
+        self._velocity = None
+        self._att_cmd = None
+
+    def fly_velocity(self, sp: FlyVelocity, t_s: float) -> None:
+        """Ramp the reference rates to the commanded velocity when it changes."""
+        vn, ve, vd = sp.vel_ned_m_s
+        velocity = (vn, ve, -vd, sp.yaw_rate_rad_s)
+        self._att_cmd = None
+        if velocity == self._velocity:
+            return
+        self._velocity = velocity
+        self._target = None
+        self.ref.start_velocity(t_s, vn, ve, -vd, sp.yaw_rate_rad_s)
+
+    def fly_attitude(self, sp: FlyAttitude, t_s: float) -> None:
+        """Altitude mode: stick tilt replaces the position loop; climb and yaw rates ramp."""
+        velocity = (0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)
+        if velocity != self._velocity:
+            self._velocity = velocity
+            self._target = None
+            self.ref.start_velocity(t_s, 0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)
+        tilt = self.limits.tilt_rad if self.limits else 0.5
+        self._att_cmd = (max(-tilt, min(tilt, sp.roll_rad)), max(-tilt, min(tilt, sp.pitch_rad)))
+
+    # -- the fast loop
+    def update(
+        self, est: Estimate, t_s: float, dt_s: float, gains: FlightGains, omega_lo_rad_s: float
+    ) -> Quad:
+        """One control update: references -> thrust and torques -> rotor speeds [rad/s]."""
+        pn, pe, pd = est.pos_ned_m
+        vn, ve, vd = est.vel_ned_m_s
+        roll, pitch, yaw = est.euler_rad
+        h_rate = -vd
+        m = self.mass.mass_kg
+        r = self.ref.sample(t_s)
+        k_fx, k_fy, k_fz = gains.k_f
+        thrust, u_h = altitude_thrust(
+            r.h,
+            r.h_d,
+            r.h_dd,
+            -pd,
+            h_rate,
+            roll,
+            pitch,
+            m,
+            gains.kp_alt,
+            gains.kd_alt,
+            k_fz,
+            self.g,
+        )
+        if self._att_cmd is None:
+            a_n, a_e = horizontal_accel(r.north, r.east, pn, pe, vn, ve, gains.kp_xy, gains.kd_xy)
+            tilt = self.limits.tilt_rad if self.limits else 0.5
+            roll_d, pitch_d = tilt_from_accel(
+                a_n, a_e, u_h, vn, ve, h_rate, yaw, m, k_fx, k_fy, k_fz, self.g, tilt
+            )
+        else:
+            roll_d, pitch_d = self._att_cmd
+        r_q = self._roll_f.update(roll_d, dt_s)
+        p_q = self._pitch_f.update(pitch_d, dt_s)
+        tau = attitude_torque(
+            (r_q[0], p_q[0], r.yaw),
+            (r_q[1], p_q[1], r.yaw_d),
+            (r_q[2], p_q[2], r.yaw_dd),
+            (roll, pitch, yaw),
+            est.omega_frd_rad_s,
+            self._inertia,
+            self._h_r,
+            gains.k_fa,
+            gains.kp_att,
+            gains.kd_att,
+        )
+        omegas = self.mixer.mix(
+            thrust, tau[0], tau[1], tau[2], omega_lo_rad_s, self.rotor.omega_max_rad_s
+        )
+        s = self.spin
+        self._h_r = self.rotor.rotor_inertia_kg_m2 * (
+            s[0] * omegas[0] + s[1] * omegas[1] + s[2] * omegas[2] + s[3] * omegas[3]
+        )
+        self.last_omega_rad_s = omegas
+        self.ref_pos_ned_m = (r.n, r.e, -r.h)
+        self.ref_euler_rad = (r_q[0], p_q[0], r.yaw)
+        self.thrust_n = thrust
+        return omegas

@@ -1,0 +1,36 @@
+"""Altitude (PX4 ALTCTL): hold altitude, sticks tilt the vehicle (reference mode b). Air only.
+
+Sticks: x pitches forward (nose down), y rolls right, both up to HGAR_TILT_MAX; z around 0.5 sets
+the climb rate; r the yaw rate. Without sticks the vehicle stays level at its altitude (and drifts
+with the wind it does not see, as a real ALTCTL does).
+"""
+
+from __future__ import annotations
+
+import math
+
+from hgar_fc.firmware.modes.base import AIR_ONLY, Mode, ModeContext, hold_setpoint
+from hgar_fc.firmware.modes.position import _dead
+from hgar_fc.firmware.setpoints import FlyAttitude, Setpoint
+from hgar_fc.firmware.types import ModeId
+
+
+class AltitudeMode(Mode):
+    mode_id = ModeId.ALTITUDE
+    name = "Altitude"
+    configurations = AIR_ONLY
+
+    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
+        sticks = ctx.manual if ctx.manual_fresh() else None
+        p = ctx.params
+        x, y, r = (
+            (0.0, 0.0, 0.0)
+            if sticks is None
+            else (_dead(sticks.x), _dead(sticks.y), _dead(sticks.r))
+        )
+        z = 0.0 if sticks is None else _dead(2.0 * (sticks.z - 0.5))
+        if not ctx.flying and z <= 0.0:
+            return hold_setpoint(ctx, ctx.here())
+        tilt = math.radians(p["HGAR_TILT_MAX"])
+        climb = z * (p["MPC_Z_VEL_MAX_UP"] if z > 0 else p["MPC_Z_VEL_MAX_DN"])
+        return FlyAttitude(y * tilt, -x * tilt, r * math.sqrt(p["HGAR_YAW_ACC_MAX"]), climb)

@@ -1,0 +1,55 @@
+"""Offboard (PX4 OFFBOARD): follow streamed setpoints; fall back to Hold when they stop.
+
+Air: a position setpoint becomes a new quintic whenever it changes (MAVLINK.md 4), a velocity
+setpoint is tracked directly. Ground: the forward speed (or the velocity projected on the heading)
+and the yaw rate drive the wheels. Entering needs a fresh setpoint (PX4 requires the stream to run
+before the switch); if none arrives within COM_OF_LOSS_T the mode hands over to Hold.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hgar_fc.firmware.modes.base import Mode, ModeContext, hold_setpoint
+from hgar_fc.firmware.setpoints import Drive, FlyVelocity, HoverAt, Setpoint
+from hgar_fc.firmware.types import Configuration, ModeId, OffboardSetpoint
+
+
+class OffboardMode(Mode):
+    mode_id = ModeId.OFFBOARD
+    name = "Offboard"
+
+    def extra_refusal(self, ctx: ModeContext) -> str | None:
+        if not ctx.offboard_fresh():
+            return "no offboard setpoints received"
+        return None
+
+    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
+        if not ctx.offboard_fresh():
+            ctx.request_mode(ModeId.HOLD, "Offboard setpoints lost, holding")
+            return hold_setpoint(ctx, ctx.here())
+        sp = ctx.offboard
+        assert sp is not None
+        if ctx.configuration is Configuration.GROUND:
+            return _ground(ctx, sp)
+        est = ctx.estimate
+        yaw = sp.yaw_rad if sp.yaw_rad is not None else est.yaw_rad
+        if sp.pos_ned_m is not None:
+            return HoverAt(sp.pos_ned_m, yaw, ctx.horizontal_speed_limit())
+        if sp.vel_ned_m_s is not None:
+            return FlyVelocity(sp.vel_ned_m_s, sp.yaw_rate_rad_s or 0.0)
+        return hold_setpoint(ctx, ctx.here())
+
+
+def _ground(ctx: ModeContext, sp: OffboardSetpoint) -> Setpoint:
+    yaw = ctx.estimate.yaw_rad
+    if sp.forward_speed_m_s is not None:
+        speed = sp.forward_speed_m_s
+    elif sp.vel_ned_m_s is not None:
+        vn, ve, _ = sp.vel_ned_m_s
+        speed = vn * math.cos(yaw) + ve * math.sin(yaw)
+    else:
+        speed = 0.0
+    p = ctx.params
+    v_max, r_max = p["HGAR_GND_VMAX"], p["HGAR_GND_RMAX"]
+    return Drive(max(-v_max, min(v_max, speed)), max(-r_max, min(r_max, sp.yaw_rate_rad_s or 0.0)))

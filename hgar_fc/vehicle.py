@@ -1,0 +1,98 @@
+"""One simulated HGAR: the plant, its sensors and the firmware, wired together.
+
+Role: the part of the composition root shared by the in-process ``Simulation`` and the emulator
+(``hgar_fc.app``): it builds the parameter registry (plant ``SIM_*`` + firmware + any extra
+definitions such as the MAVLink layer's), the plant from ``SIM_*`` values, the sensor model with a
+seeded generator, and the firmware; it reacts to ``SIM_*`` parameter changes by reconfiguring the
+plant. Physics runs at 1 kHz (RK4, MODEL.md 4.5), the firmware at 500 Hz with its actuator command
+held in between; the two tick functions are what a scheduler's task table calls.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+import numpy as np
+
+from hgar_fc.airframe import HGAR, Airframe, Preset, preset
+from hgar_fc.firmware.firmware import Firmware
+from hgar_fc.firmware.parameters import FIRMWARE_PARAM_DEFS, PRESET_NAMES
+from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.interfaces import ACTUATORS_SAFE, ActuatorCommand, SensorFrame
+from hgar_fc.params import ParamDef, ParamRegistry
+from hgar_fc.sim.params import SIM_PARAM_DEFS, PlantConfig
+from hgar_fc.sim.plant import Plant
+from hgar_fc.sim.sensors import Sensors
+from hgar_fc.sim.state import PlantState
+
+PHYSICS_RATE_HZ = 1000
+FIRMWARE_RATE_HZ = 500
+PHYSICS_DT_US = 1_000_000 // PHYSICS_RATE_HZ
+
+DEFAULT_ORIGIN = GeoOrigin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
+"""PX4 SITL's default home (Zurich), so that maps in ground stations look familiar."""
+
+CONFIGURATIONS = ("air", "ground")
+
+
+def build_registry(extra_defs: Iterable[ParamDef] = ()) -> ParamRegistry:
+    """All parameters in a stable order: plant, firmware, then ``extra_defs``."""
+    return ParamRegistry((*SIM_PARAM_DEFS, *FIRMWARE_PARAM_DEFS, *extra_defs))
+
+
+class Vehicle:
+    """Plant + sensors + firmware of one HGAR; ``firmware_tick`` and ``physics_tick`` advance it."""
+
+    def __init__(
+        self,
+        registry: ParamRegistry,
+        origin: GeoOrigin = DEFAULT_ORIGIN,
+        seed: int = 0,
+        configuration: str = "air",
+        gains: str = "default",
+        believed_payload_kg: float | None = None,
+        airframe: Airframe = HGAR,
+    ) -> None:
+        if configuration not in CONFIGURATIONS:
+            raise ValueError(
+                f"configuration must be one of {CONFIGURATIONS}, not {configuration!r}"
+            )
+        chosen: Preset = preset(gains)
+        if chosen.name in PRESET_NAMES.values():
+            index = next(k for k, v in PRESET_NAMES.items() if v == chosen.name)
+            registry.set("HGAR_GAIN_PRESET", index)
+        self.preset = chosen
+        self.registry = registry
+        self.origin = origin
+        # The preset's rotor constants (PHYSICAL_ROTOR) describe the real vehicle: the plant and
+        # the firmware both use them.
+        airframe = dataclasses.replace(airframe, rotor=chosen.rotor)
+        self.airframe = airframe
+        self.rng = np.random.default_rng(seed)
+        self.config = PlantConfig.from_params(registry)
+        self.plant = Plant(self.config, airframe=airframe)
+        self.state: PlantState = self.plant.initial_state(configuration)
+        self.sensors = Sensors(
+            self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, airframe
+        )
+        belief = self.config.payload_kg if believed_payload_kg is None else believed_payload_kg
+        self.firmware = Firmware(registry, origin, airframe, rotor=chosen.rotor, payload_kg=belief)
+        self.command: ActuatorCommand = ACTUATORS_SAFE
+        self.frame: SensorFrame | None = None
+        registry.subscribe("SIM_", self._on_sim_param)
+
+    def _on_sim_param(self, name: str, value: float) -> None:
+        """A ground station changed the simulated world: rebuild the plant configuration."""
+        self.config = PlantConfig.from_params(self.registry)
+        self.plant.reconfigure(self.config)
+        self.sensors.reconfigure(self.config)
+
+    def firmware_tick(self, t_us: int) -> None:
+        """Sample the sensors and run one firmware update (500 Hz task)."""
+        self.frame = self.sensors.sample(self.state, t_us)
+        self.command = self.firmware.update(self.frame, t_us)
+
+    def physics_tick(self, t_us: int) -> None:
+        """Advance the plant by one physics step with the held actuator command (1 kHz task)."""
+        self.state = self.plant.step(self.state, self.command, PHYSICS_DT_US * 1e-6)
