@@ -1,0 +1,621 @@
+"""Transformation sequencer: folds the arms for driving and unfolds them for flight.
+
+Role: the fold/unfold state machine of MODEL.md 6.4 with the arm law of 6.1 (eq. 47 corrected).
+It reads the arm encoders and lock switches (``ArmSample``) and commands the four rotor speeds and
+lock solenoids (``TransformOutput``); the firmware runs it instead of the flight controllers.
+
+Per moving arm (eq. 46-47, L1 not L):
+    J_arm beta'' = T L1 - M_g cos(beta)
+    T = (J_arm U + M_g cos(beta)) / L1,  U = beta_d'' + Kp (beta_d - beta) + Kd (beta_d' - beta')
+    T in [0, T_max],  omega = sqrt(T / K_t)      (the idle floor does not apply while transforming)
+The reference is the quintic of MODEL.md 5.1, 0 <-> beta_lock in ``ARM.reference_duration_s``.
+Thrust cannot pull an arm down: from 90 deg gravity gives no moment and the clamped law gives
+T = 0, so the arm never comes down (6.3); hence the lock at 85 deg.
+
+Sequence (6.4). FOLD (AIR -> GROUND): stage A arms 1 and 3, then stage B arms 2 and 4, each
+    SPIN_UP (hold thrust M_g cos(beta)/L1) -> UNLOCK -> MOVE (quintic) -> SEAT (|beta - target| <
+    0.5 deg and |beta'| < 2 deg/s) -> LOCK (switches confirm) -> STOP -> PARK (blades, 0.5 s).
+UNFOLD (GROUND -> AIR): stage A arms 2 and 4, then stage B arms 1 and 3, each
+    UNPARK (0.5 s) -> SPIN_UP -> UNLOCK -> MOVE -> SEAT -> LOCK -> STOP.
+Rotors of arms outside the moving stage stay stopped and their locks must stay confirmed. A stage
+that exceeds ``ARM.stage_timeout_s``, a lock or unlock that never confirms, a lost lock or an
+invalid encoder reading is a FAULT: rotors stopped, every lock engaged, the reason kept.
+``cancel`` sends every arm back to where the run started (a moving pair reverses along a
+rest-to-rest quintic from its current reference angle, so the reference never leaves the stops;
+completed stages are undone in reverse order) and the run ends CANCELLED. Plans are built from
+the arms' actual state, so after a fault (the unpowered arms fall back onto their stops) a new
+``start`` completes whatever is left; arms resting on a stop unlocked get a lock check first.
+
+Events (``drain_events``) are ``TransformEvent(kind, text)`` with kind "phase" for progress
+messages and "done", "cancelled" or "fault" for the outcome. Units: rad, rad/s, N, rad/s for
+rotor speeds, seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import NamedTuple
+
+from hgar_fc.airframe import ARM, ArmMechanism, RotorConstants
+from hgar_fc.firmware.trajectory import (
+    QUINTIC_PEAK_ACCEL,
+    QUINTIC_PEAK_RATE,
+    Quintic,
+    Sample,
+    quintic_duration,
+)
+from hgar_fc.firmware.types import CONFIGURATION_NAMES, Configuration
+from hgar_fc.interfaces import ArmSample, Quad, QuadBool
+
+NUM_ARMS = 4
+
+
+class TransformPhase(IntEnum):
+    """Phase of the sequence; the values are HGAR_TRANSFORM_PHASE on the wire."""
+
+    IDLE = 0
+    SPIN_UP = 1
+    UNLOCK = 2
+    MOVE = 3
+    SEAT = 4
+    LOCK = 5
+    STOP = 6
+    PARK = 7
+    UNPARK = 8
+    DONE = 9
+    FAULT = 10
+
+
+PHASE_NAMES: dict[TransformPhase, str] = {
+    TransformPhase.IDLE: "idle",
+    TransformPhase.SPIN_UP: "spin up",
+    TransformPhase.UNLOCK: "unlock",
+    TransformPhase.MOVE: "move",
+    TransformPhase.SEAT: "seat",
+    TransformPhase.LOCK: "lock",
+    TransformPhase.STOP: "stop",
+    TransformPhase.PARK: "park blades",
+    TransformPhase.UNPARK: "unpark blades",
+    TransformPhase.DONE: "done",
+    TransformPhase.FAULT: "fault",
+}
+
+_P = TransformPhase
+FOLD_PHASES = (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK, _P.STOP, _P.PARK)
+UNFOLD_PHASES = (_P.UNPARK, _P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK, _P.STOP)
+FOLD_STAGES: tuple[tuple[int, ...], ...] = ((0, 2), (1, 3))
+"""Arm indices per stage when folding (stage A arms 1 and 3); unfolding runs them reversed."""
+
+_QUICK_PHASE_WEIGHT_S = 0.1
+"""Progress weight of the phases that last a few updates (spin-up, unlock, seat, lock, stop);
+the move and blade phases weigh their nominal durations, so progress tracks time."""
+
+
+class EventKind:
+    PHASE = "phase"
+    DONE = "done"
+    CANCELLED = "cancelled"
+    FAULT = "fault"
+
+
+class TransformEvent(NamedTuple):
+    """A status message of the sequencer: ``kind`` is an ``EventKind`` value."""
+
+    kind: str
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class TransformOutput:
+    """What the sequencer commands: rotor speeds 1..4 [rad/s] and lock solenoids 1..4."""
+
+    rotor_omega_rad_s: Quad
+    arm_lock_engaged: QuadBool
+
+
+REST_OUTPUT = TransformOutput((0.0, 0.0, 0.0, 0.0), (True, True, True, True))
+"""Rotors stopped, every lock engaged: the output when idle, done or faulted."""
+
+
+def arm_thrust(
+    beta_d: float,
+    beta_d_dot: float,
+    beta_d_ddot: float,
+    beta: float,
+    beta_rate: float,
+    arm: ArmMechanism,
+    kp: float,
+    kd: float,
+    thrust_max_n: float,
+) -> float:
+    """Eq. 47 (with L1): rotor thrust [N] that makes the arm track the reference, in [0, T_max].
+
+    A NaN demand gives 0 (no thrust) rather than propagating."""
+    u = beta_d_ddot + kp * (beta_d - beta) + kd * (beta_d_dot - beta_rate)
+    t = (arm.inertia_kg_m2 * u + arm.gravity_moment_n_m * math.cos(beta)) / arm.l1_m
+    if not t > 0.0:
+        return 0.0
+    return thrust_max_n if t > thrust_max_n else t
+
+
+def configuration_from_arms(
+    arms: ArmSample, arm: ArmMechanism = ARM, heading: Configuration | None = None
+) -> Configuration:
+    """AIR when all four arms are locked at 0, GROUND when all are locked at beta_lock, else the
+    in-between state: towards ``heading`` if known, otherwise TO_AIR when the arms are on
+    average nearer the folded position and TO_GROUND when nearer the flight position."""
+    tol = arm.seat_tolerance_rad
+    lock = arm.beta_lock_rad
+    angles, locked = arms.angle_rad, arms.locked
+    if all(locked):
+        if all(abs(b) < tol for b in angles):
+            return Configuration.AIR
+        if all(abs(b - lock) < tol for b in angles):
+            return Configuration.GROUND
+    if heading is Configuration.GROUND or heading is Configuration.TO_GROUND:
+        return Configuration.TO_GROUND
+    if heading is Configuration.AIR or heading is Configuration.TO_AIR:
+        return Configuration.TO_AIR
+    mean = sum(angles) / NUM_ARMS
+    return Configuration.TO_AIR if mean >= 0.5 * lock else Configuration.TO_GROUND
+
+
+@dataclass(frozen=True, slots=True)
+class _Stage:
+    """One step of a plan: a set of arms moved (or checked) together."""
+
+    label: str
+    arms: tuple[int, ...]
+    beta_from_rad: float
+    beta_to_rad: float
+    phases: tuple[TransformPhase, ...]
+    powered: bool = True
+    """False for a lock check of arms resting on a stop: rotors stay stopped."""
+
+    @property
+    def moves(self) -> bool:
+        return TransformPhase.MOVE in self.phases
+
+
+def _arm_list(arms: tuple[int, ...]) -> str:
+    """ "arm 2" or "arms 1 and 3" (1-based numbers)."""
+    numbers = " and ".join(str(i + 1) for i in arms)
+    return f"arm {numbers}" if len(arms) == 1 else f"arms {numbers}"
+
+
+class TransformSequencer:
+    """The fold/unfold state machine; ``update`` runs in the 500 Hz loop while ``active``."""
+
+    def __init__(self, arm: ArmMechanism, rotor: RotorConstants, kp: float, kd: float) -> None:
+        self._arm = arm
+        self._rotor = rotor
+        self._kp = kp
+        self._kd = kd
+        # Constants of the law, bound once (ArmMechanism computes them as properties).
+        self._j = arm.inertia_kg_m2
+        self._mg = arm.gravity_moment_n_m
+        self._l1 = arm.l1_m
+        self._t_max = rotor.thrust_max_n
+        self._kt = rotor.k_t_n_s2
+        lock = arm.beta_lock_rad
+        duration = arm.reference_duration_s
+        # Rate and acceleration peaks of the nominal 0 <-> beta_lock quintic: a shorter move
+        # (the way back after a cancel) takes the time these limits need, never longer.
+        self._move_limits = (
+            QUINTIC_PEAK_RATE * lock / duration,
+            QUINTIC_PEAK_ACCEL * lock / (duration * duration),
+        )
+        self.active = False
+        self.phase = TransformPhase.IDLE
+        self.stage = 0
+        self.progress = 0
+        self.fault: str | None = None
+        self.target: Configuration | None = None
+        """The configuration the current (or last) run was asked for."""
+        self.heading: Configuration | None = None
+        """Where the arms are going now: the target, or the start configuration after cancel."""
+        self.cancelling = False
+        self._plan: list[_Stage] = []
+        self._done: list[_Stage] = []
+        self._stage_i = 0
+        self._phase_i = 0
+        self._t_stage = 0.0
+        self._t_phase = 0.0
+        self._ticks = 0
+        self._ref: Quintic | None = None
+        self._locks = [True] * NUM_ARMS
+        self._expect_locked = [False] * NUM_ARMS
+        self._cancel_pending = False
+        self._progress_base = 0.0
+        self._weights: list[tuple[float, ...]] = []
+        self._total_weight = 0.0
+        self._events: list[TransformEvent] = []
+        self._last_arms: ArmSample | None = None
+        self._output = REST_OUTPUT
+
+    # ------------------------------------------------------------------ public API
+
+    def set_gains(self, kp: float, kd: float) -> None:
+        """Arm-loop gains (HGAR_ARM_KP/KD); applied from the next update."""
+        self._kp = kp
+        self._kd = kd
+
+    @property
+    def phase_name(self) -> str:
+        return PHASE_NAMES[self.phase]
+
+    @property
+    def configuration(self) -> Configuration:
+        """TO_GROUND/TO_AIR while running, else the configuration the last arm sample shows."""
+        if self.active:
+            return (
+                Configuration.TO_GROUND
+                if self.heading is Configuration.GROUND
+                else Configuration.TO_AIR
+            )
+        if self._last_arms is None:
+            return Configuration.GROUND
+        return self.configuration_from_arms(self._last_arms)
+
+    def configuration_from_arms(self, arms: ArmSample) -> Configuration:
+        """``configuration_from_arms`` for this airframe's arm; after a fault the in-between
+        state points to where the failed run was going."""
+        heading = self.heading if self.phase is TransformPhase.FAULT else None
+        return configuration_from_arms(arms, self._arm, heading)
+
+    @property
+    def output(self) -> TransformOutput:
+        """The last command ``update`` returned."""
+        return self._output
+
+    def drain_events(self) -> list[TransformEvent]:
+        events, self._events = self._events, []
+        return events
+
+    def start(self, target: Configuration, t_s: float, arms: ArmSample) -> str | None:
+        """Begin folding (target GROUND) or unfolding (AIR); returns why not, or None."""
+        if self.active:
+            return "a transformation is already running"
+        if target not in (Configuration.GROUND, Configuration.AIR):
+            return f"target must be the ground or air configuration, not {target!r}"
+        bad = _invalid_reading(arms)
+        if bad is not None:
+            return bad
+        plan = self._build_plan(target, arms)
+        if isinstance(plan, str):
+            return plan
+        self._last_arms = arms
+        self.target = self.heading = target
+        self.fault = None
+        self.cancelling = False
+        self._cancel_pending = False
+        self.stage = 0
+        self.progress = 0
+        self._progress_base = 0.0
+        self._plan, self._done = plan, []
+        self._set_weights()
+        self._locks = [True] * NUM_ARMS
+        self._expect_locked = list(arms.locked)
+        name = CONFIGURATION_NAMES[target]
+        verb = "folding" if target is Configuration.GROUND else "unfolding"
+        self._emit(EventKind.PHASE, f"Transform: {verb} for the {name} configuration")
+        if not plan:
+            self._finish()
+            return None
+        self.active = True
+        self._enter_stage(0, t_s)
+        return None
+
+    def cancel(self, t_s: float) -> str | None:
+        """Return every arm to where the run started; the run then ends CANCELLED."""
+        if not self.active:
+            return "no transformation running"
+        if self.cancelling or self._cancel_pending:
+            return "already cancelling"
+        origin = Configuration.AIR if self.target is Configuration.GROUND else Configuration.GROUND
+        self.heading = origin
+        self._progress_base = float(self.progress)
+        self._emit(EventKind.PHASE, f"Transform: cancelling, back to {CONFIGURATION_NAMES[origin]}")
+        stage = self._plan[self._stage_i]
+        phase = self.phase
+        if not stage.moves or phase in (_P.LOCK, _P.STOP, _P.PARK):
+            # Let the pair finish seating, locking or parking, then undo from there.
+            self._cancel_pending = True
+            return None
+        self.cancelling = True
+        back_to_fold = stage.beta_from_rad > stage.beta_to_rad  # this stage was unfolding
+        park = (_P.PARK,) if back_to_fold else ()
+        label = f"undo {stage.label}"
+        if phase in (_P.UNPARK, _P.SPIN_UP):
+            current = _Stage(
+                label, stage.arms, stage.beta_from_rad, stage.beta_from_rad, (_P.STOP, *park)
+            )
+        else:
+            beta_d = self._reference(stage, t_s)[0]
+            current = _Stage(
+                label,
+                stage.arms,
+                beta_d,
+                stage.beta_from_rad,
+                (_P.MOVE, _P.SEAT, _P.LOCK, _P.STOP, *park),
+            )
+        self._replan([current, *self._undo_done()], t_s)
+        return None
+
+    def abort(self, reason: str) -> None:
+        """Stop at once (e.g. disarmed): a FAULT with ``reason``; nothing if not running."""
+        if self.active:
+            self._fail(f"aborted, {reason}")
+
+    def update(self, t_s: float, arms: ArmSample) -> TransformOutput:
+        """One 500 Hz step: check the current phase against the arm sample, then command."""
+        self._last_arms = arms
+        if not self.active:
+            self._output = REST_OUTPUT
+            return REST_OUTPUT
+        bad = _invalid_reading(arms)
+        if bad is not None:
+            return self._fail(bad)
+        stage = self._plan[self._stage_i]
+        locked = arms.locked
+        for i in range(NUM_ARMS):
+            if self._expect_locked[i] and not locked[i] and i not in stage.arms:
+                return self._fail(f"arm {i + 1} lock lost")
+        if t_s - self._t_stage > self._arm.stage_timeout_s:
+            return self._fail(self._timeout_reason(stage, arms))
+        if self._phase_complete(stage, t_s, arms):
+            self._advance(t_s)
+            if not self.active:
+                return self._output
+            stage = self._plan[self._stage_i]
+        self._output = self._command(stage, t_s, arms)
+        self._ticks += 1
+        self._update_progress(t_s)
+        return self._output
+
+    # ------------------------------------------------------------------ planning
+
+    def _build_plan(self, target: Configuration, arms: ArmSample) -> list[_Stage] | str:
+        arm = self._arm
+        lock, tol, rate_tol = arm.beta_lock_rad, arm.seat_tolerance_rad, arm.seat_rate_rad_s
+        fold = target is Configuration.GROUND
+        goal, origin = (lock, 0.0) if fold else (0.0, lock)
+        at_goal = []
+        for i in range(NUM_ARMS):
+            beta, rate = arms.angle_rad[i], arms.rate_rad_s[i]
+            near_goal, near_origin = abs(beta - goal) <= tol, abs(beta - origin) <= tol
+            if not (near_goal or near_origin) or abs(rate) > rate_tol:
+                return f"arm {i + 1} is not resting on a stop ({math.degrees(beta):.1f} deg)"
+            at_goal.append(near_goal)
+        plan: list[_Stage] = []
+        unlocked = tuple(i for i in range(NUM_ARMS) if not arms.locked[i])
+        if unlocked:
+            plan.append(_Stage("lock check", unlocked, 0.0, 0.0, (_P.LOCK,), powered=False))
+        stages = FOLD_STAGES if fold else tuple(reversed(FOLD_STAGES))
+        phases = FOLD_PHASES if fold else UNFOLD_PHASES
+        letters = iter("AB")
+        for pair in stages:
+            flags = {at_goal[i] for i in pair}
+            if len(flags) > 1:
+                return f"{_arm_list(pair)} are on different stops; they move as a pair"
+            if flags == {False}:
+                plan.append(_Stage(f"stage {next(letters)}", pair, origin, goal, phases))
+        return plan
+
+    def _undo_done(self) -> list[_Stage]:
+        """Stages that reverse every completed move, last first."""
+        undo = []
+        for s in reversed(self._done):
+            if not s.moves:
+                continue
+            folding_back = s.beta_to_rad < s.beta_from_rad  # undo an unfold by folding
+            undo.append(
+                _Stage(
+                    f"undo {s.label}",
+                    s.arms,
+                    s.beta_to_rad,
+                    s.beta_from_rad,
+                    FOLD_PHASES if folding_back else UNFOLD_PHASES,
+                )
+            )
+        return undo
+
+    def _replan(self, plan: list[_Stage], t_s: float) -> None:
+        self._plan, self._done = plan, []
+        self._set_weights()
+        if not plan:
+            self._finish()
+            return
+        self._enter_stage(0, t_s)
+
+    # ------------------------------------------------------------------ phase machine
+
+    def _enter_stage(self, index: int, t_s: float) -> None:
+        self._stage_i = index
+        self._phase_i = 0
+        self._t_stage = t_s
+        self.stage += 1
+        self._enter_phase(t_s)
+
+    def _enter_phase(self, t_s: float) -> None:
+        stage = self._plan[self._stage_i]
+        phase = stage.phases[self._phase_i]
+        self.phase = phase
+        self._t_phase = t_s
+        self._ticks = 0
+        if phase is _P.UNLOCK:
+            for i in stage.arms:
+                self._locks[i] = False
+                self._expect_locked[i] = False
+        elif phase is _P.LOCK:
+            for i in stage.arms:
+                self._locks[i] = True
+        elif phase is _P.MOVE:
+            a, b = stage.beta_from_rad, stage.beta_to_rad
+            rate, accel = self._move_limits
+            self._ref = Quintic(a, b, t_s, quintic_duration(b - a, rate, accel))
+        self._emit(EventKind.PHASE, f"Transform: {stage.label} {PHASE_NAMES[phase]}")
+
+    def _advance(self, t_s: float) -> None:
+        stage = self._plan[self._stage_i]
+        if stage.phases[self._phase_i] is _P.LOCK:
+            for i in stage.arms:
+                self._expect_locked[i] = True
+        self._phase_i += 1
+        if self._phase_i < len(stage.phases):
+            self._enter_phase(t_s)
+            return
+        self._done.append(stage)
+        if self._cancel_pending:
+            self._cancel_pending = False
+            self.cancelling = True
+            self._replan(self._undo_done(), t_s)
+            return
+        if self._stage_i + 1 < len(self._plan):
+            self._enter_stage(self._stage_i + 1, t_s)
+        else:
+            self._finish()
+
+    def _phase_complete(self, stage: _Stage, t_s: float, arms: ArmSample) -> bool:
+        phase = self.phase
+        if phase is _P.MOVE:
+            return self._ref is not None and t_s >= self._ref.end_s
+        if phase in (_P.PARK, _P.UNPARK):
+            return t_s - self._t_phase >= self._arm.blade_park_s
+        if self._ticks < 1:  # the phase's command has not gone out yet
+            return False
+        if phase is _P.UNLOCK:
+            return not any(arms.locked[i] for i in stage.arms)
+        if phase is _P.LOCK:
+            return all(arms.locked[i] for i in stage.arms)
+        if phase is _P.SEAT:
+            tol, rate_tol = self._arm.seat_tolerance_rad, self._arm.seat_rate_rad_s
+            goal = stage.beta_to_rad
+            return all(
+                abs(arms.angle_rad[i] - goal) < tol and abs(arms.rate_rad_s[i]) < rate_tol
+                for i in stage.arms
+            )
+        return True  # SPIN_UP and STOP: one update with the command out
+
+    def _reference(self, stage: _Stage, t_s: float) -> Sample:
+        """(beta_d, beta_d', beta_d'') of the stage's arms now."""
+        phase = self.phase
+        if phase is _P.MOVE and self._ref is not None:
+            return self._ref.sample(t_s)
+        if phase in (_P.SEAT, _P.LOCK):
+            return (stage.beta_to_rad, 0.0, 0.0)
+        return (stage.beta_from_rad, 0.0, 0.0)
+
+    def _command(self, stage: _Stage, t_s: float, arms: ArmSample) -> TransformOutput:
+        phase = self.phase
+        omega = [0.0] * NUM_ARMS
+        if stage.powered and phase in (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK):
+            kt = self._kt
+            if phase is _P.SPIN_UP:
+                hold = self._mg * math.cos(stage.beta_from_rad) / self._l1
+                w = math.sqrt(min(max(hold, 0.0), self._t_max) / kt)
+                for i in stage.arms:
+                    omega[i] = w
+            else:
+                b_d, b_dd, b_ddd = self._reference(stage, t_s)
+                kp, kd, j, mg = self._kp, self._kd, self._j, self._mg
+                l1, t_max = self._l1, self._t_max
+                for i in stage.arms:
+                    beta = arms.angle_rad[i]
+                    u = b_ddd + kp * (b_d - beta) + kd * (b_dd - arms.rate_rad_s[i])
+                    thrust = (j * u + mg * math.cos(beta)) / l1
+                    if not thrust > 0.0:
+                        thrust = 0.0
+                    elif thrust > t_max:
+                        thrust = t_max
+                    omega[i] = math.sqrt(thrust / kt)
+        locks = self._locks
+        return TransformOutput(
+            (omega[0], omega[1], omega[2], omega[3]), (locks[0], locks[1], locks[2], locks[3])
+        )
+
+    def _timeout_reason(self, stage: _Stage, arms: ArmSample) -> str:
+        phase = self.phase
+        label = stage.label
+        if phase is _P.UNLOCK:
+            stuck = [i for i in stage.arms if arms.locked[i]]
+            return f"{label}: unlock not confirmed, {_arm_list(tuple(stuck))}"
+        if phase is _P.LOCK:
+            open_ = [i for i in stage.arms if not arms.locked[i]]
+            return f"{label}: lock not confirmed, {_arm_list(tuple(open_))}"
+        if phase is _P.SEAT:
+            goal = stage.beta_to_rad
+            worst = max(stage.arms, key=lambda i: abs(arms.angle_rad[i] - goal))
+            deg = math.degrees(arms.angle_rad[worst])
+            return f"{label}: arm {worst + 1} not seated ({deg:.1f} deg)"
+        return f"{label}: {PHASE_NAMES[phase]} timed out"
+
+    # ------------------------------------------------------------------ endings
+
+    def _fail(self, reason: str) -> TransformOutput:
+        self.active = False
+        self.cancelling = False
+        self._cancel_pending = False
+        self.phase = TransformPhase.FAULT
+        self.fault = reason
+        self._locks = [True] * NUM_ARMS
+        self._output = REST_OUTPUT
+        self._emit(EventKind.FAULT, f"Transform failed: {reason}")
+        return REST_OUTPUT
+
+    def _finish(self) -> None:
+        self.active = False
+        self._locks = [True] * NUM_ARMS
+        self._output = REST_OUTPUT
+        self.progress = 100
+        where = CONFIGURATION_NAMES[self.heading] if self.heading is not None else "start"
+        if self.cancelling:
+            self.cancelling = False
+            self.phase = TransformPhase.IDLE
+            self._emit(EventKind.CANCELLED, f"Transform cancelled: back in {where} configuration")
+        else:
+            self.phase = TransformPhase.DONE
+            self._emit(EventKind.DONE, f"Transform done: {where} configuration")
+
+    def _emit(self, kind: str, text: str) -> None:
+        self._events.append(TransformEvent(kind, text))
+
+    # ------------------------------------------------------------------ progress
+
+    def _phase_weight(self, phase: TransformPhase) -> float:
+        if phase is _P.MOVE:
+            return self._arm.reference_duration_s
+        if phase in (_P.PARK, _P.UNPARK):
+            return self._arm.blade_park_s
+        return _QUICK_PHASE_WEIGHT_S
+
+    def _set_weights(self) -> None:
+        self._weights = [tuple(self._phase_weight(p) for p in s.phases) for s in self._plan]
+        self._total_weight = sum(sum(w) for w in self._weights)
+
+    def _update_progress(self, t_s: float) -> None:
+        weights = self._weights
+        done = sum(sum(w) for w in weights[: self._stage_i])
+        current = weights[self._stage_i]
+        done += sum(current[: self._phase_i])
+        total = self._total_weight
+        phase = self.phase
+        if phase is _P.MOVE and self._ref is not None and self._ref.duration_s > 0.0:
+            frac = (t_s - self._t_phase) / self._ref.duration_s
+        elif phase in (_P.PARK, _P.UNPARK):
+            frac = (t_s - self._t_phase) / self._arm.blade_park_s
+        else:
+            frac = 0.0
+        done += current[self._phase_i] * min(max(frac, 0.0), 1.0)
+        base = self._progress_base
+        value = int(base + (100.0 - base) * done / total) if total > 0.0 else 0
+        self.progress = max(self.progress, min(value, 99))
+
+
+def _invalid_reading(arms: ArmSample) -> str | None:
+    for i in range(NUM_ARMS):
+        if not (math.isfinite(arms.angle_rad[i]) and math.isfinite(arms.rate_rad_s[i])):
+            return f"arm {i + 1} encoder reading invalid"
+    return None
