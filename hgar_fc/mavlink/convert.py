@@ -83,14 +83,16 @@ def _sat(value: float, lo: int, hi: int, unknown: int) -> int:
 # Angles.
 
 
-def wrap_pi(angle_rad: float) -> float:
-    """Angle in [-pi, pi) (ATTITUDE yaw)."""
-    return (angle_rad + math.pi) % _TAU - math.pi
-
-
 def wrap_2pi(angle_rad: float) -> float:
     """Angle in [0, 2 pi)."""
-    return angle_rad % _TAU
+    wrapped = angle_rad % _TAU
+    # a tiny negative angle rounds to exactly 2 pi in floating point
+    return 0.0 if wrapped >= _TAU else wrapped
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Angle in [-pi, pi) (ATTITUDE yaw)."""
+    return wrap_2pi(angle_rad + math.pi) - math.pi
 
 
 def rad_to_deg(angle_rad: float) -> float:
