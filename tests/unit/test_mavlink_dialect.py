@@ -4,6 +4,8 @@ messages identical to upstream, MAVLink 2 frames with byte-level checks (MAVLINK
 from __future__ import annotations
 
 import importlib.util
+import json
+import os
 import struct
 import subprocess
 import sys
@@ -258,3 +260,54 @@ def test_frames_are_mavlink2() -> None:
     heartbeat = hgar.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(_mav())
     assert heartbeat[0] == 0xFD
     assert _decode(heartbeat).mavlink_version == 3
+
+
+# ----------------------------------------------------------------------------- tools
+
+
+def test_qgc_actions_file_sends_the_transform_command() -> None:
+    # QGC's MavlinkActionManager: fileType "MavlinkActions", version 1, actions with label,
+    # description and mavCmd required, compId and param1..7 optional numbers.
+    doc = json.loads((ROOT / "tools" / "qgc" / "hgar_actions.json").read_text())
+    assert doc["fileType"] == "MavlinkActions" and doc["version"] == 1
+    actions = {a["label"]: a for a in doc["actions"]}
+    assert set(actions) == {"Fold for driving", "Unfold for flight"}
+    for action, target in zip(
+        actions.values(), (hgar.HGAR_CONFIGURATION_GROUND, hgar.HGAR_CONFIGURATION_AIR), strict=True
+    ):
+        assert action["mavCmd"] == hgar.MAV_CMD_HGAR_TRANSFORM
+        assert action["param1"] == target and action["compId"] == 1
+        assert isinstance(action["description"], str) and action["description"]
+        assert set(action) <= {"label", "description", "mavCmd", "compId"} | {
+            f"param{i}" for i in range(1, 8)
+        }
+
+
+MAVUTIL_SCRIPT = """
+import struct, sys
+from hgar_fc.mavlink.mavutil_setup import use_hgar_dialect
+mavutil = use_hgar_dialect()
+from hgar_fc.mavlink.dialect import hgar
+assert mavutil.mavlink is hgar and mavutil.mavlink20()
+msg = hgar.MAVLink_hgar_status_message(7, 1, 7, 55, [1.0] * 4, [0.0] * 4, 5, [0.0] * 4, 0.25, 2,
+                                       [0.0] * 3, 0)
+frame = msg.pack(hgar.MAVLink(None, 1, 1))
+with open(sys.argv[1], "wb") as f:
+    f.write(struct.pack(">Q", 1_000_000) + frame)
+log = mavutil.mavlink_connection(sys.argv[1], dialect="hgar")
+got = log.recv_match(blocking=False)
+print(got.get_type(), got.transform_phase, got.payload_source, frame[0])
+"""
+
+
+def test_mavutil_setup_lets_mavutil_decode_hgar(tmp_path: Path) -> None:
+    # In a subprocess: it sets MAVLINK20 and switches mavutil's global dialect.
+    proc = subprocess.run(
+        [sys.executable, "-c", MAVUTIL_SCRIPT, str(tmp_path / "hgar.tlog")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={k: v for k, v in os.environ.items() if k not in ("MAVLINK20", "MAVLINK_DIALECT")},
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["HGAR_STATUS", "7", "2", "253"]
