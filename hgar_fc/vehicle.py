@@ -17,7 +17,7 @@ import numpy as np
 
 from hgar_fc.airframe import HGAR, Airframe, Preset, preset
 from hgar_fc.firmware.firmware import Firmware
-from hgar_fc.firmware.parameters import FIRMWARE_PARAM_DEFS, PRESET_NAMES
+from hgar_fc.firmware.parameters import FIRMWARE_PARAM_DEFS, PRESET_NAMES, apply_preset
 from hgar_fc.firmware.types import GeoOrigin
 from hgar_fc.interfaces import ACTUATORS_SAFE, ActuatorCommand, SensorFrame
 from hgar_fc.params import ParamDef, ParamRegistry
@@ -59,9 +59,10 @@ class Vehicle:
                 f"configuration must be one of {CONFIGURATIONS}, not {configuration!r}"
             )
         chosen: Preset = preset(gains)
-        if chosen.name in PRESET_NAMES.values():
-            index = next(k for k, v in PRESET_NAMES.items() if v == chosen.name)
-            registry.set("HGAR_GAIN_PRESET", index)
+        apply_preset(registry, chosen)
+        for index, name in PRESET_NAMES.items():
+            if name == chosen.name:
+                registry.set("HGAR_GAIN_PRESET", index)
         self.preset = chosen
         self.registry = registry
         self.origin = origin

@@ -24,6 +24,11 @@ class GroundDriver:
         self._target: tuple[float, float] | None = None
         self.reached = False
 
+    @property
+    def target(self) -> tuple[float, float] | None:
+        """The current waypoint (north, east) [m], None while speed-commanded."""
+        return self._target
+
     def set_limits(self, ground: GroundParams) -> None:
         self.ground = ground
         self.controller = GroundController(ground)

@@ -345,7 +345,7 @@ class Firmware:
         c.armed = self.armed
         c.flying = self.flying
         c.flight_reference_done = self.flight.reference_done(t_s)
-        c.drive_reached = self.driver.reached
+        c.drive_reached_target = self.driver.target if self.driver.reached else None
         c.transform_active = self.sequencer.active
 
     def _health(self, t_s: float, sensors: SensorFrame) -> Health:

@@ -125,9 +125,7 @@ def _waypoint(ctx: ModeContext, run: ItemRun) -> Step:
     n, e, z = run.target.pos_ned_m
     here_n, here_e, here_z = ctx.estimate.pos_ned_m
     if ctx.configuration is Configuration.GROUND:
-        reached = (
-            ctx.drive_reached or math.hypot(n - here_n, e - here_e) < ctx.params["HGAR_GND_ACC_RAD"]
-        )
+        reached = not run.target.drive or ctx.drive_reached_target == (n, e)
         setpoint: Setpoint = IDLE if reached else DriveTo(n, e)
     else:
         dist = math.sqrt((n - here_n) ** 2 + (e - here_e) ** 2 + (z - here_z) ** 2)

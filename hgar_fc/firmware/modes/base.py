@@ -35,11 +35,16 @@ BOTH = frozenset({Configuration.AIR, Configuration.GROUND})
 
 @dataclass(slots=True)
 class Target:
-    """A position (NED) and heading to hold or reach; ``min_duration_s`` stretches the quintic."""
+    """A position (NED) and heading to hold or reach; ``min_duration_s`` stretches the quintic.
+
+    ``drive`` False marks "where the vehicle already is": on the ground that means brake and stay,
+    never creep towards the CG position with the axle point.
+    """
 
     pos_ned_m: Vec3
     yaw_rad: float
     min_duration_s: float = 0.0
+    drive: bool = True
 
 
 class ModeContext:
@@ -70,7 +75,8 @@ class ModeContext:
         self.speed_override_m_s: float | None = None
         self.takeoff_altitude_m: float | None = None
         self.flight_reference_done = True
-        self.drive_reached = False
+        self.drive_reached_target: tuple[float, float] | None = None
+        """The ground waypoint (north, east) the driver has reached, latched until a new one."""
         self.transform_active = False
         self.gripper_busy = False
         self.reposition: Target | None = None
@@ -83,7 +89,7 @@ class ModeContext:
 
     def here(self) -> Target:
         est = self.estimate
-        return Target(est.pos_ned_m, est.yaw_rad)
+        return Target(est.pos_ned_m, est.yaw_rad, drive=False)
 
     def manual_fresh(self) -> bool:
         return (
@@ -146,7 +152,6 @@ def hold_setpoint(ctx: ModeContext, target: Target) -> Setpoint:
             target.pos_ned_m, target.yaw_rad, ctx.horizontal_speed_limit(), target.min_duration_s
         )
     n, e, _ = target.pos_ned_m
-    here_n, here_e, _ = ctx.estimate.pos_ned_m
-    if ctx.drive_reached or math.hypot(n - here_n, e - here_e) < ctx.params["HGAR_GND_ACC_RAD"]:
+    if not target.drive or ctx.drive_reached_target == (n, e):
         return IDLE
     return DriveTo(n, e)
