@@ -37,6 +37,7 @@ from hgar_fc.firmware.setpoints import (
     FlyAttitude,
     FlyVelocity,
     HoverAt,
+    Idle,
     Setpoint,
 )
 from hgar_fc.firmware.transform import TransformSequencer
@@ -396,10 +397,22 @@ class Firmware:
             self._switch_mode(action_mode, force=True)
 
     def _auto_disarm(self, t_s: float) -> None:
+        """Disarm COM_DISARM_LAND after a landing, counting only time spent idle on the ground.
+
+        Whatever the vehicle does next on its wheels (a transformation, driving, a mission that
+        goes on) restarts the count, since for the HGAR landing is often not the end of the job.
+        """
         delay = self.params["COM_DISARM_LAND"]
         if not self.armed or delay < 0 or self.flying or not self._lifted_since_arm:
             return
-        if self.mode_id is ModeId.MISSION and self.executor.active:
+        busy = (
+            self.sequencer.active
+            or self.configuration is not Configuration.AIR
+            or not isinstance(self._last_setpoint, Idle)
+            or (self.mode_id is ModeId.MISSION and self.executor.active)
+        )
+        if busy:
+            self._landed_since_s = t_s
             return
         if self._landed_since_s is not None and t_s - self._landed_since_s >= delay:
             self._disarm("Disarmed after landing")
