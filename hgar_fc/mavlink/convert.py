@@ -365,21 +365,21 @@ def _mode(mode: ModeId, name: str, main: int, sub: int, standard: int, flags: in
     return ModeWire(mode, name, main, sub, standard, _FLAG_CUSTOM | flags)
 
 
-_M, _S, _A = Px4MainMode, Px4AutoSubMode, mav
+_M, _S = Px4MainMode, Px4AutoSubMode
 MODE_TABLE: tuple[ModeWire, ...] = (
-    _mode(ModeId.POSITION, "Position", _M.POSCTL, 0, _A.MAV_STANDARD_MODE_POSITION_HOLD,
+    _mode(ModeId.POSITION, "Position", _M.POSCTL, 0, mav.MAV_STANDARD_MODE_POSITION_HOLD,
           _MANUAL_FLAGS | mav.MAV_MODE_FLAG_GUIDED_ENABLED),
-    _mode(ModeId.ALTITUDE, "Altitude", _M.ALTCTL, 0, _A.MAV_STANDARD_MODE_ALTITUDE_HOLD,
+    _mode(ModeId.ALTITUDE, "Altitude", _M.ALTCTL, 0, mav.MAV_STANDARD_MODE_ALTITUDE_HOLD,
           _MANUAL_FLAGS),
-    _mode(ModeId.HOLD, "Hold", _M.AUTO, _S.LOITER, _A.MAV_STANDARD_MODE_NON_STANDARD, _AUTO_FLAGS),
-    _mode(ModeId.TAKEOFF, "Takeoff", _M.AUTO, _S.TAKEOFF, _A.MAV_STANDARD_MODE_TAKEOFF,
+    _mode(ModeId.HOLD, "Hold", _M.AUTO, _S.LOITER, mav.MAV_STANDARD_MODE_NON_STANDARD, _AUTO_FLAGS),
+    _mode(ModeId.TAKEOFF, "Takeoff", _M.AUTO, _S.TAKEOFF, mav.MAV_STANDARD_MODE_TAKEOFF,
           _AUTO_FLAGS),
-    _mode(ModeId.LAND, "Land", _M.AUTO, _S.LAND, _A.MAV_STANDARD_MODE_LAND, _AUTO_FLAGS),
-    _mode(ModeId.RETURN, "Return", _M.AUTO, _S.RTL, _A.MAV_STANDARD_MODE_SAFE_RECOVERY,
+    _mode(ModeId.LAND, "Land", _M.AUTO, _S.LAND, mav.MAV_STANDARD_MODE_LAND, _AUTO_FLAGS),
+    _mode(ModeId.RETURN, "Return", _M.AUTO, _S.RTL, mav.MAV_STANDARD_MODE_SAFE_RECOVERY,
           _AUTO_FLAGS),
-    _mode(ModeId.MISSION, "Mission", _M.AUTO, _S.MISSION, _A.MAV_STANDARD_MODE_MISSION,
+    _mode(ModeId.MISSION, "Mission", _M.AUTO, _S.MISSION, mav.MAV_STANDARD_MODE_MISSION,
           _AUTO_FLAGS),
-    _mode(ModeId.OFFBOARD, "Offboard", _M.OFFBOARD, 0, _A.MAV_STANDARD_MODE_NON_STANDARD,
+    _mode(ModeId.OFFBOARD, "Offboard", _M.OFFBOARD, 0, mav.MAV_STANDARD_MODE_NON_STANDARD,
           _AUTO_FLAGS),
 )  # fmt: skip
 """Every mode, in ModeId order; AVAILABLE_MODES.mode_index is the 1-based position here."""
