@@ -100,13 +100,14 @@ def _on_ground_action(action: FailsafeAction, inp: FailsafeInput) -> FailsafeAct
 
 
 def decide(inp: FailsafeInput, config: FailsafeConfig) -> FailsafeDecision:
-    """The most severe action of every triggered rule, adapted for a vehicle on the ground."""
+    """The most severe action of every triggered rule, then adapted for a vehicle on the ground.
+
+    Severity is judged before the ground adaptation, so a critical battery (LAND, on the ground
+    HOLD) still overrides a low one (RETURN, on the ground "drive home").
+    """
     best = FailsafeDecision(FailsafeAction.NONE, None)
     for name, rule in FAILSAFE_RULES:
         action = rule(inp, config)
-        if action is None:
-            continue
-        action = _on_ground_action(action, inp)
-        if action > best.action:
+        if action is not None and action > best.action:
             best = FailsafeDecision(action, name)
-    return best
+    return FailsafeDecision(_on_ground_action(best.action, inp), best.reason)

@@ -371,6 +371,9 @@ class Firmware:
             ModeId.POSITION,
             ModeId.ALTITUDE,
         )
+        if not self.armed:  # a disarmed vehicle has nothing to fail safe; arming re-evaluates
+            self._failsafe, self._failsafe_reason = FailsafeAction.NONE, None
+            return
         decision = decide(
             FailsafeInput(health, self.configuration, not self.flying, manual_in_use),
             self._failsafe_cfg,

@@ -142,12 +142,11 @@ def _takeoff(ctx: ModeContext, run: ItemRun) -> Step:
         raise MissionItemError("takeoff item while not in flight configuration")
     if run.target is None:
         n, e, _ = ctx.estimate.pos_ned_m
-        altitude = (
-            run.item.pos_ned_m[2]
-            if run.item.pos_ned_m is not None
-            else -ctx.params["MIS_TAKEOFF_ALT"]
-        )
-        run.target = Target((n, e, ctx.home_ned_m[2] + altitude), ctx.estimate.yaw_rad)
+        if run.item.pos_ned_m is not None:
+            z = run.item.pos_ned_m[2]  # NED z of the item, as convert.py maps its frame
+        else:
+            z = ctx.home_ned_m[2] - ctx.params["MIS_TAKEOFF_ALT"]
+        run.target = Target((n, e, z), ctx.estimate.yaw_rad)
     z = run.target.pos_ned_m[2]
     done = ctx.flight_reference_done and abs(ctx.estimate.pos_ned_m[2] - z) < TAKEOFF_TOLERANCE_M
     return HoverAt(run.target.pos_ned_m, run.target.yaw_rad, ctx.horizontal_speed_limit()), done

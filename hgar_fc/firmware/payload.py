@@ -20,8 +20,10 @@ from hgar_fc.airframe import (
 )
 from hgar_fc.firmware.types import PayloadSource
 
-GRIP_SETTLE_S = 0.2
-"""Time the gripper force reading is averaged after closing, before it becomes the belief."""
+GRIP_SETTLE_S = 0.1
+"""Time after the gripper closes before its force reading is trusted (the jaws seat)."""
+GRIP_AVERAGE_S = 0.1
+"""Time the force reading is then averaged before it becomes the belief."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,7 +66,7 @@ class PayloadBelief:
         return None
 
     def start_grab(self, t_s: float) -> None:
-        """The gripper was commanded closed: average its force sensor for GRIP_SETTLE_S."""
+        """The gripper was commanded closed: wait GRIP_SETTLE_S, then average GRIP_AVERAGE_S."""
         self._grab_started_s = t_s
         self._force_sum_n = 0.0
         self._force_count = 0
@@ -76,9 +78,12 @@ class PayloadBelief:
         """
         if self._grab_started_s is None:
             return None
+        elapsed = t_s - self._grab_started_s
+        if elapsed < GRIP_SETTLE_S:
+            return None
         self._force_sum_n += force_n
         self._force_count += 1
-        if t_s - self._grab_started_s < GRIP_SETTLE_S:
+        if elapsed < GRIP_SETTLE_S + GRIP_AVERAGE_S:
             return None
         self._grab_started_s = None
         measured = self._force_sum_n / (self._force_count * GRAVITY_M_S2)

@@ -100,6 +100,11 @@ FAILSAFE_TABLE = [
         FailsafeAction.HOLD,
         "battery critical",
     ),
+    (
+        _inp(Configuration.GROUND, True, battery_critical=True, battery_low=True),
+        FailsafeAction.HOLD,
+        "battery critical",
+    ),
     (_inp(Configuration.GROUND, True, gcs_link_lost=True), FailsafeAction.RETURN, "GCS link lost"),
     (_inp(Configuration.AIR, True, gcs_link_lost=True), FailsafeAction.HOLD, "GCS link lost"),
     (_inp(Configuration.AIR, True, battery_critical=True), FailsafeAction.HOLD, "battery critical"),
