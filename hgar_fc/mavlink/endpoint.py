@@ -1,0 +1,798 @@
+"""The sans-IO MAVLink endpoint: bytes in, bytes out, time passed in, one firmware facade.
+
+Role: ARCHITECTURE.md "MavlinkEndpoint.receive(data, t_us) / pump(t_us) -> list[bytes]" and the
+whole wire contract of MAVLINK.md. It translates and never decides: every vehicle decision is the
+firmware facade's (``FirmwareFacade``, the surface of ``hgar_fc.firmware.Firmware``); every wire
+unit is ``convert``'s. Several links (one per peer, as the transport defines them) each have their
+own pymavlink ``MAVLink`` object (sequence numbers, signing state), stream intervals, parameter
+list cursor and mission transfers; firmware events fan out to every link.
+
+Receiving: bytes are framed here, not by pymavlink's parser, so that garbage, truncated frames and
+bad CRCs cost at most the bad bytes: a candidate frame whose CRC (with the dialect's CRC extra)
+fails is skipped by one byte and the scan resumes, so the next good frame is never lost. Frames
+that pass are decoded by pymavlink (which checks signatures when signing is on) and dispatched
+through one table of handlers; nothing raises out of ``receive``.
+
+Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
+PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
+comparison per link. Time only ever comes from the ``t_us`` arguments (MAVLINK.md 3 "Time").
+REQUEST_DATA_STREAM is tolerated and ignored, as PX4 does (rates are per message here).
+No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through ``convert``.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections import deque
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from hgar_fc.firmware.types import (
+    CancelTransform,
+    Command,
+    CommandResult,
+    Event,
+    GcsHeartbeat,
+    LongCommandFinished,
+    MissionCurrentChanged,
+    MissionItemReached,
+    Result,
+    Severity,
+    StatusEvent,
+    TelemetrySnapshot,
+)
+from hgar_fc.mavlink import commands as cmds
+from hgar_fc.mavlink import convert, streams
+from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
+from hgar_fc.mavlink.missions import MissionLinkState, MissionService
+from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
+from hgar_fc.mavlink.signing import SigningConfig, advance_clock, enable_signing
+from hgar_fc.params import ParamRegistry
+
+DEFAULT_LINK = "default"
+"""Link key of the single-link calls ``receive(data, t_us)`` / ``pump(t_us)``."""
+
+_STX_V2 = 0xFD
+_STX_V1 = 0xFE
+_HEADER_V2 = 10
+_HEADER_V1 = 6
+_SIGNATURE_LEN = 13
+_IFLAG_SIGNED = 0x01
+
+MSG_ID_COMMAND_CANCEL = 80
+_COMMAND_CANCEL_CRC_EXTRA = 14
+"""COMMAND_CANCEL (common.xml, id 80, CRC extra 14: target_system, target_component, command).
+pymavlink 2.4.50's dialects and hgar.xml lack it; until the dialect declares it, the endpoint
+frames and reads it itself (``_command_cancel_fields``)."""
+
+_REFUSALS = frozenset({Result.DENIED, Result.TEMPORARILY_REJECTED, Result.FAILED})
+"""Results whose reason is also announced by STATUSTEXT (MAVLINK.md 3)."""
+
+
+class FirmwareFacade(Protocol):
+    """What the endpoint needs of the firmware (``hgar_fc.firmware.Firmware`` has exactly it)."""
+
+    params: ParamRegistry
+
+    def handle_command(self, cmd: Command) -> CommandResult: ...
+
+    def snapshot(self) -> TelemetrySnapshot: ...
+
+    def drain_events(self) -> list[Event]: ...
+
+
+@dataclass(frozen=True)
+class EndpointConfig:
+    """Identity and protocol tuning of the endpoint (MAVLINK.md 1, 3)."""
+
+    sysid: int = 1
+    compid: int = hgar.MAV_COMP_ID_AUTOPILOT1
+    autopilot: int = AUTOPILOTS["px4"]
+    uid: int | None = None
+    """AUTOPILOT_VERSION.uid; None: derived from sysid, stable across runs."""
+    epoch_unix_us: int | None = None
+    """UNIX time [us] at t_us = 0: SYSTEM_TIME and the signing clock. None: unknown."""
+    signing: SigningConfig | None = None
+    mission_timeout_us: int = 1_500_000
+    mission_retries: int = 5
+    mission_max_items: int = 1000
+    command_dedupe_us: int = 1_500_000
+    progress_interval_us: int = 500_000
+    """IN_PROGRESS re-announcement of a long command: 2 Hz."""
+    param_interval_us: int = 1_000
+    """A PARAM_REQUEST_LIST answer sends about one PARAM_VALUE per millisecond..."""
+    param_burst: int = 5
+    """...and at most this many per pump() call."""
+    outbox_max: int = 4096
+    """Frames kept for a link that is not pumped (oldest dropped)."""
+    rx_buffer_max: int = 65536
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.sysid <= 255 and 1 <= self.compid <= 255):
+            raise ValueError("sysid and compid must be 1..255")
+        if self.signing is not None and self.epoch_unix_us is None:
+            raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
+
+
+@dataclass
+class EndpointStats:
+    """Counters for diagnostics and tests (mutable)."""
+
+    frames_in: int = 0
+    bytes_skipped: int = 0
+    """Bytes discarded while resynchronising (garbage, bad CRC, truncated frames)."""
+    frames_rejected: int = 0
+    """CRC-valid frames refused by decode: bad or missing signature, undecodable payload."""
+    handler_errors: int = 0
+    encode_errors: int = 0
+    frames_out: int = 0
+
+
+class _Outbox:
+    """File-like sink for pymavlink's ``MAVLink.send``: collects packed frames."""
+
+    __slots__ = ("frames",)
+
+    def __init__(self, maxlen: int) -> None:
+        self.frames: deque[bytes] = deque(maxlen=maxlen)
+
+    def write(self, data: bytes) -> None:
+        self.frames.append(data)
+
+
+class _Link:
+    __slots__ = (
+        "key",
+        "last_landed",
+        "mav",
+        "missions",
+        "outbox",
+        "param_cursor",
+        "rx",
+        "send",
+        "signed",
+        "streams",
+    )
+
+    def __init__(self, key: Hashable, mav: Any, outbox: _Outbox, sched: Any, signed: bool) -> None:
+        self.key = key
+        self.mav = mav
+        self.outbox = outbox
+        self.send: Callable[[Any], None] = mav.send
+        self.rx = bytearray()
+        self.streams: streams.StreamSchedule = sched
+        self.param_cursor = ParamListCursor()
+        self.missions = MissionLinkState()
+        self.last_landed: int | None = None
+        self.signed = signed
+
+
+def _crc_extras() -> dict[int, int]:
+    extras = {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
+    extras.setdefault(MSG_ID_COMMAND_CANCEL, _COMMAND_CANCEL_CRC_EXTRA)
+    return extras
+
+
+_CRC_EXTRAS = _crc_extras()
+
+
+def split_frames(buf: bytearray) -> tuple[list[bytes], int, int]:
+    """Cut CRC-valid MAVLink frames out of ``buf``.
+
+    Returns (frames, bytes consumed, bytes skipped). Bytes before a marker, and a candidate whose
+    header is impossible, whose message id is unknown or whose CRC fails, are skipped one byte at
+    a time so the scan finds the next real frame; an incomplete candidate at the end is left for
+    the next call.
+    """
+    frames: list[bytes] = []
+    n = len(buf)
+    pos = 0
+    skipped = 0
+    extras = _CRC_EXTRAS
+    while pos < n:
+        b = buf[pos]
+        if b == _STX_V2:
+            if n - pos < _HEADER_V2:
+                break
+            plen = buf[pos + 1]
+            iflags = buf[pos + 2]
+            if iflags & ~_IFLAG_SIGNED:
+                pos += 1
+                skipped += 1
+                continue
+            hdr = _HEADER_V2
+            total = hdr + plen + 2 + (_SIGNATURE_LEN if iflags & _IFLAG_SIGNED else 0)
+            msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
+        elif b == _STX_V1:
+            if n - pos < _HEADER_V1:
+                break
+            plen = buf[pos + 1]
+            hdr = _HEADER_V1
+            total = hdr + plen + 2
+            msg_id = buf[pos + 5]
+        else:
+            nxt = _next_marker(buf, pos + 1)
+            skipped += nxt - pos
+            pos = nxt
+            continue
+        if n - pos < total:
+            break
+        extra = extras.get(msg_id)
+        end = pos + hdr + plen
+        if extra is not None:
+            crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
+            crc.accumulate(bytes((extra,)))
+            if crc.crc == buf[end] | (buf[end + 1] << 8):
+                frames.append(bytes(buf[pos : pos + total]))
+                pos += total
+                continue
+        pos += 1
+        skipped += 1
+    return frames, pos, skipped
+
+
+def _next_marker(buf: bytearray, start: int) -> int:
+    a = buf.find(_STX_V2, start)
+    b = buf.find(_STX_V1, start)
+    if a < 0:
+        return b if b >= 0 else len(buf)
+    return a if b < 0 or a < b else b
+
+
+def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
+    """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
+    hdr = _HEADER_V2 if frame[0] == _STX_V2 else _HEADER_V1
+    body = bytes(frame[hdr : hdr + frame[1]])
+    return body + bytes(max(0, min_len - len(body)))
+
+
+_CANCEL = struct.Struct("<HBB")
+
+
+def _command_cancel_fields(frame: bytes) -> tuple[int, int, int]:
+    """(command, target_system, target_component) of a COMMAND_CANCEL frame."""
+    return _CANCEL.unpack(_payload(frame, _CANCEL.size)[: _CANCEL.size])
+
+
+class MavlinkEndpoint:
+    """Sans-IO MAVLink endpoint of one vehicle: ``receive`` bytes, ``pump`` bytes, per link."""
+
+    def __init__(self, facade: FirmwareFacade, config: EndpointConfig | None = None) -> None:
+        self._fw = facade
+        self.config = cfg = config or EndpointConfig()
+        self.stats = EndpointStats()
+        self._ident = Identity(
+            autopilot=cfg.autopilot,
+            uid=stable_uid(cfg.sysid) if cfg.uid is None else cfg.uid,
+            epoch_unix_us=cfg.epoch_unix_us,
+        )
+        self._registry = facade.params
+        self._params = ParamProtocol(facade.params, cfg.param_interval_us, cfg.param_burst)
+        self._missions = MissionService(
+            self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
+        )
+        self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
+        self._long: dict[str, cmds.LongCommand] = {}
+        self._links: dict[Hashable, _Link] = {}
+        self._link_counter = 0
+        self._snap: TelemetrySnapshot | None = None
+        self._snap_t: int | None = None
+        self._polled_t: int | None = None
+        self._rates_dirty = False
+        self._chunk_id = 0
+        facade.params.subscribe("SR_", self._on_rate_param)
+        self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
+            hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            hgar.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self._on_param_request_list,
+            hgar.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_request_read,
+            hgar.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
+            hgar.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command_long,
+            hgar.MAVLINK_MSG_ID_COMMAND_INT: self._on_command_int,
+            hgar.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
+            hgar.MAVLINK_MSG_ID_MISSION_ITEM_INT: self._on_mission_item_int,
+            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
+            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._on_mission_request,
+            hgar.MAVLINK_MSG_ID_MISSION_REQUEST: self._on_mission_request,
+            hgar.MAVLINK_MSG_ID_MISSION_ACK: self._on_mission_ack,
+            hgar.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._on_mission_clear_all,
+            hgar.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self._on_mission_set_current,
+            hgar.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
+            hgar.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self._on_target_local,
+            hgar.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_target_global,
+            hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
+            hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
+        }
+        self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
+            hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
+            hgar.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
+            hgar.MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
+            hgar.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_autopilot_capabilities,
+            hgar.MAV_CMD_REQUEST_PROTOCOL_VERSION: self._cmd_protocol_version,
+            hgar.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
+        }
+
+    # ------------------------------------------------------------------- links
+
+    def add_link(self, link: Hashable, t_us: int = 0) -> None:
+        """Create ``link`` (idempotent). Links also appear on first ``receive``/``pump``."""
+        if link not in self._links:
+            self._new_link(link, t_us)
+
+    def remove_link(self, link: Hashable) -> None:
+        """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact)."""
+        self._links.pop(link, None)
+        for name in [n for n, lc in self._long.items() if lc.link == link]:
+            del self._long[name]
+
+    def links(self) -> tuple[Hashable, ...]:
+        return tuple(self._links)
+
+    def _new_link(self, key: Hashable, t_us: int) -> _Link:
+        cfg = self.config
+        outbox = _Outbox(cfg.outbox_max)
+        mav = hgar.MAVLink(outbox, cfg.sysid, cfg.compid)
+        signed = cfg.signing is not None
+        if cfg.signing is not None:
+            enable_signing(mav, cfg.signing, self._link_counter)
+        self._link_counter += 1
+        link = _Link(key, mav, outbox, streams.StreamSchedule(self._registry, t_us), signed)
+        self._links[key] = link
+        return link
+
+    def _link(self, key: Hashable, t_us: int) -> _Link:
+        link = self._links.get(key)
+        return link if link is not None else self._new_link(key, t_us)
+
+    def _clock(self, link: _Link, t_us: int) -> None:
+        if link.signed:
+            advance_clock(link.mav, t_us, self.config.epoch_unix_us or 0)
+
+    # ------------------------------------------------------------------- receive
+
+    def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> None:
+        """Feed bytes that arrived on ``link`` at ``t_us``; replies wait for the next ``pump``.
+
+        Never raises: undecodable bytes are skipped and counted in ``stats``.
+        """
+        try:
+            lk = self._link(link, t_us)
+            self._clock(lk, t_us)
+            rx = lk.rx
+            rx += data
+            overflow = len(rx) - self.config.rx_buffer_max
+            if overflow > 0:
+                del rx[:overflow]
+                self.stats.bytes_skipped += overflow
+            frames, consumed, skipped = split_frames(rx)
+            del rx[:consumed]
+            self.stats.bytes_skipped += skipped
+        except Exception:
+            self.stats.handler_errors += 1
+            return
+        for frame in frames:
+            self._dispatch(lk, frame, t_us)
+
+    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> None:
+        stats = self.stats
+        try:
+            msg = link.mav.decode(bytearray(frame))
+        except Exception:
+            stats.frames_rejected += 1
+            return
+        stats.frames_in += 1
+        msg_id = msg.get_msgId()
+        try:
+            if msg_id == MSG_ID_COMMAND_CANCEL and isinstance(msg, hgar.MAVLink_unknown):
+                self._on_command_cancel_frame(link, frame, t_us)
+                return
+            handler = self._handlers.get(msg_id)
+            if handler is not None:
+                handler(link, msg, t_us)
+        except Exception:
+            stats.handler_errors += 1
+
+    def _for_us(self, target_system: int, target_component: int) -> bool:
+        cfg = self.config
+        return target_system in (0, cfg.sysid) and target_component in (0, cfg.compid)
+
+    # ------------------------------------------------------------------- facade access
+
+    def _submit(self, cmd: Command) -> CommandResult:
+        self._snap = None
+        try:
+            return self._fw.handle_command(cmd)
+        except Exception as exc:
+            self.stats.handler_errors += 1
+            return CommandResult(Result.FAILED, f"internal error: {type(exc).__name__}: {exc}")
+
+    def _snapshot(self, t_us: int) -> TelemetrySnapshot:
+        snap = self._snap
+        if snap is None or self._snap_t != t_us:
+            snap = self._snap = self._fw.snapshot()
+            self._snap_t = t_us
+        return snap
+
+    def _notify(self, link: _Link, severity: Severity, text: str) -> None:
+        self._chunk_id = (self._chunk_id + 1) & 0xFFFF
+        for m in streams.statustext_messages(severity, text, self._chunk_id):
+            link.send(m)
+
+    def _on_rate_param(self, name: str, value: float) -> None:
+        self._rates_dirty = True
+
+    # ------------------------------------------------------------------- pump
+
+    def pump(self, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
+        """Frames to send on ``link`` now: replies, events, paced parameters, due streams."""
+        lk = self._links.get(link)
+        if lk is None:
+            lk = self._new_link(link, t_us)
+        if self._polled_t != t_us:
+            self._poll(t_us)
+        self._clock(lk, t_us)
+        send = lk.send
+        if lk.missions.upload is not None:
+            self._missions.poll(
+                lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
+            )
+        if lk.param_cursor.next_index >= 0:
+            for m in self._params.pump(lk.param_cursor, t_us):
+                send(m)
+        sched = lk.streams
+        if t_us >= sched.earliest_us:
+            self._send_streams(lk, sched.due(t_us), t_us)
+        frames = lk.outbox.frames
+        if not frames:
+            return []
+        out = list(frames)
+        frames.clear()
+        self.stats.frames_out += len(out)
+        return out
+
+    def pump_all(self, t_us: int) -> dict[Hashable, list[bytes]]:
+        """``pump`` every link; links with nothing to send are left out."""
+        out = {}
+        for key in list(self._links):
+            frames = self.pump(t_us, key)
+            if frames:
+                out[key] = frames
+        return out
+
+    def _send_streams(self, link: _Link, due: list[int], t_us: int) -> None:
+        snap = self._snapshot(t_us)
+        ident = self._ident
+        send = link.send
+        table = streams.MESSAGES
+        for i in due:
+            try:
+                for m in table[i].build(ident, snap, t_us, 0) or ():
+                    send(m)
+            except Exception:
+                self.stats.encode_errors += 1
+        landed = int(snap.landed_state)
+        if landed != link.last_landed:
+            ess = hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+            if link.last_landed is not None and link.streams.interval_us(ess) > 0:
+                for m in streams.extended_sys_state(ident, snap, t_us, 0):
+                    send(m)
+            link.last_landed = landed
+
+    def _poll(self, t_us: int) -> None:
+        """Once per distinct pump time: firmware events to every link, long-command progress."""
+        self._polled_t = t_us
+        if self._rates_dirty:
+            self._rates_dirty = False
+            for lk in self._links.values():
+                lk.streams.refresh_defaults(self._registry, t_us)
+        try:
+            events = self._fw.drain_events()
+        except Exception:
+            self.stats.handler_errors += 1
+            events = []
+        for ev in events:
+            try:
+                self._on_event(ev, t_us)
+            except Exception:
+                self.stats.handler_errors += 1
+        interval = self.config.progress_interval_us
+        for lc in self._long.values():
+            if t_us - lc.last_progress_us >= interval:
+                lc.last_progress_us = t_us
+                lk = self._links.get(lc.link)
+                if lk is not None:
+                    progress = self._snapshot(t_us).transform_progress
+                    self._clock(lk, t_us)
+                    lk.send(
+                        cmds.ack_message(
+                            lc.command,
+                            CommandResult(Result.IN_PROGRESS, progress=progress),
+                            lc.sender_system,
+                            lc.sender_component,
+                        )
+                    )
+
+    def _on_event(self, ev: Event, t_us: int) -> None:
+        links = list(self._links.values())
+        for lk in links:
+            self._clock(lk, t_us)
+        if isinstance(ev, StatusEvent):
+            for lk in links:
+                self._notify(lk, ev.severity, ev.text)
+        elif isinstance(ev, LongCommandFinished):
+            self._finish_long(ev, t_us)
+        elif isinstance(ev, MissionItemReached):
+            for lk in links:
+                lk.send(hgar.MAVLink_mission_item_reached_message(ev.seq))
+        elif isinstance(ev, MissionCurrentChanged):
+            self._broadcast_mission_current(t_us, ev.seq)
+
+    def _broadcast_mission_current(self, t_us: int, seq: int | None = None) -> None:
+        (msg,) = streams.mission_current(self._ident, self._snapshot(t_us), t_us, 0)
+        if seq is not None:
+            msg.seq = seq
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            lk.send(msg)
+
+    def _finish_long(self, ev: LongCommandFinished, t_us: int) -> None:
+        lc = self._long.pop(ev.command, None)
+        if lc is None:
+            return
+        result = CommandResult(ev.result, ev.reason)
+        self._dedupe.finish(lc.link, lc.key, t_us, result)
+        lk = self._links.get(lc.link)
+        if lk is None:
+            return
+        lk.send(cmds.ack_message(lc.command, result, lc.sender_system, lc.sender_component))
+        if ev.result in _REFUSALS and ev.reason:
+            self._notify(lk, Severity.WARNING, ev.reason)
+
+    # ------------------------------------------------------------------- heartbeat, time
+
+    def _on_heartbeat(self, link: _Link, msg: Any, t_us: int) -> None:
+        if is_gcs_heartbeat(msg):
+            self._submit(GcsHeartbeat())
+
+    def _on_timesync(self, link: _Link, msg: Any, t_us: int) -> None:
+        if msg.tc1 == 0:
+            link.send(hgar.MAVLink_timesync_message(convert.us_to_ns(t_us), msg.ts1))
+
+    # ------------------------------------------------------------------- parameters
+
+    def _on_param_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._params.start_list(link.param_cursor)
+
+    def _on_param_request_read(self, link: _Link, msg: Any, t_us: int) -> None:
+        if not self._for_us(msg.target_system, msg.target_component):
+            return
+        reply = self._params.read(msg.param_id, msg.param_index)
+        if isinstance(reply, str):
+            self._notify(link, Severity.INFO, reply)
+        else:
+            link.send(reply)
+
+    def _on_param_set(self, link: _Link, msg: Any, t_us: int) -> None:
+        if not self._for_us(msg.target_system, msg.target_component):
+            return
+        raw4 = _payload(msg.get_msgbuf(), 4)[:4]
+        outcome = self._params.set(msg.param_id, msg.param_type, raw4)
+        if outcome.reply is not None:
+            link.send(outcome.reply)
+            if outcome.changed:
+                for other in self._links.values():
+                    if other is not link:
+                        self._clock(other, t_us)
+                        other.send(outcome.reply)
+        if outcome.refusal is not None:
+            self._notify(link, Severity.WARNING, outcome.refusal)
+
+    # ------------------------------------------------------------------- commands
+
+    def _on_command_long(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us)
+
+    def _on_command_int(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us)
+
+    def _on_command(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> None:
+        key = args.dedupe_key()
+        cached = self._dedupe.lookup(link.key, key, t_us)
+        if cached is not None:
+            if cached.result is Result.IN_PROGRESS:
+                cached = CommandResult(
+                    Result.IN_PROGRESS, progress=self._snapshot(t_us).transform_progress
+                )
+            self._ack(link, args, cached)
+            return
+        result, follow_ups = self._execute(link, args, t_us)
+        self._dedupe.remember(link.key, key, t_us, result)
+        self._ack(link, args, result)
+        for m in follow_ups:
+            link.send(m)
+        if result.result is Result.IN_PROGRESS:
+            name = cmds.LONG_COMMANDS.get(args.command)
+            if name is not None:
+                self._long[name] = cmds.LongCommand(
+                    link.key,
+                    args.command,
+                    name,
+                    args.sender_system,
+                    args.sender_component,
+                    key,
+                    t_us,
+                )
+        if result.result in _REFUSALS and result.reason:
+            self._notify(link, Severity.WARNING, result.reason)
+
+    def _ack(self, link: _Link, args: cmds.CommandArgs, result: CommandResult) -> None:
+        link.send(cmds.ack_message(args.command, result, args.sender_system, args.sender_component))
+
+    def _execute(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> _Answer:
+        local = self._local_commands.get(args.command)
+        if local is not None:
+            try:
+                return local(link, args, t_us)
+            except cmds.CommandRefusedError as exc:
+                return CommandResult(exc.result, exc.reason), ()
+        mapper = cmds.FACADE_COMMANDS.get(args.command)
+        if mapper is None:
+            return CommandResult(Result.UNSUPPORTED, f"command {args.command} unsupported"), ()
+        try:
+            cmd = mapper(args, self._snapshot(t_us))
+        except cmds.CommandRefusedError as exc:
+            return CommandResult(exc.result, exc.reason), ()
+        if cmd is None:
+            return CommandResult(Result.ACCEPTED), ()
+        return self._submit(cmd), ()
+
+    def _on_command_cancel_frame(self, link: _Link, frame: bytes, t_us: int) -> None:
+        if link.signed and not (
+            frame[2] & _IFLAG_SIGNED
+            and link.mav.check_signature(bytearray(frame), frame[5], frame[6])
+        ):
+            self.stats.frames_rejected += 1
+            return
+        command, target_system, target_component = _command_cancel_fields(frame)
+        if not self._for_us(target_system, target_component):
+            return
+        name = cmds.LONG_COMMANDS.get(command)
+        if name is None or name not in self._long:
+            return
+        result = self._submit(CancelTransform())
+        if not result.ok and result.reason:
+            self._notify(link, Severity.WARNING, result.reason)
+
+    # --------------------------------------------------- commands answered by the endpoint
+
+    def _message_id(self, value: float) -> int:
+        msg_id = cmds.required(value, "message id (param1)")
+        if msg_id != int(msg_id) or msg_id < 0:
+            raise cmds.CommandRefusedError(f"message id {msg_id!r} invalid")
+        return int(msg_id)
+
+    def _one_shot(self, msg_id: int, index: int, t_us: int) -> tuple[Any, ...]:
+        mdef = streams.MESSAGES_BY_ID.get(msg_id)
+        if mdef is None:
+            raise cmds.CommandRefusedError(f"message {msg_id} cannot be produced")
+        msgs = mdef.build(self._ident, self._snapshot(t_us), t_us, index)
+        if msgs is None:
+            raise cmds.CommandRefusedError(f"{mdef.name} index {index} out of range")
+        return msgs
+
+    def _cmd_request_message(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        msg_id = self._message_id(a.params[0])
+        index = cmds.optional(a.params[1], "index (param2)")
+        return _ACCEPTED, self._one_shot(msg_id, 0 if index is None else int(index), t_us)
+
+    def _cmd_set_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        msg_id = self._message_id(a.params[0])
+        interval = cmds.required(a.params[1], "interval (param2, us)")
+        if interval < -1 or interval != int(interval):
+            raise cmds.CommandRefusedError(f"interval {interval!r} us invalid (-1 off, 0 default)")
+        if not link.streams.set_interval(msg_id, int(interval), t_us):
+            raise cmds.CommandRefusedError(f"message {msg_id} cannot be streamed")
+        return _ACCEPTED, ()
+
+    def _cmd_get_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        msg_id = self._message_id(a.params[0])
+        reply = hgar.MAVLink_message_interval_message(msg_id, link.streams.interval_us(msg_id))
+        return _ACCEPTED, (reply,)
+
+    def _cmd_autopilot_capabilities(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        return _ACCEPTED, self._one_shot(hgar.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, t_us)
+
+    def _cmd_protocol_version(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        return _ACCEPTED, self._one_shot(hgar.MAVLINK_MSG_ID_PROTOCOL_VERSION, 0, t_us)
+
+    def _cmd_get_home_position(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        return _ACCEPTED, self._one_shot(hgar.MAVLINK_MSG_ID_HOME_POSITION, 0, t_us)
+
+    # ------------------------------------------------------------------- missions
+
+    def _peer(self, msg: Any) -> tuple[int, int]:
+        return msg.get_srcSystem(), msg.get_srcComponent()
+
+    def _notifier(self, link: _Link) -> Callable[[Severity, str], None]:
+        return lambda sev, text: self._notify(link, sev, text)
+
+    def _on_mission_count(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_count(
+                link.missions, msg, self._peer(msg), t_us, link.send, self._notifier(link)
+            )
+
+    def _on_mission_item_int(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_item_int(
+                link.missions,
+                msg,
+                self._peer(msg),
+                t_us,
+                self._snapshot(t_us),
+                link.send,
+                self._notifier(link),
+            )
+
+    def _on_mission_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request_list(
+                link.missions, msg, self._peer(msg), self._snapshot(t_us), link.send
+            )
+
+    def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request(
+                link.missions, msg, self._peer(msg), self._snapshot(t_us), link.send
+            )
+
+    def _on_mission_ack(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_ack(link.missions, msg)
+
+    def _on_mission_clear_all(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_clear_all(
+                link.missions, msg, self._peer(msg), link.send, self._notifier(link)
+            )
+
+    def _on_mission_set_current(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            if self._missions.on_set_current(msg, self._notifier(link)):
+                self._broadcast_mission_current(t_us)
+
+    # ------------------------------------------------------------------- streamed control
+
+    def _on_set_mode(self, link: _Link, msg: Any, t_us: int) -> None:
+        if msg.target_system not in (0, self.config.sysid):
+            return
+        cmd = cmds.set_mode_command(msg)
+        result = CommandResult(Result.DENIED, cmd) if isinstance(cmd, str) else self._submit(cmd)
+        if not result.ok and result.reason:
+            self._notify(link, Severity.WARNING, result.reason)
+
+    def _on_target_local(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._setpoint(link, cmds.offboard_from_local(msg, self._snapshot(t_us)))
+
+    def _on_target_global(self, link: _Link, msg: Any, t_us: int) -> None:
+        if self._for_us(msg.target_system, msg.target_component):
+            self._setpoint(link, cmds.offboard_from_global(msg, self._snapshot(t_us)))
+
+    def _setpoint(self, link: _Link, sp: Any) -> None:
+        if isinstance(sp, str):
+            self._notify(link, Severity.WARNING, sp)
+            return
+        self._submit(sp)
+
+    def _on_manual_control(self, link: _Link, msg: Any, t_us: int) -> None:
+        if msg.target in (0, self.config.sysid):
+            self._submit(cmds.manual_control(msg))
+
+
+_Answer = tuple[CommandResult, tuple[Any, ...]]
+_ACCEPTED = CommandResult(Result.ACCEPTED)

@@ -1,0 +1,344 @@
+"""Mission protocol for plans of type 0 (mission), 1 (fence) and 2 (rally).
+
+Role: MAVLINK.md 3 "Mission protocol". Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each seq ->
+MISSION_ITEM_INT -> MISSION_ACK; download: MISSION_REQUEST_LIST -> MISSION_COUNT ->
+MISSION_REQUEST_INT (or the deprecated MISSION_REQUEST, answered with _INT items) ->
+MISSION_ITEM_INT -> the client's MISSION_ACK. Also MISSION_CLEAR_ALL and MISSION_SET_CURRENT.
+
+Upload is atomic: items are converted (``convert.mission_item_from_wire``) as they arrive, so an
+unsupported command or frame aborts at once with the matching MAV_MISSION_* result, but the plan is
+handed to the firmware (one ``UploadPlan``) only when the last item is in; until then, and after
+any failure or timeout, the old plan stays. A missing item is re-requested every
+``timeout_us`` (1500 ms, the mavlink.io default) up to ``retries`` times, then the transfer ends
+with MISSION_ACK OPERATION_CANCELLED. A resent item is answered again (the next request, or the
+final ACK when it was the last one). The wire items of an accepted upload are kept so a download
+returns exactly what was uploaded. No MODEL.md equation; positions via ``convert`` (MODEL.md 1.4).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from hgar_fc.firmware.types import (
+    Command,
+    CommandResult,
+    MissionItem,
+    MissionType,
+    Result,
+    SetMissionCurrent,
+    Severity,
+    TelemetrySnapshot,
+    UploadPlan,
+)
+from hgar_fc.mavlink import convert
+from hgar_fc.mavlink.dialect import hgar
+
+SERVED_TYPES = frozenset(int(t) for t in MissionType)
+
+_RESULT_TO_ACK: dict[Result, int] = {
+    Result.ACCEPTED: hgar.MAV_MISSION_ACCEPTED,
+    Result.DENIED: hgar.MAV_MISSION_DENIED,
+    Result.TEMPORARILY_REJECTED: hgar.MAV_MISSION_DENIED,
+    Result.UNSUPPORTED: hgar.MAV_MISSION_UNSUPPORTED,
+}
+"""MISSION_ACK type of the firmware's answer to an UploadPlan (anything else: ERROR)."""
+
+Emit = Callable[[Any], None]
+Notify = Callable[[Severity, str], None]
+Submit = Callable[[Command], CommandResult]
+
+
+@dataclass
+class _Upload:
+    mission_type: int
+    count: int
+    peer: tuple[int, int]
+    wire: list[convert.MissionItemWire] = field(default_factory=list)
+    items: list[MissionItem] = field(default_factory=list)
+    deadline_us: int = 0
+    retries: int = 0
+
+
+@dataclass(frozen=True)
+class _Completed:
+    """The last finished upload, so that a resent last item gets its ACK again."""
+
+    mission_type: int
+    peer: tuple[int, int]
+    last_seq: int
+    ack_type: int
+    until_us: int
+
+
+@dataclass
+class MissionLinkState:
+    """One link's transfers (mutable)."""
+
+    upload: _Upload | None = None
+    completed: _Completed | None = None
+    download: tuple[int, tuple[convert.MissionItemWire, ...]] | None = None
+
+
+class MissionService:
+    """The vehicle's stored wire plans and the protocol state machines of every link."""
+
+    def __init__(self, submit: Submit, timeout_us: int, retries: int, max_items: int) -> None:
+        self._submit = submit
+        self._timeout_us = timeout_us
+        self._retries = retries
+        self._max_items = max_items
+        self._stored: dict[int, tuple[convert.MissionItemWire, ...]] = {}
+
+    # ------------------------------------------------------------------- upload
+
+    def on_count(
+        self,
+        st: MissionLinkState,
+        msg: Any,
+        peer: tuple[int, int],
+        t_us: int,
+        emit: Emit,
+        notify: Notify,
+    ) -> None:
+        mtype, count = msg.mission_type, msg.count
+        st.upload = None
+        if mtype not in SERVED_TYPES:
+            emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
+            notify(Severity.WARNING, f"Mission type {mtype} not supported")
+            return
+        if count > self._max_items:
+            emit(_ack(peer, hgar.MAV_MISSION_NO_SPACE, mtype))
+            notify(Severity.WARNING, f"Plan of {count} items too large (max {self._max_items})")
+            return
+        if count == 0:
+            self._commit(st, mtype, peer, [], [], -1, t_us, emit, notify)
+            return
+        st.upload = _Upload(mtype, count, peer, deadline_us=t_us + self._timeout_us)
+        emit(_request(peer, 0, mtype))
+
+    def on_item_int(
+        self,
+        st: MissionLinkState,
+        msg: Any,
+        peer: tuple[int, int],
+        t_us: int,
+        snap: TelemetrySnapshot,
+        emit: Emit,
+        notify: Notify,
+    ) -> None:
+        up = st.upload
+        mtype, seq = msg.mission_type, msg.seq
+        if up is None or up.peer != peer or up.mission_type != mtype:
+            done = st.completed
+            if (
+                done is not None
+                and done.peer == peer
+                and done.mission_type == mtype
+                and done.last_seq == seq
+                and t_us <= done.until_us
+            ):
+                emit(_ack(peer, done.ack_type, mtype))
+            return
+        expected = len(up.wire)
+        if seq != expected:
+            # A resend of an item we already have (our request was lost) or a skip: ask again.
+            emit(_request(peer, expected, mtype))
+            up.deadline_us = t_us + self._timeout_us
+            return
+        wire = convert.MissionItemWire(
+            seq=seq,
+            frame=msg.frame,
+            command=msg.command,
+            param1=msg.param1,
+            param2=msg.param2,
+            param3=msg.param3,
+            param4=msg.param4,
+            x=msg.x,
+            y=msg.y,
+            z=msg.z,
+            autocontinue=msg.autocontinue,
+            mission_type=mtype,
+        )
+        item = convert.mission_item_from_wire(
+            seq,
+            wire.frame,
+            wire.command,
+            wire.param1,
+            wire.param2,
+            wire.param3,
+            wire.param4,
+            wire.x,
+            wire.y,
+            wire.z,
+            snap.origin,
+            autocontinue=wire.autocontinue,
+            mission_type=mtype,
+        )
+        if isinstance(item, convert.MissionRefusal):
+            st.upload = None
+            emit(_ack(peer, int(item.result), mtype))
+            notify(Severity.WARNING, f"Plan item {seq} refused: {item.reason}")
+            return
+        up.wire.append(wire)
+        up.items.append(item)
+        up.retries = 0
+        if len(up.wire) < up.count:
+            up.deadline_us = t_us + self._timeout_us
+            emit(_request(peer, len(up.wire), mtype))
+            return
+        st.upload = None
+        self._commit(st, mtype, peer, up.wire, up.items, seq, t_us, emit, notify)
+
+    def _commit(
+        self,
+        st: MissionLinkState,
+        mtype: int,
+        peer: tuple[int, int],
+        wire: list[convert.MissionItemWire],
+        items: list[MissionItem],
+        last_seq: int,
+        t_us: int,
+        emit: Emit,
+        notify: Notify,
+    ) -> None:
+        result = self._submit(UploadPlan(MissionType(mtype), tuple(items)))
+        ack_type = _RESULT_TO_ACK.get(result.result, hgar.MAV_MISSION_ERROR)
+        if result.result is Result.ACCEPTED:
+            self._stored[mtype] = tuple(wire)
+        elif result.reason:
+            notify(Severity.WARNING, f"Plan refused: {result.reason}")
+        emit(_ack(peer, ack_type, mtype))
+        st.completed = _Completed(mtype, peer, last_seq, ack_type, t_us + self._timeout_us)
+
+    def poll(self, st: MissionLinkState, t_us: int, emit: Emit, notify: Notify) -> None:
+        """Timeouts: re-request the missing item, or give up after ``retries``."""
+        up = st.upload
+        if up is None or t_us < up.deadline_us:
+            return
+        if up.retries >= self._retries:
+            st.upload = None
+            emit(_ack(up.peer, hgar.MAV_MISSION_OPERATION_CANCELLED, up.mission_type))
+            notify(
+                Severity.WARNING,
+                f"Plan upload timed out waiting for item {len(up.wire)}; old plan kept",
+            )
+            return
+        up.retries += 1
+        up.deadline_us = t_us + self._timeout_us
+        emit(_request(up.peer, len(up.wire), up.mission_type))
+
+    # ------------------------------------------------------------------- download
+
+    def wire_items(
+        self, mtype: int, snap: TelemetrySnapshot
+    ) -> tuple[convert.MissionItemWire, ...]:
+        """The plan as the wire sees it: as uploaded, or converted from the firmware's plan when
+        it did not come over MAVLink."""
+        stored = self._stored.get(mtype)
+        if stored is not None:
+            return stored
+        plan = snap.plans.get(MissionType(mtype), ())
+        return tuple(convert.mission_item_to_wire(item, snap.origin) for item in plan)
+
+    def on_request_list(
+        self,
+        st: MissionLinkState,
+        msg: Any,
+        peer: tuple[int, int],
+        snap: TelemetrySnapshot,
+        emit: Emit,
+    ) -> None:
+        mtype = msg.mission_type
+        if mtype not in SERVED_TYPES:
+            emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
+            return
+        items = self.wire_items(mtype, snap)
+        st.download = (mtype, items)
+        emit(hgar.MAVLink_mission_count_message(peer[0], peer[1], len(items), mtype))
+
+    def on_request(
+        self,
+        st: MissionLinkState,
+        msg: Any,
+        peer: tuple[int, int],
+        snap: TelemetrySnapshot,
+        emit: Emit,
+    ) -> None:
+        """MISSION_REQUEST_INT or the deprecated MISSION_REQUEST: always an _INT item."""
+        mtype, seq = msg.mission_type, msg.seq
+        if mtype not in SERVED_TYPES:
+            emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
+            return
+        dl = st.download
+        items = dl[1] if dl is not None and dl[0] == mtype else self.wire_items(mtype, snap)
+        if not 0 <= seq < len(items):
+            emit(_ack(peer, hgar.MAV_MISSION_INVALID_SEQUENCE, mtype))
+            return
+        w = items[seq]
+        current = int(mtype == MissionType.MISSION and seq == snap.mission_current_seq)
+        emit(
+            hgar.MAVLink_mission_item_int_message(
+                peer[0],
+                peer[1],
+                seq,
+                w.frame,
+                w.command,
+                current,
+                w.autocontinue,
+                w.param1,
+                w.param2,
+                w.param3,
+                w.param4,
+                w.x,
+                w.y,
+                w.z,
+                mtype,
+            )
+        )
+
+    def on_ack(self, st: MissionLinkState, msg: Any) -> None:
+        """The client's MISSION_ACK ends a download."""
+        dl = st.download
+        if dl is not None and dl[0] == msg.mission_type:
+            st.download = None
+
+    # ------------------------------------------------------------------- plan edits
+
+    def on_clear_all(
+        self, st: MissionLinkState, msg: Any, peer: tuple[int, int], emit: Emit, notify: Notify
+    ) -> None:
+        mtype = msg.mission_type
+        if mtype == hgar.MAV_MISSION_TYPE_ALL:
+            types = sorted(SERVED_TYPES)
+        elif mtype in SERVED_TYPES:
+            types = [mtype]
+        else:
+            emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
+            return
+        ack_type = hgar.MAV_MISSION_ACCEPTED
+        for t in types:
+            result = self._submit(UploadPlan(MissionType(t), ()))
+            if result.result is Result.ACCEPTED:
+                self._stored[t] = ()
+            else:
+                ack_type = _RESULT_TO_ACK.get(result.result, hgar.MAV_MISSION_ERROR)
+                if result.reason:
+                    notify(Severity.WARNING, f"Plan clear refused: {result.reason}")
+        emit(_ack(peer, ack_type, mtype))
+
+    def on_set_current(self, msg: Any, notify: Notify) -> bool:
+        """MISSION_SET_CURRENT; True when accepted (the caller then sends MISSION_CURRENT)."""
+        result = self._submit(SetMissionCurrent(msg.seq))
+        if not result.ok:
+            notify(Severity.WARNING, result.reason or f"Mission item {msg.seq} not accepted")
+        return result.ok
+
+
+def _ack(peer: tuple[int, int], ack_type: int, mtype: int) -> Any:
+    return hgar.MAVLink_mission_ack_message(peer[0], peer[1], ack_type, mtype)
+
+
+def _request(peer: tuple[int, int], seq: int, mtype: int) -> Any:
+    return hgar.MAVLink_mission_request_int_message(peer[0], peer[1], seq, mtype)
