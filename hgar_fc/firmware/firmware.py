@@ -84,6 +84,8 @@ from hgar_fc.firmware.types import (
 from hgar_fc.interfaces import ACTUATORS_SAFE, ActuatorCommand, SensorFrame
 from hgar_fc.params import ParamRegistry
 
+FAILSAFE_PERIOD_US = 20_000
+"""Health and failsafe evaluation at 50 Hz: their timeouts are in seconds, not milliseconds."""
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 LOCKS_ON = (True, True, True, True)
 NO_DRAG = (0.0, 0.0, 0.0)
@@ -139,6 +141,7 @@ class Firmware:
         self.home_yaw_rad = 0.0
         self._gcs_t_s: float | None = None
         self._failsafe = FailsafeAction.NONE
+        self._next_failsafe_us = 0
         self._failsafe_reason: str | None = None
         self._was_flight_active = False
         self._last_setpoint: Setpoint = IDLE
@@ -244,7 +247,9 @@ class Firmware:
         self._update_configuration(sensors)
         self._update_flying(est, t_s)
         self._refresh_context(t_s, est)
-        self._update_failsafe(t_s, sensors)
+        if t_us >= self._next_failsafe_us:
+            self._next_failsafe_us = t_us + FAILSAFE_PERIOD_US
+            self._update_failsafe(t_s, sensors)
         self._auto_disarm(t_s)
 
         if self.sequencer.active:
