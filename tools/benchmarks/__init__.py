@@ -1,0 +1,1 @@
+"""Benchmark modules discovered by ``tools/bench.py``; each exposes ``BENCHMARKS``."""
