@@ -55,9 +55,14 @@ class BatteryModel:
         f = (s - pts[i - 1]) / (pts[i] - pts[i - 1])
         return pack.cells * (vs[i - 1] + f * (vs[i] - vs[i - 1]))
 
-    def rotor_power_w(self, thrusts_n: tuple[float, ...]) -> float:
-        """Electrical power of the rotor drives [W] from momentum theory."""
-        return self.rotor_power_coeff * sum(t * math.sqrt(t) for t in thrusts_n)
+    def rotor_power_w(self, omega_rad_s: tuple[float, ...], k_t_n_s2: float) -> float:
+        """Electrical power of the rotor drives [W]: momentum theory on T_i = K_t w_i^2."""
+        sqrt = math.sqrt
+        total = 0.0
+        for w in omega_rad_s:
+            thrust = k_t_n_s2 * w * w
+            total += thrust * sqrt(thrust)
+        return self.rotor_power_coeff * total
 
     def current_a(self, soc: float, power_w: float) -> tuple[float, float]:
         """(current [A], terminal voltage [V]) that deliver ``power_w`` at ``soc``."""

@@ -35,12 +35,13 @@ from hgar_fc.sim.contact import (
 )
 from hgar_fc.sim.params import PlantConfig
 from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
-from hgar_fc.sim.rigid_body import BodyDynamics, body_dynamics
+from hgar_fc.sim.rigid_body import BodyDynamics, Wrench, body_dynamics
 from hgar_fc.sim.rotors import (
     ZERO_QUAD,
     RotorGeometry,
     clamp_commands,
     lag_nodes,
+    level_wrench,
     rotor_geometry,
     rotor_wrench,
 )
@@ -52,6 +53,8 @@ DEFAULT_DT_S = 1e-3
 
 CONFIGURATIONS = ("ground", "air")
 """Names accepted by ``Plant.initial_state``: arms folded and locked, or locked flat."""
+
+_ALL_TRUE = (True, True, True, True)
 
 _PAYLOAD_CACHE_SIZE = 64
 """Distinct payload values kept; SIM_PAYLOAD_KG takes few values in a run."""
@@ -107,6 +110,7 @@ class Plant:
             af.arm, config.arm_inertia_scale, config.arm_gravity_scale
         )
         self._battery = BatteryModel.build(af.battery, config.battery_capacity_ah)
+        self._folded = (af.arm.beta_lock_rad,) * 4
 
     def models(self, payload_kg: float) -> PayloadModels:
         """The cached per-payload models (built on first use)."""
@@ -176,6 +180,19 @@ class Plant:
 
     # ------------------------------------------------------------------ step
 
+    @staticmethod
+    def _wrench(omega: Quad, omega_dot: Quad, beta: Quad, geom: RotorGeometry) -> Wrench:
+        if beta == ZERO_QUAD:
+            return level_wrench(omega, omega_dot, geom)
+        cos, sin = math.cos, math.sin
+        return rotor_wrench(
+            omega,
+            omega_dot,
+            (cos(beta[0]), cos(beta[1]), cos(beta[2]), cos(beta[3])),
+            (sin(beta[0]), sin(beta[1]), sin(beta[2]), sin(beta[3])),
+            geom,
+        )
+
     def step(
         self, state: PlantState, cmd: ActuatorCommand, dt_s: float = DEFAULT_DT_S
     ) -> PlantState:
@@ -208,52 +225,37 @@ class Plant:
             w0 = wm = w1 = target
             d0 = dm = d1 = ZERO_QUAD
         kt = geom.k_t_n_s2
-        thr0 = tuple(kt * w * w for w in w0)
-        thrm = thr0 if not lagged else tuple(kt * w * w for w in wm)
-        thr1 = thr0 if not lagged else tuple(kt * w * w for w in w1)
 
-        # 3. arms
-        arm = self._arm
+        # 3. arms: a common case first, every pin engaged and every arm seated on a stop
         beta0 = state.arm_angle_rad
-        steps = [
-            step_arm(arm, b, r, pin, (t0, tm, t1), dt_s)
-            for b, r, pin, t0, tm, t1 in zip(
-                beta0,
-                state.arm_rate_rad_s,
-                cmd.arm_lock_engaged,
-                thr0,
-                thrm,
-                thr1,
-                strict=True,
-            )
-        ]
-        beta1: Quad = (steps[0][0], steps[1][0], steps[2][0], steps[3][0])
-        rate1: Quad = (steps[0][1], steps[1][1], steps[2][1], steps[3][1])
-        betam: Quad = (steps[0][3], steps[1][3], steps[2][3], steps[3][3])
-        locked = (steps[0][2], steps[1][2], steps[2][2], steps[3][2])
+        pins = cmd.arm_lock_engaged
+        if pins == _ALL_TRUE and (beta0 == ZERO_QUAD or beta0 == self._folded):
+            beta1 = betam = beta0
+            rate1 = ZERO_QUAD
+            locked = _ALL_TRUE
+        else:
+            thr0 = tuple(kt * w * w for w in w0)
+            thrm = tuple(kt * w * w for w in wm)
+            thr1 = tuple(kt * w * w for w in w1)
+            arm = self._arm
+            steps = [
+                step_arm(arm, b, r, pin, (t0, tm, t1), dt_s)
+                for b, r, pin, t0, tm, t1 in zip(
+                    beta0, state.arm_rate_rad_s, pins, thr0, thrm, thr1, strict=True
+                )
+            ]
+            beta1 = (steps[0][0], steps[1][0], steps[2][0], steps[3][0])
+            rate1 = (steps[0][1], steps[1][1], steps[2][1], steps[3][1])
+            betam = (steps[0][3], steps[1][3], steps[2][3], steps[3][3])
+            locked = (steps[0][2], steps[1][2], steps[2][2], steps[3][2])
 
-        # 4. body
-        cos, sin = math.cos, math.sin
-        cb0 = tuple(cos(b) for b in beta0)
-        sb0 = tuple(sin(b) for b in beta0)
-        wr0 = rotor_wrench(w0, d0, cb0, sb0, geom)  # type: ignore[arg-type]
+        # 4. body: the rotor wrench at the RK4 nodes (once when nothing changes over the step)
+        wr0 = self._wrench(w0, d0, beta0, geom)
         if not lagged and beta1 == beta0 and betam == beta0:
             wrm = wr1 = wr0
         else:
-            wrm = rotor_wrench(
-                wm,
-                dm,
-                tuple(cos(b) for b in betam),
-                tuple(sin(b) for b in betam),
-                geom,  # type: ignore[arg-type]
-            )
-            wr1 = rotor_wrench(
-                w1,
-                d1,
-                tuple(cos(b) for b in beta1),
-                tuple(sin(b) for b in beta1),
-                geom,  # type: ignore[arg-type]
-            )
+            wrm = self._wrench(wm, dm, betam, geom)
+            wr1 = self._wrench(w1, d1, beta1, geom)
 
         landed = state.landed
         hard = state.hard_landing
@@ -312,7 +314,7 @@ class Plant:
         soc, consumed, voltage, current = self._battery.step(
             state.battery_soc,
             state.consumed_ah,
-            self._battery.rotor_power_w(thrm) + wheel_power,
+            self._battery.rotor_power_w(wm, kt) + wheel_power,
             dt_s,
         )
         return PlantState(

@@ -46,11 +46,25 @@ class RotorGeometry:
     cg_frd_m: tuple[float, float, float]
     rotors: tuple[tuple[float, float, int], ...]
     """(u_x, u_y, s_i) per rotor: unit arm direction from the GC (FRD) and spin about +z_b."""
+    level_rows: tuple[tuple[float, float, float, float], ...]
+    """With every arm flat: rows (tau_x, tau_y, tau_z) of the allocation A per omega_i^2, then
+    I_r s_i (angular momentum per omega_i), MODEL.md 2.2."""
 
 
 def rotor_geometry(airframe: Airframe, mp: MassProperties) -> RotorGeometry:
     """Wrench constants for one payload (the CG offset moves the hubs relative to the CG)."""
     rotor = airframe.rotor
+    kt, kd, ir = rotor.k_t_n_s2, rotor.k_d_n_m_s2, rotor.rotor_inertia_kg_m2
+    xc, yc, _ = mp.cg_frd_m
+    length = airframe.arm_length_m
+    hubs = [(ux * length - xc, uy * length - yc) for ux, uy in ROTOR_POSITION_UNIT_FRD]
+    spins = airframe.rotor_spin
+    level_rows = (
+        tuple(-kt * y for _, y in hubs),
+        tuple(kt * x for x, _ in hubs),
+        tuple(-s * kd for s in spins),
+        tuple(ir * s for s in spins),
+    )
     return RotorGeometry(
         k_t_n_s2=rotor.k_t_n_s2,
         k_d_n_m_s2=rotor.k_d_n_m_s2,
@@ -63,6 +77,7 @@ def rotor_geometry(airframe: Airframe, mp: MassProperties) -> RotorGeometry:
             (ux, uy, s)
             for (ux, uy), s in zip(ROTOR_POSITION_UNIT_FRD, airframe.rotor_spin, strict=True)
         ),
+        level_rows=level_rows,  # type: ignore[arg-type]
     )
 
 
@@ -92,6 +107,27 @@ def lag_nodes(omega0: Quad, target: Quad, tau_s: float, dt_s: float) -> tuple[Qu
     dm = tuple(d * em for d in d0)
     d1 = tuple(d * e1 for d in d0)
     return (w0, wm, w1, d0, dm, d1)  # type: ignore[return-value]
+
+
+def level_wrench(omega: Quad, omega_dot: Quad, geom: RotorGeometry) -> Wrench:
+    """``rotor_wrench`` with every arm at beta = 0, from the allocation rows (hover fast path)."""
+    w1, w2, w3, w4 = omega
+    q1, q2, q3, q4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
+    (ax1, ax2, ax3, ax4), (ay1, ay2, ay3, ay4), (az1, az2, az3, az4), (h1, h2, h3, h4) = (
+        geom.level_rows
+    )
+    d1, d2, d3, d4 = omega_dot
+    return (
+        0.0,
+        0.0,
+        -geom.k_t_n_s2 * (q1 + q2 + q3 + q4),
+        ax1 * q1 + ax2 * q2 + ax3 * q3 + ax4 * q4,
+        ay1 * q1 + ay2 * q2 + ay3 * q3 + ay4 * q4,
+        az1 * q1 + az2 * q2 + az3 * q3 + az4 * q4 - (h1 * d1 + h2 * d2 + h3 * d3 + h4 * d4),
+        0.0,
+        0.0,
+        h1 * w1 + h2 * w2 + h3 * w3 + h4 * w4,
+    )
 
 
 def rotor_wrench(
