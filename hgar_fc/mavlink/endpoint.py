@@ -178,58 +178,84 @@ def _crc_extras() -> dict[int, int]:
 _CRC_EXTRAS = _crc_extras()
 
 
+_INCOMPLETE = -1
+_INVALID = 0
+
+
+def _candidate(buf: bytearray, pos: int) -> int:
+    """Length of the CRC-valid frame starting at ``buf[pos]`` (a start marker), or ``_INVALID``
+    (impossible header, unknown message id, bad CRC) or ``_INCOMPLETE`` (needs more bytes)."""
+    n = len(buf) - pos
+    if buf[pos] == _STX_V2:
+        if n < _HEADER_V2:
+            return _INCOMPLETE
+        plen = buf[pos + 1]
+        iflags = buf[pos + 2]
+        if iflags & ~_IFLAG_SIGNED:
+            return _INVALID
+        hdr = _HEADER_V2
+        total = hdr + plen + 2 + (_SIGNATURE_LEN if iflags & _IFLAG_SIGNED else 0)
+        msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
+    else:
+        if n < _HEADER_V1:
+            return _INCOMPLETE
+        plen = buf[pos + 1]
+        hdr = _HEADER_V1
+        total = hdr + plen + 2
+        msg_id = buf[pos + 5]
+    if n < total:
+        return _INCOMPLETE
+    extra = _CRC_EXTRAS.get(msg_id)
+    if extra is None:
+        return _INVALID
+    end = pos + hdr + plen
+    crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
+    crc.accumulate(bytes((extra,)))
+    return total if crc.crc == buf[end] | (buf[end + 1] << 8) else _INVALID
+
+
+def _later_frame(buf: bytearray, pos: int) -> int:
+    """Start of the first complete valid frame after ``pos``, or -1."""
+    q = _next_marker(buf, pos + 1)
+    while q < len(buf):
+        if _candidate(buf, q) > 0:
+            return q
+        q = _next_marker(buf, q + 1)
+    return -1
+
+
 def split_frames(buf: bytearray) -> tuple[list[bytes], int, int]:
     """Cut CRC-valid MAVLink frames out of ``buf``.
 
-    Returns (frames, bytes consumed, bytes skipped). Bytes before a marker, and a candidate whose
-    header is impossible, whose message id is unknown or whose CRC fails, are skipped one byte at
-    a time so the scan finds the next real frame; an incomplete candidate at the end is left for
-    the next call.
+    Returns (frames, bytes consumed, bytes skipped). A candidate that cannot be a frame is skipped
+    by one byte so the scan finds the next real one. An incomplete candidate at the end waits for
+    more bytes -- unless a complete valid frame follows it, which proves it was garbage (a
+    truncated datagram, or noise that looks like a header), so it never stalls later frames.
     """
     frames: list[bytes] = []
     n = len(buf)
     pos = 0
     skipped = 0
-    extras = _CRC_EXTRAS
     while pos < n:
         b = buf[pos]
-        if b == _STX_V2:
-            if n - pos < _HEADER_V2:
-                break
-            plen = buf[pos + 1]
-            iflags = buf[pos + 2]
-            if iflags & ~_IFLAG_SIGNED:
-                pos += 1
-                skipped += 1
-                continue
-            hdr = _HEADER_V2
-            total = hdr + plen + 2 + (_SIGNATURE_LEN if iflags & _IFLAG_SIGNED else 0)
-            msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
-        elif b == _STX_V1:
-            if n - pos < _HEADER_V1:
-                break
-            plen = buf[pos + 1]
-            hdr = _HEADER_V1
-            total = hdr + plen + 2
-            msg_id = buf[pos + 5]
-        else:
+        if b != _STX_V2 and b != _STX_V1:
             nxt = _next_marker(buf, pos + 1)
             skipped += nxt - pos
             pos = nxt
             continue
-        if n - pos < total:
-            break
-        extra = extras.get(msg_id)
-        end = pos + hdr + plen
-        if extra is not None:
-            crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
-            crc.accumulate(bytes((extra,)))
-            if crc.crc == buf[end] | (buf[end + 1] << 8):
-                frames.append(bytes(buf[pos : pos + total]))
-                pos += total
-                continue
-        pos += 1
-        skipped += 1
+        size = _candidate(buf, pos)
+        if size > 0:
+            frames.append(bytes(buf[pos : pos + size]))
+            pos += size
+        elif size == _INVALID:
+            pos += 1
+            skipped += 1
+        else:
+            later = _later_frame(buf, pos)
+            if later < 0:
+                break
+            skipped += later - pos
+            pos = later
     return frames, pos, skipped
 
 
@@ -239,6 +265,12 @@ def _next_marker(buf: bytearray, start: int) -> int:
     if a < 0:
         return b if b >= 0 else len(buf)
     return a if b < 0 or a < b else b
+
+
+def _frame_msg_id(frame: bytes) -> int:
+    if frame[0] == _STX_V2:
+        return frame[7] | (frame[8] << 8) | (frame[9] << 16)
+    return frame[5]
 
 
 def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
@@ -382,12 +414,12 @@ class MavlinkEndpoint:
             stats.frames_rejected += 1
             return
         stats.frames_in += 1
-        msg_id = msg.get_msgId()
         try:
-            if msg_id == MSG_ID_COMMAND_CANCEL and isinstance(msg, hgar.MAVLink_unknown):
-                self._on_command_cancel_frame(link, frame, t_us)
+            if isinstance(msg, hgar.MAVLink_unknown):
+                if _frame_msg_id(frame) == MSG_ID_COMMAND_CANCEL:
+                    self._on_command_cancel_frame(link, frame, t_us)
                 return
-            handler = self._handlers.get(msg_id)
+            handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
                 handler(link, msg, t_us)
         except Exception:

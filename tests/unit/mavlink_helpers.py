@@ -10,6 +10,8 @@ decodes the endpoint's replies, checking CRC (and signatures when it has the key
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import struct
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -31,6 +33,9 @@ from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.params import ParamDef, ParamRegistry, ParamType
+
+COMMAND_CANCEL_CRC_EXTRA = 14
+"""CRC extra of COMMAND_CANCEL in upstream common.xml (computed with pymavlink's mavparse)."""
 
 ORIGIN = GeoOrigin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 
@@ -146,18 +151,41 @@ class FakeFacade:
 class Gcs:
     """A ground station: packs frames addressed to the vehicle and decodes the replies."""
 
-    def __init__(self, sysid: int = 255, compid: int = 190, key: bytes | None = None) -> None:
+    def __init__(
+        self, sysid: int = 255, compid: int = 190, key: bytes | None = None, sign: bool = False
+    ) -> None:
+        """``key``: verify the vehicle's signatures; ``sign``: also sign what this GCS sends."""
         self.mav = hgar.MAVLink(None, sysid, compid)
         self.rx = hgar.MAVLink(None, 254, 1)
-        self.rx.robust_parsing = True
         if key is not None:
             self.rx.signing.secret_key = key
             self.rx.signing.allow_unsigned_callback = lambda _m, _i: False
+            if sign:
+                self.mav.signing.secret_key = key
+                self.mav.signing.sign_outgoing = True
 
     def pack(self, msg: Any) -> bytes:
         data = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) % 256
         return data
+
+    def command_cancel(self, command: int, target: tuple[int, int] = (1, 1)) -> bytes:
+        """COMMAND_CANCEL (id 80), which the dialect lacks: framed by hand (CRC extra 14)."""
+        payload = struct.pack("<HBB", command, *target).rstrip(b"\x00") or b"\x00"
+        signing = self.mav.signing
+        iflags = 1 if signing.sign_outgoing else 0
+        head = bytes((0xFD, len(payload), iflags, 0, self.mav.seq, self.mav.srcSystem)) + bytes(
+            (self.mav.srcComponent, 80, 0, 0)
+        )
+        crc = hgar.x25crc(head[1:] + payload)
+        crc.accumulate(bytes((COMMAND_CANCEL_CRC_EXTRA,)))
+        frame = head + payload + struct.pack("<H", crc.crc)
+        if iflags:
+            frame += struct.pack("<BQ", signing.link_id, signing.timestamp)[:7]
+            frame += hashlib.sha256(signing.secret_key + frame).digest()[:6]
+            signing.timestamp += 1
+        self.mav.seq = (self.mav.seq + 1) % 256
+        return frame
 
     def decode(self, frames: Iterable[bytes]) -> list[Any]:
         """Decode frames one by one; a frame that fails CRC or signature raises."""
