@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 
 from hgar_fc.airframe import HGAR, Airframe, MassProperties, mass_properties
-from hgar_fc.interfaces import ActuatorCommand, Quad
+from hgar_fc.interfaces import ActuatorCommand, Quad, Vec3
 from hgar_fc.sim.arms import ArmModel, step_arm
 from hgar_fc.sim.battery import BatteryModel
 from hgar_fc.sim.contact import (
@@ -35,7 +35,7 @@ from hgar_fc.sim.contact import (
 )
 from hgar_fc.sim.params import PlantConfig
 from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
-from hgar_fc.sim.rigid_body import BodyDynamics, Wrench, body_dynamics
+from hgar_fc.sim.rigid_body import Body, BodyDynamics, Wrench, body_dynamics
 from hgar_fc.sim.rotors import (
     ZERO_QUAD,
     RotorGeometry,
@@ -193,6 +193,43 @@ class Plant:
             geom,
         )
 
+    def _ground_step(
+        self,
+        state: PlantState,
+        cmd: ActuatorCommand,
+        pos: tuple[float, float, float],
+        gm: GroundModel,
+        wrench: Wrench,
+        dt_s: float,
+    ) -> tuple[Body, Vec3, tuple[float, float, tuple[float, float], tuple[float, float]], float]:
+        """One landed step (MODEL.md 7.2): (body, specific force, (v, r, wheel angles, wheel
+        speeds), wheel power [W])."""
+        g = self._airframe.gravity_m_s2
+        if cmd.wheel_brake:
+            body = (*pos, 0.0, 0.0, 0.0, *state.quat_wxyz, 0.0, 0.0, 0.0)
+            return body, (0.0, 0.0, -g), (0.0, 0.0, state.wheel_angle_rad, (0.0, 0.0)), 0.0
+        psi = yaw_of_level_quat(state.quat_wxyz)
+        v, r = state.ground_speed_m_s, state.ground_yaw_rate_rad_s
+        tau_l, tau_r = gm.applied_torques(cmd.wheel_torque_n_m, v, r)
+        force, moment = gm.drive_force_moment(tau_l, tau_r)
+        # rotor thrust along the rolling direction, and its yaw moment about P (not the CG)
+        force += wrench[0]
+        moment += wrench[5] + gm.cg_ahead_m * wrench[1] - gm.cg_right_m * wrench[0]
+        xp, yp = gm.axle_from_cg(pos[0], pos[1], psi)
+        wheel_angle = state.wheel_angle_rad
+        xp, yp, psi, v1, r1, al, ar = gm.step(
+            (xp, yp, psi, v, r, wheel_angle[0], wheel_angle[1]), force, moment, dt_s
+        )
+        cx, cy = gm.cg_from_axle(xp, yp, psi)
+        vx, vy = gm.cg_velocity(v1, r1, psi)
+        body = (cx, cy, 0.0, vx, vy, 0.0, *level_quat(psi), 0.0, 0.0, r1)
+        # accelerometer: CG acceleration a_P + r' e_z x d e_x - r^2 d e_x, plus the ground's -g
+        dv, dr = gm.accelerations(v1, r1, force, moment)
+        d = gm.cg_ahead_m
+        specific_force = (dv - r1 * r1 * d, v1 * r1 + dr * d, -g)
+        power = gm.wheel_power_w(tau_l, tau_r, 0.5 * (v + v1), 0.5 * (r + r1))
+        return body, specific_force, (v1, r1, (al, ar), gm.wheel_speeds(v1, r1)), power
+
     def step(
         self, state: PlantState, cmd: ActuatorCommand, dt_s: float = DEFAULT_DT_S
     ) -> PlantState:
@@ -273,32 +310,10 @@ class Plant:
             vx, vy = gm.cg_velocity(state.ground_speed_m_s, r, psi)
             body = (*pos, vx, vy, 0.0, *state.quat_wxyz, 0.0, 0.0, r)
         if landed:
-            gm = models.ground
-            if cmd.wheel_brake:
-                specific_force = (0.0, 0.0, -g)
-                body = (*pos, 0.0, 0.0, 0.0, *state.quat_wxyz, 0.0, 0.0, 0.0)
-            else:
-                psi = yaw_of_level_quat(state.quat_wxyz)
-                v, r = state.ground_speed_m_s, state.ground_yaw_rate_rad_s
-                tau_l, tau_r = gm.applied_torques(cmd.wheel_torque_n_m, v, r)
-                force, moment = gm.drive_force_moment(tau_l, tau_r)
-                # rotor thrust along the wheels' rolling direction and its yaw moment about P
-                force += wrm[0]
-                moment += wrm[5] + gm.cg_ahead_m * wrm[1] - gm.cg_right_m * wrm[0]
-                xp, yp = gm.axle_from_cg(pos[0], pos[1], psi)
-                xp, yp, psi, v1, r1, al, ar = gm.step(
-                    (xp, yp, psi, v, r, wheel_angle[0], wheel_angle[1]), force, moment, dt_s
-                )
-                wheel_angle = (al, ar)
-                wheel_omega = gm.wheel_speeds(v1, r1)
-                wheel_power = gm.wheel_power_w(tau_l, tau_r, 0.5 * (v + v1), 0.5 * (r + r1))
-                ground_v, ground_r = v1, r1
-                cx, cy = gm.cg_from_axle(xp, yp, psi)
-                vx, vy = gm.cg_velocity(v1, r1, psi)
-                body = (cx, cy, 0.0, vx, vy, 0.0, *level_quat(psi), 0.0, 0.0, r1)
-                dv, dr = gm.accelerations(v1, r1, force, moment)
-                d = gm.cg_ahead_m
-                specific_force = (dv - r1 * r1 * d, v1 * r1 + dr * d, -g)
+            body, specific_force, ground, wheel_power = self._ground_step(
+                state, cmd, pos, models.ground, wrm, dt_s
+            )
+            ground_v, ground_r, wheel_angle, wheel_omega = ground
         else:
             body = dyn.rk4(body, wr0, wrm, wr1, dt_s)
             if touches_down(body):
