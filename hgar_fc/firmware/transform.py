@@ -50,6 +50,8 @@ from hgar_fc.firmware.types import CONFIGURATION_NAMES, Configuration
 from hgar_fc.interfaces import ArmSample, Quad, QuadBool
 
 NUM_ARMS = 4
+_HALF_PI = 0.5 * math.pi
+"""cos(beta) is evaluated as sin(pi/2 - beta), exactly 0 at 90 deg (no round-off thrust there)."""
 
 
 class TransformPhase(IntEnum):
@@ -87,6 +89,7 @@ FOLD_PHASES = (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK, _P.STOP, _P.PAR
 UNFOLD_PHASES = (_P.UNPARK, _P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK, _P.STOP)
 FOLD_STAGES: tuple[tuple[int, ...], ...] = ((0, 2), (1, 3))
 """Arm indices per stage when folding (stage A arms 1 and 3); unfolding runs them reversed."""
+STAGE_LETTERS = ("A", "B")
 
 _QUICK_PHASE_WEIGHT_S = 0.1
 """Progress weight of the phases that last a few updates (spin-up, unlock, seat, lock, stop);
@@ -134,7 +137,7 @@ def arm_thrust(
 
     A NaN demand gives 0 (no thrust) rather than propagating."""
     u = beta_d_ddot + kp * (beta_d - beta) + kd * (beta_d_dot - beta_rate)
-    t = (arm.inertia_kg_m2 * u + arm.gravity_moment_n_m * math.cos(beta)) / arm.l1_m
+    t = (arm.inertia_kg_m2 * u + arm.gravity_moment_n_m * math.sin(_HALF_PI - beta)) / arm.l1_m
     if not t > 0.0:
         return 0.0
     return thrust_max_n if t > thrust_max_n else t
@@ -395,13 +398,12 @@ class TransformSequencer:
             plan.append(_Stage("lock check", unlocked, 0.0, 0.0, (_P.LOCK,), powered=False))
         stages = FOLD_STAGES if fold else tuple(reversed(FOLD_STAGES))
         phases = FOLD_PHASES if fold else UNFOLD_PHASES
-        letters = iter("AB")
-        for pair in stages:
+        for letter, pair in zip(STAGE_LETTERS, stages, strict=True):
             flags = {at_goal[i] for i in pair}
             if len(flags) > 1:
                 return f"{_arm_list(pair)} are on different stops; they move as a pair"
-            if flags == {False}:
-                plan.append(_Stage(f"stage {next(letters)}", pair, origin, goal, phases))
+            if flags == {False}:  # a pair already at the goal keeps its letter but is skipped
+                plan.append(_Stage(f"stage {letter}", pair, origin, goal, phases))
         return plan
 
     def _undo_done(self) -> list[_Stage]:
@@ -514,7 +516,7 @@ class TransformSequencer:
         if stage.powered and phase in (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK):
             kt = self._kt
             if phase is _P.SPIN_UP:
-                hold = self._mg * math.cos(stage.beta_from_rad) / self._l1
+                hold = self._mg * math.sin(_HALF_PI - stage.beta_from_rad) / self._l1
                 w = math.sqrt(min(max(hold, 0.0), self._t_max) / kt)
                 for i in stage.arms:
                     omega[i] = w
@@ -525,7 +527,7 @@ class TransformSequencer:
                 for i in stage.arms:
                     beta = arms.angle_rad[i]
                     u = b_ddd + kp * (b_d - beta) + kd * (b_dd - arms.rate_rad_s[i])
-                    thrust = (j * u + mg * math.cos(beta)) / l1
+                    thrust = (j * u + mg * math.sin(_HALF_PI - beta)) / l1
                     if not thrust > 0.0:
                         thrust = 0.0
                     elif thrust > t_max:
