@@ -152,3 +152,44 @@ def test_plant_arm_reaches_the_closed_form_fold_rate() -> None:
         if b > 0.0:
             assert 0.5 * j * r * r == pytest.approx(thrust * l1 * b - mg * math.sin(b), rel=1e-8)
     assert s.arm_angle_rad[0] == s.arm_angle_rad[2] > 0.0
+
+
+def _quintic(t: float, duration: float, q0: float, q1: float) -> tuple[float, float, float]:
+    tau = min(max(t / duration, 0.0), 1.0)
+    dq = q1 - q0
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    sd = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / duration
+    sdd = (60 * tau - 180 * tau**2 + 120 * tau**3) / duration**2
+    return q0 + dq * s, dq * sd, dq * sdd
+
+
+def _fold_with_eq47(gains: af.PdGains, true_arm: ArmModel) -> tuple[float, float, float]:
+    """Raise 0 -> 85 deg in 2 s with the eq. 47 law on the airframe model at 500 Hz.
+
+    Returns (final angle, max tracking error, max thrust) in degrees, degrees, newtons.
+    """
+    j, mg, l1 = af.ARM.inertia_kg_m2, af.ARM.gravity_moment_n_m, af.ARM.l1_m
+    duration = af.ARM.reference_duration_s
+    beta, rate, thrust = 0.0, 0.0, 0.0
+    max_err = max_thrust = 0.0
+    for k in range(round(duration / DT)):
+        t = k * DT
+        ref, ref_rate, ref_acc = _quintic(t, duration, 0.0, BETA_LOCK)
+        max_err = max(max_err, abs(ref - beta))
+        if k % 2 == 0:
+            u = ref_acc + gains.kp * (ref - beta) + gains.kd * (ref_rate - rate)
+            thrust = min(max((j * u + mg * math.cos(beta)) / l1, 0.0), T_MAX)
+            max_thrust = max(max_thrust, thrust)
+        beta, rate, _, _ = step_arm(true_arm, beta, rate, False, (thrust,) * 3, DT)
+    return math.degrees(beta), math.degrees(max_err), max_thrust
+
+
+def test_fold_reproduces_the_model_section_8_figures() -> None:
+    """MODEL.md 6.3 and 8: exact model, and a +20 % J_arm and M_g error under both gain sets."""
+    _, err, thrust = _fold_with_eq47(af.PAPER.gains.arm, ARM)
+    assert err < 0.15 and thrust == pytest.approx(2.11, abs=0.01)  # no clamping at 0 or T_max
+    heavy = ArmModel.from_mechanism(af.ARM, 1.2, 1.2)
+    final, _, _ = _fold_with_eq47(af.PAPER.gains.arm, heavy)
+    assert final == pytest.approx(70.0, abs=0.5)  # stuck 15 deg short (slow pole 0.41 1/s)
+    final, err, _ = _fold_with_eq47(af.DEFAULT.gains.arm, heavy)
+    assert final == pytest.approx(84.6, abs=0.1) and err == pytest.approx(4.3, abs=0.1)
