@@ -241,7 +241,9 @@ class Plant:
 
         # 1. payload
         payload = carried_payload_kg(cfg.payload_kg, cmd.gripper_closed)
-        models = self._models.get(payload) or self.models(payload)
+        models = self._models.get(payload)
+        if models is None:
+            models = self.models(payload)
         pos = state.pos_ned_m
         if payload != state.payload_kg:
             old_cg = self.models(state.payload_kg).mass_props.cg_frd_m

@@ -40,11 +40,6 @@ def euler_to_quat(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Quat:
     )
 
 
-def yaw_of_quat(q: Quat) -> float:
-    """Heading psi [rad] of a quaternion (the ZYX yaw), in (-pi, pi]."""
-    return quat_to_euler_rad(q)[2]
-
-
 @dataclass(frozen=True, slots=True)
 class PlantState:
     """Ground truth of the simulated HGAR at time ``t_s``; rotor and arm tuples are 1..4."""
