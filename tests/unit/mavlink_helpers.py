@@ -245,6 +245,24 @@ def of_type(msgs: Iterable[Any], name: str) -> list[Any]:
     return [m for m in msgs if m.get_type() == name]
 
 
+def texts(msgs: Iterable[Any]) -> list[str]:
+    """STATUSTEXT texts, chunked ones (same non-zero id) joined in chunk order."""
+    out: list[str] = []
+    chunks: dict[int, list[tuple[int, str]]] = {}
+    for m in of_type(msgs, "STATUSTEXT"):
+        if m.id == 0:
+            out.append(m.text)
+        else:
+            if m.id not in chunks:
+                chunks[m.id] = []
+                out.append(f"<chunked {m.id}>")
+            chunks[m.id].append((m.chunk_seq, m.text))
+    return [
+        "".join(t for _, t in sorted(chunks[int(x[9:-1])])) if x.startswith("<chunked ") else x
+        for x in out
+    ]
+
+
 def quiet_streams(ep: MavlinkEndpoint, gcs: Gcs, t_us: int = 0, link: object = "default") -> None:
     """Switch every default stream off on ``link`` so protocol tests see only replies."""
     from hgar_fc.mavlink.streams import MESSAGES
