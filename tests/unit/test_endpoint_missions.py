@@ -1,0 +1,268 @@
+"""Mission protocol over the endpoint for mission, fence and rally plans: upload, download,
+timeouts and retries, atomicity, resends, errors, clear, set current, events."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import struct
+
+import pytest
+
+from hgar_fc.firmware.types import (
+    CommandResult,
+    MissionCurrentChanged,
+    MissionItemKind,
+    MissionItemReached,
+    MissionType,
+    Result,
+    SetMissionCurrent,
+    UploadPlan,
+)
+from hgar_fc.mavlink.dialect import hgar
+from tests.unit.mavlink_helpers import ORIGIN, Gcs, endpoint, of_type, quiet_streams, texts
+
+R_E = 6_378_137.0
+REL = hgar.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+TIMEOUT_US = 1_500_000
+
+
+def _e7(north_m: float, east_m: float) -> tuple[int, int]:
+    lat = ORIGIN.lat_deg + math.degrees(north_m / R_E)
+    lon = ORIGIN.lon_deg + math.degrees(east_m / (R_E * math.cos(math.radians(ORIGIN.lat_deg))))
+    return round(lat * 1e7), round(lon * 1e7)
+
+
+def _item(seq, command, frame=REL, p=(0.0, 0.0, 0.0, 0.0), ne=(0.0, 0.0), z=0.0, mtype=0):
+    x, y = _e7(*ne) if frame != hgar.MAV_FRAME_MISSION else (0, 0)
+    return hgar.MAVLink_mission_item_int_message(
+        1, 1, seq, frame, command, 0, 1, *p, x, y, z, mtype
+    )
+
+
+PLANS = {
+    MissionType.MISSION: [
+        _item(0, hgar.MAV_CMD_NAV_TAKEOFF, z=10.0),
+        _item(1, hgar.MAV_CMD_NAV_WAYPOINT, ne=(100.0, 0.0), z=10.0, p=(2.0, 0.0, 0.0, 90.0)),
+        _item(2, hgar.MAV_CMD_HGAR_SET_PAYLOAD, frame=hgar.MAV_FRAME_MISSION, p=(0.2, 0, 0, 0)),
+        _item(3, hgar.MAV_CMD_NAV_LAND, ne=(100.0, 50.0)),
+    ],
+    MissionType.FENCE: [
+        _item(i, hgar.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, p=(4, 0, 0, 0), ne=ne, mtype=1)
+        for i, ne in enumerate([(-50, -50), (-50, 50), (50, 50), (50, -50)])
+    ],
+    MissionType.RALLY: [
+        _item(0, hgar.MAV_CMD_NAV_RALLY_POINT, ne=(20.0, 20.0), z=15.0, mtype=2),
+        _item(1, hgar.MAV_CMD_NAV_RALLY_POINT, ne=(-20.0, 20.0), z=15.0, mtype=2),
+    ],
+}
+
+EXPECTED_KINDS = {
+    MissionType.MISSION: [
+        MissionItemKind.TAKEOFF,
+        MissionItemKind.WAYPOINT,
+        MissionItemKind.SET_PAYLOAD,
+        MissionItemKind.LAND,
+    ],
+    MissionType.FENCE: [MissionItemKind.FENCE_POLYGON_INCLUSION] * 4,
+    MissionType.RALLY: [MissionItemKind.RALLY_POINT] * 2,
+}
+
+
+def _setup():
+    ep, fw = endpoint()
+    gcs = Gcs()
+    quiet_streams(ep, gcs)
+    fw.commands.clear()
+    return ep, fw, gcs
+
+
+def _talk(ep, gcs, msg, t_us):
+    ep.receive(gcs.pack(msg), t_us)
+    return gcs.decode(ep.pump(t_us))
+
+
+def _upload(ep, gcs, mtype, items, t0=1000):
+    """Run the client side of an upload; returns (requested seqs, final ack)."""
+    requested = []
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, len(items), mtype), t0)
+    t = t0
+    while True:
+        reqs = of_type(replies, "MISSION_REQUEST_INT")
+        acks = of_type(replies, "MISSION_ACK")
+        if acks:
+            return requested, acks[0]
+        (req,) = reqs
+        assert req.mission_type == mtype and (req.target_system, req.target_component) == (
+            255,
+            190,
+        )
+        requested.append(req.seq)
+        t += 10_000
+        replies = _talk(ep, gcs, items[req.seq], t)
+
+
+def _download(ep, gcs, mtype, t0=5_000_000, request=hgar.MAVLink_mission_request_int_message):
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_request_list_message(1, 1, mtype), t0)
+    (count,) = of_type(replies, "MISSION_COUNT")
+    items = []
+    for seq in range(count.count):
+        (item,) = of_type(
+            _talk(ep, gcs, request(1, 1, seq, mtype), t0 + 1000 * (seq + 1)), "MISSION_ITEM_INT"
+        )
+        items.append(item)
+    _talk(ep, gcs, hgar.MAVLink_mission_ack_message(1, 1, 0, mtype), t0 + 100_000)
+    return items
+
+
+FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
+          "x", "y", "z", "mission_type")  # fmt: skip
+
+
+def _f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def _same(got, sent) -> bool:
+    """A downloaded item equals the uploaded one, field by field, as float32 on the wire."""
+    for f in FIELDS:
+        a, b = getattr(got, f), getattr(sent, f)
+        if isinstance(b, float):
+            if not (a == _f32(b) or (math.isnan(a) and math.isnan(b))):
+                return False
+        elif a != b:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("mtype", list(MissionType))
+def test_upload_then_download_returns_what_was_uploaded(mtype):
+    ep, fw, gcs = _setup()
+    items = PLANS[mtype]
+    requested, ack = _upload(ep, gcs, int(mtype), items)
+    assert requested == list(range(len(items)))
+    assert (ack.type, ack.mission_type) == (hgar.MAV_MISSION_ACCEPTED, int(mtype))
+    (plan,) = fw.of_type(UploadPlan)
+    assert plan.mission_type is mtype
+    assert [i.kind for i in plan.items] == EXPECTED_KINDS[mtype]
+    down = _download(ep, gcs, int(mtype))
+    assert len(down) == len(items)
+    assert all(_same(a, b) for a, b in zip(down, items, strict=True))
+
+
+def test_uploaded_positions_are_ned_metres():
+    ep, fw, gcs = _setup()
+    _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
+    (plan,) = fw.of_type(UploadPlan)
+    wp = plan.items[1]
+    assert wp.pos_ned_m == pytest.approx((100.0, 0.0, -10.0), abs=0.02)
+    assert wp.value == 2.0 and wp.yaw_rad == pytest.approx(math.pi / 2)
+    assert plan.items[2].value == pytest.approx(0.2)
+
+
+def test_deprecated_mission_request_is_answered_with_int_items():
+    ep, _fw, gcs = _setup()
+    _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
+    down = _download(ep, gcs, 0, request=hgar.MAVLink_mission_request_message)
+    assert all(_same(a, b) for a, b in zip(down, PLANS[MissionType.MISSION], strict=True))
+
+
+def test_timed_out_upload_retries_then_gives_up_and_keeps_the_old_plan():
+    ep, fw, gcs = _setup()
+    old = PLANS[MissionType.MISSION][:2]
+    _upload(ep, gcs, 0, old)
+    fw.commands.clear()
+    t0 = 1_000_000
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 3, 0), t0)
+    _talk(ep, gcs, PLANS[MissionType.MISSION][0], t0 + 10_000)  # then the client goes silent
+    requests, acks = [], []
+    for t in range(t0 + 20_000, t0 + 20_000_000, 10_000):
+        replies = gcs.decode(ep.pump(t))
+        requests += [(t, m.seq) for m in of_type(replies, "MISSION_REQUEST_INT")]
+        acks += of_type(replies, "MISSION_ACK")
+    assert [seq for _, seq in requests] == [1] * 5  # the missing item, re-requested 5 times
+    gaps = [b - a for (a, _), (b, _) in itertools.pairwise(requests)]
+    assert all(abs(g - TIMEOUT_US) <= 10_000 for g in gaps)
+    (ack,) = acks
+    assert ack.type == hgar.MAV_MISSION_OPERATION_CANCELLED
+    assert fw.of_type(UploadPlan) == []
+    assert all(_same(a, b) for a, b in zip(_download(ep, gcs, 0, 30_000_000), old, strict=True))
+
+
+def test_resent_items_are_answered_again():
+    ep, fw, gcs = _setup()
+    items = PLANS[MissionType.RALLY]
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 2), 1000)
+    first = of_type(_talk(ep, gcs, items[0], 2000), "MISSION_REQUEST_INT")
+    again = of_type(_talk(ep, gcs, items[0], 3000), "MISSION_REQUEST_INT")  # our request lost
+    assert [m.seq for m in first] == [m.seq for m in again] == [1]
+    ack1 = of_type(_talk(ep, gcs, items[1], 4000), "MISSION_ACK")
+    ack2 = of_type(_talk(ep, gcs, items[1], 5000), "MISSION_ACK")  # our ACK lost
+    assert [a.type for a in ack1] == [a.type for a in ack2] == [hgar.MAV_MISSION_ACCEPTED]
+    assert len(fw.of_type(UploadPlan)) == 1
+
+
+@pytest.mark.parametrize(
+    ("bad", "expected"),
+    [
+        (_item(1, hgar.MAV_CMD_DO_DIGICAM_CONTROL, frame=hgar.MAV_FRAME_MISSION),
+         hgar.MAV_MISSION_UNSUPPORTED),
+        (_item(1, hgar.MAV_CMD_NAV_WAYPOINT, frame=hgar.MAV_FRAME_BODY_FRD, z=5.0),
+         hgar.MAV_MISSION_UNSUPPORTED_FRAME),
+        (_item(1, hgar.MAV_CMD_NAV_RALLY_POINT, ne=(1.0, 1.0)), hgar.MAV_MISSION_UNSUPPORTED),
+    ],
+)  # fmt: skip
+def test_unsupported_item_aborts_with_its_error_and_keeps_the_old_plan(bad, expected):
+    ep, fw, gcs = _setup()
+    _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
+    fw.commands.clear()
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 0), 2_000_000)
+    _talk(ep, gcs, PLANS[MissionType.MISSION][0], 2_010_000)
+    replies = _talk(ep, gcs, bad, 2_020_000)
+    (ack,) = of_type(replies, "MISSION_ACK")
+    assert ack.type == expected
+    assert texts(replies)
+    assert fw.of_type(UploadPlan) == []
+    assert len(_download(ep, gcs, 0, 3_000_000)) == 4
+
+
+def test_plan_refused_by_the_firmware_is_denied_with_its_reason():
+    ep, fw, gcs = _setup()
+    fw.results[UploadPlan] = CommandResult(Result.DENIED, "Plan refused: armed in mission")
+    _, ack = _upload(ep, gcs, 0, PLANS[MissionType.MISSION][:1])
+    assert ack.type == hgar.MAV_MISSION_DENIED
+    assert _download(ep, gcs, 0) == []
+
+
+def test_count_zero_and_clear_all_clear_plans():
+    ep, fw, gcs = _setup()
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 0, 1), 1000)
+    assert of_type(replies, "MISSION_ACK")[0].type == hgar.MAV_MISSION_ACCEPTED
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_clear_all_message(1, 1, 255), 2000)
+    assert of_type(replies, "MISSION_ACK")[0].type == hgar.MAV_MISSION_ACCEPTED
+    cleared = [(c.mission_type, c.items) for c in fw.of_type(UploadPlan)]
+    assert cleared == [
+        (MissionType.FENCE, ()),
+        (MissionType.MISSION, ()),
+        (MissionType.FENCE, ()),
+        (MissionType.RALLY, ()),
+    ]
+
+
+def test_errors_for_bad_requests():
+    ep, _fw, gcs = _setup()
+    bad_type = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 7), 1000)
+    assert of_type(bad_type, "MISSION_ACK")[0].type == hgar.MAV_MISSION_UNSUPPORTED
+    too_far = _talk(ep, gcs, hgar.MAVLink_mission_request_int_message(1, 1, 3, 0), 2000)
+    assert of_type(too_far, "MISSION_ACK")[0].type == hgar.MAV_MISSION_INVALID_SEQUENCE
+
+
+def test_set_current_and_mission_events():
+    ep, fw, gcs = _setup()
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_set_current_message(1, 1, 2), 1000)
+    assert fw.commands == [SetMissionCurrent(2)]
+    assert len(of_type(replies, "MISSION_CURRENT")) == 1
+    fw.events += [MissionItemReached(1), MissionCurrentChanged(2)]
+    replies = gcs.decode(ep.pump(2000))
+    assert [m.seq for m in of_type(replies, "MISSION_ITEM_REACHED")] == [1]
+    assert [m.seq for m in of_type(replies, "MISSION_CURRENT")] == [2]
