@@ -117,8 +117,7 @@ def test_cg_velocity_is_the_rate_of_the_cg_position_while_turning() -> None:
     mid_vel = 0.5 * (np.array(s1.vel_ned_m_s) + s.vel_ned_m_s)
     assert rate == pytest.approx(mid_vel, abs=1e-6)
     assert s.omega_frd_rad_s[2] == s.ground_yaw_rate_rad_s
-    # the CG stays d ahead of (and y_c beside) the axle at every heading: |p - P| is constant
-    assert np.linalg.norm(mid_vel) > 0.05
+    assert np.linalg.norm(mid_vel) > 0.05  # it was really moving
 
 
 def test_cg_is_placed_at_rz_psi_r_cg_from_the_axle() -> None:
