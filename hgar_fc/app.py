@@ -1,0 +1,465 @@
+"""The emulator's composition root: one vehicle, its MAVLink endpoint, UDP sockets and the loop.
+
+Role: the only module that imports the plant side (through ``hgar_fc.vehicle``), the firmware and
+the MAVLink layer together (ARCHITECTURE.md boundaries). ``Emulator`` builds, from an
+``EmulatorConfig``:
+
+* the parameter registry (plant ``SIM_*``, firmware, MAVLink ``SR_*``), loaded from a parameter
+  file when one is given, and the ``Vehicle`` (1 kHz RK4 physics, MODEL.md 4.5; 500 Hz firmware);
+* the sans-IO ``MavlinkEndpoint`` and the ``UdpTransport`` of the PX4-SITL port plan (MAVLINK.md 2);
+* the scheduler task table below, run in real time (``speedup`` x) or in lockstep.
+
+Task table (base 1 kHz, table order within a tick, ARCHITECTURE.md "Data flow"):
+
+  ==========  =======  ===========================================================================
+  task        rate     job
+  ==========  =======  ===========================================================================
+  firmware    500 Hz   sensors.sample + firmware.update
+  physics     1000 Hz  plant.step (dt = 1 ms)
+  mavlink     1000 Hz  receive every datagram, feed the endpoint, pump every link, send. The paced
+                       runner also runs it as soon as a datagram arrives, so a command is handled
+                       and answered at once; the next firmware update (<= 2 ms) acts on it
+  links       1 Hz     forget endpoint links the transport has forgotten (bounded peer table)
+  tlog        1 Hz     flush the telemetry log (only with a log)
+  ==========  =======  ===========================================================================
+
+Lockstep runs as fast as the CPU allows and still exchanges MAVLink every tick (non-blocking), so a
+client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock.
+
+The telemetry log records every datagram received and what one dedicated endpoint link (``TLOG``,
+the default streams plus every event and broadcast) sends: one copy of the vehicle's telemetry,
+whatever the number of clients. Its timestamps are ``epoch_unix_us + t_us``.
+
+Time: nothing here reads the wall clock; the caller passes the UNIX time of ``t_us = 0``
+(``EmulatorConfig.epoch_unix_us``) for SYSTEM_TIME, signing and the log. Units: SI; ``--home``
+takes degrees and metres AMSL, converted here once to the firmware's ``GeoOrigin`` and the plant's
+initial heading (radians).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass
+from pathlib import Path
+
+from hgar_fc.airframe import PRESETS
+from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
+from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
+from hgar_fc.mavlink.heartbeat import AUTOPILOTS
+from hgar_fc.mavlink.link_params import LINK_PARAMS
+from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
+from hgar_fc.mavlink.tlog import TlogWriter
+from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
+from hgar_fc.params import ParamRegistry
+from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
+from hgar_fc.vehicle import (
+    CONFIGURATIONS,
+    DEFAULT_ORIGIN,
+    FIRMWARE_RATE_HZ,
+    PHYSICS_RATE_HZ,
+    Vehicle,
+    build_registry,
+)
+
+TLOG = "tlog"
+"""Endpoint link key whose frames go to the telemetry log instead of a socket."""
+
+DATAGRAM_MAX_BYTES = 1472
+"""Frames due on a link in one tick are packed into datagrams of at most this size (the UDP
+payload of a 1500-byte Ethernet MTU, so remote links never fragment). PX4 packs the same way;
+QGC, MAVSDK and pymavlink parse several frames per datagram."""
+
+SLOW_TASK_RATE_HZ = 1
+RESERVED_GCS_SYSIDS = {255: "QGroundControl and MAVProxy", 245: "MAVSDK"}
+"""Vehicle sysids that clash with ground stations' own (MAVLINK.md 1: warn at start-up)."""
+
+PAYLOAD_PARAM = "SIM_PAYLOAD_KG"
+GAIN_PRESET_PARAM = "HGAR_GAIN_PRESET"
+
+
+@dataclass(frozen=True)
+class Home:
+    """``--home LAT,LON,ALT,YAW``: the NED origin and the vehicle's initial heading."""
+
+    lat_deg: float = DEFAULT_ORIGIN.lat_deg
+    lon_deg: float = DEFAULT_ORIGIN.lon_deg
+    alt_amsl_m: float = DEFAULT_ORIGIN.alt_amsl_m
+    yaw_deg: float = 0.0
+    """Initial heading, degrees clockwise from north."""
+
+    def __post_init__(self) -> None:
+        values = (self.lat_deg, self.lon_deg, self.alt_amsl_m, self.yaw_deg)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"home {values} must be finite numbers")
+        if not -90.0 <= self.lat_deg <= 90.0:
+            raise ValueError(f"home latitude {self.lat_deg} deg outside -90..90")
+        if not -180.0 <= self.lon_deg <= 180.0:
+            raise ValueError(f"home longitude {self.lon_deg} deg outside -180..180")
+
+    @property
+    def origin(self) -> GeoOrigin:
+        return GeoOrigin(self.lat_deg, self.lon_deg, self.alt_amsl_m)
+
+    @property
+    def yaw_rad(self) -> float:
+        return math.radians(self.yaw_deg)
+
+
+@dataclass(frozen=True)
+class EmulatorConfig:
+    """Everything the ``hgar-fc`` command line chooses; the defaults are the README's run."""
+
+    instance: int = 0
+    """Port and sysid offset (``PortPlan.for_instance``)."""
+    sysid: int | None = None
+    """None: 1 + instance."""
+    out: tuple[Address, ...] = ()
+    listen: tuple[Address, ...] = ()
+    lockstep: bool = False
+    speedup: float = 1.0
+    """Paced runs: simulated seconds per wall second (ignored with lockstep)."""
+    home: Home = Home()
+    params_file: Path | None = None
+    """Loaded at start when it exists; the final values are saved to ``params_save``."""
+    params_save: Path | None = None
+    """Where the final parameters go on exit; None: ``params_file`` (None too: not saved)."""
+    payload_kg: float | None = None
+    """True payload (``SIM_PAYLOAD_KG``); None keeps the parameter file's or the default."""
+    gains: str | None = None
+    """Gain preset; None: the parameter file's HGAR_GAIN_PRESET with its tuned gains."""
+    seed: int = 0
+    tlog: Path | None = None
+    configuration: str = "air"
+    autopilot: str = "px4"
+    duration_s: float | None = None
+    """Stop after this much simulated time; None: run until ``stop()``."""
+    signing_key: bytes | None = None
+    epoch_unix_us: int | None = None
+    """UNIX time [us] at t_us = 0; required for signing and for meaningful log times."""
+
+    def __post_init__(self) -> None:
+        if self.sysid is not None and not 1 <= self.sysid <= 255:
+            raise ValueError(f"sysid {self.sysid} outside 1..255")
+        if not (math.isfinite(self.speedup) and self.speedup > 0.0):
+            raise ValueError(f"speedup must be a positive number, got {self.speedup}")
+        if self.duration_s is not None and not (
+            math.isfinite(self.duration_s) and self.duration_s >= 0.0
+        ):
+            raise ValueError(f"duration must be >= 0 s, got {self.duration_s}")
+        if self.configuration not in CONFIGURATIONS:
+            raise ValueError(f"configuration must be one of {CONFIGURATIONS}")
+        if self.autopilot not in AUTOPILOTS:
+            raise ValueError(f"autopilot must be one of {tuple(AUTOPILOTS)}")
+        if self.gains is not None and self.gains not in PRESETS:
+            raise ValueError(f"gains must be one of {sorted(PRESETS)}, not {self.gains!r}")
+        if self.signing_key is not None:
+            if len(self.signing_key) != SECRET_KEY_LEN:
+                raise ValueError(f"signing key must be {SECRET_KEY_LEN} bytes")
+            if self.epoch_unix_us is None:
+                raise ValueError("signing needs epoch_unix_us (signing time is UNIX-based)")
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What one run did: the one-line summary printed on exit."""
+
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float
+    cpu_share: float
+    jitter_p50_ms: float
+    jitter_p99_ms: float
+    jitter_max_ms: float
+    paced_ticks: int
+    overruns: int
+    slips: int
+    frames_in: int
+    frames_out: int
+    datagrams_in: int
+    datagrams_out: int
+
+    def line(self) -> str:
+        jitter = (
+            f"jitter p50/p99/max {self.jitter_p50_ms:.3f}/{self.jitter_p99_ms:.3f}/"
+            f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns}"
+            if self.paced_ticks
+            else "lockstep (no pacing jitter)"
+        )
+        return (
+            f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
+            f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.0f}%), {jitter}, "
+            f"frames in {self.frames_in} out {self.frames_out}"
+        )
+
+
+def _gain_param_names() -> tuple[str, ...]:
+    return tuple(f"HGAR_{loop}_{term}" for loop, _ in GAIN_LOOPS for term in ("KP", "KD"))
+
+
+class Emulator:
+    """One emulated HGAR on UDP: build, ``run()``, ``stop()`` (signal-safe), ``close()``."""
+
+    def __init__(self, config: EmulatorConfig = EmulatorConfig()) -> None:
+        self.config = cfg = config
+        self.warnings: list[str] = []
+        plan = PortPlan.for_instance(cfg.instance, out=cfg.out, listen=cfg.listen)
+        self.sysid = plan.sysid if cfg.sysid is None else cfg.sysid
+        if self.sysid in RESERVED_GCS_SYSIDS:
+            self.warnings.append(
+                f"sysid {self.sysid} is the one {RESERVED_GCS_SYSIDS[self.sysid]} use for "
+                "themselves; clients may ignore this vehicle (use --sysid 1..244)"
+            )
+        self.registry = self._build_registry()
+        self.vehicle = self._build_vehicle()
+        signing = None if cfg.signing_key is None else SigningConfig(cfg.signing_key)
+        self.endpoint = MavlinkEndpoint(
+            self.vehicle.firmware,
+            EndpointConfig(
+                sysid=self.sysid,
+                autopilot=AUTOPILOTS[cfg.autopilot],
+                epoch_unix_us=cfg.epoch_unix_us,
+                signing=signing,
+            ),
+        )
+        self._epoch_us = cfg.epoch_unix_us or 0
+        self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
+        try:
+            self.transport = UdpTransport(plan.endpoints)
+        except BaseException:
+            if self.tlog is not None:
+                self.tlog.close()
+            raise
+        self._keys: tuple[Hashable, ...] = ()
+        self._known: set[Hashable] = set()
+        if self.tlog is not None:
+            self._adopt(TLOG, 0)
+        for link in self.transport.links():
+            self._adopt(link, 0)
+        self._forgotten = 0
+        self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
+        self._closed = False
+
+    # ------------------------------------------------------------------ construction
+
+    def _build_registry(self) -> ParamRegistry:
+        cfg = self.config
+        registry = build_registry(LINK_PARAMS)
+        path = cfg.params_file
+        if path is not None and path.exists():
+            try:
+                text = path.read_text()
+            except (OSError, UnicodeDecodeError) as exc:
+                raise ValueError(f"cannot read parameter file {path}: {exc}") from None
+            for problem in registry.load_text(text):
+                self.warnings.append(f"{path}: {problem}")
+        if cfg.payload_kg is not None:
+            result = registry.set(PAYLOAD_PARAM, cfg.payload_kg)
+            if not result.ok:
+                raise ValueError(f"--payload: {result.reason}")
+        return registry
+
+    def _build_vehicle(self) -> Vehicle:
+        cfg = self.config
+        registry = self.registry
+        if cfg.gains is None:
+            gains = PRESET_NAMES.get(int(registry[GAIN_PRESET_PARAM]), "default")
+            # The Vehicle writes its preset's gains; gains tuned in the parameter file win.
+            tuned = {name: registry[name] for name in _gain_param_names()}
+        else:
+            gains, tuned = cfg.gains, {}
+        vehicle = Vehicle(
+            registry,
+            cfg.home.origin,
+            seed=cfg.seed,
+            configuration=cfg.configuration,
+            gains=gains,
+        )
+        for name, value in tuned.items():
+            registry.set(name, value)
+        vehicle.state = vehicle.plant.initial_state(cfg.configuration, cfg.home.yaw_rad)
+        return vehicle
+
+    def _tasks(self) -> list[Task]:
+        tasks = [
+            Task("firmware", FIRMWARE_RATE_HZ, self.vehicle.firmware_tick),
+            Task("physics", PHYSICS_RATE_HZ, self.vehicle.physics_tick),
+            Task("mavlink", BASE_RATE_HZ, self._io, runs_on_io=True),
+            Task("links", SLOW_TASK_RATE_HZ, self._reconcile_links),
+        ]
+        if self.tlog is not None:
+            tasks.append(Task("tlog", SLOW_TASK_RATE_HZ, self._flush_tlog))
+        return tasks
+
+    # ------------------------------------------------------------------ the I/O task (hot)
+
+    def _adopt(self, key: Hashable, t_us: int) -> None:
+        self.endpoint.add_link(key, t_us)
+        self._known.add(key)
+        self._keys = (*self._keys, key)
+
+    def _io(self, t_us: int) -> None:
+        if self.vehicle.frame is None:
+            return  # data that arrives before the first firmware update waits for it
+        datagrams = self.transport.receive()
+        if datagrams:
+            receive = self.endpoint.receive
+            known = self._known
+            tlog = self.tlog
+            for link, data in datagrams:
+                if link not in known:
+                    self._adopt(link, t_us)
+                receive(data, t_us, link)
+                if tlog is not None:
+                    tlog.write(data, self._epoch_us + t_us)
+        pump = self.endpoint.pump
+        for key in self._keys:
+            frames = pump(t_us, key)
+            if frames:
+                self._send(key, frames, t_us)
+
+    def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
+        if key is TLOG:
+            assert self.tlog is not None
+            self.tlog.write(b"".join(frames), self._epoch_us + t_us)
+            return
+        send = self.transport.send
+        if len(frames) == 1:
+            send(key, frames[0])  # type: ignore[arg-type]
+            return
+        batch: list[bytes] = []
+        size = 0
+        for frame in frames:
+            if batch and size + len(frame) > DATAGRAM_MAX_BYTES:
+                send(key, b"".join(batch))  # type: ignore[arg-type]
+                batch = []
+                size = 0
+            batch.append(frame)
+            size += len(frame)
+        send(key, b"".join(batch))  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ slow tasks
+
+    def _reconcile_links(self, t_us: int) -> None:
+        forgotten = self.transport.counters().forgotten_links
+        if forgotten == self._forgotten:
+            return
+        self._forgotten = forgotten
+        alive = set(self.transport.links())
+        for key in [k for k in self._keys if isinstance(k, LinkId) and k not in alive]:
+            self.endpoint.remove_link(key)
+            self._known.discard(key)
+        self._keys = tuple(k for k in self._keys if k in self._known)
+
+    def _flush_tlog(self, t_us: int) -> None:
+        if self.tlog is not None:
+            self.tlog.flush()
+
+    # ------------------------------------------------------------------ running
+
+    def startup_lines(self) -> list[str]:
+        """What the command prints at start: identity, timing, then one line per endpoint."""
+        cfg = self.config
+        timing = "lockstep (as fast as possible)" if cfg.lockstep else f"speedup x{cfg.speedup:g}"
+        home = cfg.home
+        lines = [
+            f"hgar-fc: sysid {self.sysid} compid 1, instance {cfg.instance}, autopilot "
+            f"{cfg.autopilot}, {cfg.configuration} configuration, {timing}",
+            f"home: {home.lat_deg:.7f}, {home.lon_deg:.7f}, {home.alt_amsl_m:g} m AMSL, "
+            f"heading {home.yaw_deg:g} deg; gains {self.vehicle.preset.name}; "
+            f"payload {self.registry[PAYLOAD_PARAM]:g} kg",
+        ]
+        lines += self.transport.endpoints_description()
+        if self.tlog is not None:
+            lines.append(f"tlog: {self.tlog.path}")
+        save = self.params_save_path
+        if save is not None:
+            lines.append(f"params: saved to {save} on exit")
+        return lines
+
+    @property
+    def params_save_path(self) -> Path | None:
+        cfg = self.config
+        return cfg.params_save if cfg.params_save is not None else cfg.params_file
+
+    def run(self, until: Callable[[], bool] | None = None) -> int:
+        """Run until ``duration_s`` of simulated time, ``stop()`` or ``until()``; returns ticks."""
+        cfg = self.config
+        ticks = None if cfg.duration_s is None else round(cfg.duration_s * BASE_RATE_HZ)
+        if ticks is not None:
+            ticks = max(0, ticks - self.scheduler.tick_count)
+        if cfg.lockstep:
+            return self.scheduler.run_lockstep(ticks=ticks, until=until)
+        return self.scheduler.run_paced(
+            cfg.speedup, wait=self.transport.wait, ticks=ticks, until=until
+        )
+
+    def stop(self) -> None:
+        """Ask ``run()`` to return after the current tick; safe from a signal handler."""
+        self.scheduler.stop()
+
+    @property
+    def t_us(self) -> int:
+        return self.scheduler.t_us
+
+    @property
+    def links(self) -> tuple[Hashable, ...]:
+        """The endpoint links the I/O task pumps, in the order they appeared."""
+        return self._keys
+
+    def stats(self) -> SchedulerStats:
+        return self.scheduler.stats()
+
+    def summary(self) -> RunSummary:
+        s = self.scheduler.stats()
+        counters = self.transport.counters()
+        return RunSummary(
+            sim_time_s=s.sim_time_s,
+            wall_time_s=s.wall_time_s,
+            real_time_factor=s.real_time_factor,
+            cpu_share=s.cpu_share,
+            jitter_p50_ms=s.jitter_p50_ms,
+            jitter_p99_ms=s.jitter_p99_ms,
+            jitter_max_ms=s.jitter_max_ms,
+            paced_ticks=s.paced_ticks,
+            overruns=s.overruns,
+            slips=s.slips,
+            frames_in=self.endpoint.stats.frames_in,
+            frames_out=self.endpoint.stats.frames_out,
+            datagrams_in=counters.datagrams_in,
+            datagrams_out=counters.datagrams_out,
+        )
+
+    def save_params(self) -> Path | None:
+        """Write the current parameters to ``params_save_path`` (None: nothing to save)."""
+        path = self.params_save_path
+        if path is None:
+            return None
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(self.registry.dump_text())
+        tmp.replace(path)
+        return path
+
+    def close(self) -> list[str]:
+        """Save parameters, close the log and the sockets (idempotent); returns problems."""
+        if self._closed:
+            return []
+        self._closed = True
+        problems: list[str] = []
+        try:
+            self.save_params()
+        except OSError as exc:
+            problems.append(f"parameters not saved: {exc}")
+        if self.tlog is not None:
+            self.tlog.close()
+            if self.tlog.error:
+                problems.append(self.tlog.error)
+        self.transport.close()
+        return problems
+
+    def __enter__(self) -> Emulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
