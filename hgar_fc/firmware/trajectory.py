@@ -39,6 +39,8 @@ _DURATION_GROWTH = 1.15
 _DURATION_ITERATIONS = 40
 _CHECK_POINTS = 48
 _LIMIT_SLACK = 1.0 + 1e-9
+_MIN_MOVING_DURATION_S = 1e-3
+"""Floor of a re-plan's duration when the reference moves but the distance is zero."""
 
 Sample = tuple[float, float, float]
 """(q, q_dot, q_ddot) of one axis."""
@@ -241,7 +243,9 @@ def plan_quintics(
     speed_cap = max(speed_max, v0) if _limit_ok(speed_max) else math.inf
     accel_cap = max(accel_max, a0) if _limit_ok(accel_max) else math.inf
     if duration <= 0.0:
-        duration = max(v0 / accel_max if _limit_ok(accel_max) else 0.0, min_s, 1e-3)
+        duration = max(
+            v0 / accel_max if _limit_ok(accel_max) else 0.0, min_s, _MIN_MOVING_DURATION_S
+        )
         segments = build(duration)
     for _ in range(_DURATION_ITERATIONS):
         peak_v, peak_a = _peaks(segments)
@@ -262,7 +266,7 @@ def plan_brake(starts: tuple[Sample, ...], t0_s: float, accel_max: float) -> tup
     if v0 == 0.0 and all(s[2] == 0.0 for s in starts):
         return tuple(Quintic(s[0], s[0], t0_s, 0.0) for s in starts)
     duration = BRAKE_PEAK_ACCEL * v0 / accel_max if _limit_ok(accel_max) else 0.0
-    duration = max(duration, 1e-3)
+    duration = max(duration, _MIN_MOVING_DURATION_S)
     segments: tuple[Quintic, ...] = ()
     for _ in range(_DURATION_ITERATIONS):
         segments = tuple(

@@ -572,14 +572,18 @@ class TransformSequencer:
         self._locks = [True] * NUM_ARMS
         self._output = REST_OUTPUT
         self.progress = 100
-        where = CONFIGURATION_NAMES[self.heading] if self.heading is not None else "start"
+        reached = None if self._last_arms is None else self.configuration_from_arms(self._last_arms)
+        if reached in (Configuration.AIR, Configuration.GROUND):
+            where = f"{CONFIGURATION_NAMES[reached]} configuration"
+        else:  # a run that started between configurations ends where it started
+            where = "start position"
         if self.cancelling:
             self.cancelling = False
             self.phase = TransformPhase.IDLE
-            self._emit(EventKind.CANCELLED, f"Transform cancelled: back in {where} configuration")
+            self._emit(EventKind.CANCELLED, f"Transform cancelled: back in {where}")
         else:
             self.phase = TransformPhase.DONE
-            self._emit(EventKind.DONE, f"Transform done: {where} configuration")
+            self._emit(EventKind.DONE, f"Transform done: {where}")
 
     def _emit(self, kind: str, text: str) -> None:
         self._events.append(TransformEvent(kind, text))

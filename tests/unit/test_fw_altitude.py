@@ -44,8 +44,8 @@ def test_cosine_is_clamped_at_one_half() -> None:
     st.floats(-3, 3),
     st.floats(-5, 5),
     st.floats(-2, 2),
-    st.floats(-0.9, 0.9),
-    st.floats(-0.9, 0.9),
+    st.floats(-0.7, 0.7),  # cos(0.7)^2 = 0.585: inside the 0.5 clamp
+    st.floats(-0.7, 0.7),
 )
 def test_plugged_into_the_plant_gives_h_ddot_equal_u_h(
     h_d, h_d_dot, h_d_ddot, h, h_dot, roll, pitch

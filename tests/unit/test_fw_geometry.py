@@ -161,7 +161,9 @@ def test_quaternion_round_trip_and_rotation(eta) -> None:
 def test_quat_to_euler_ignores_the_norm(eta, scale: float) -> None:
     q = geo.euler_to_quat(eta)
     scaled = tuple(scale * c for c in q)
-    assert np.allclose(geo.quat_to_euler(scaled), geo.quat_to_euler(q), atol=1e-12)
+    a, b = geo.quat_to_euler(scaled), geo.quat_to_euler(q)
+    assert np.allclose(a[:2], b[:2], atol=1e-12)
+    assert abs(geo.wrap_pi(a[2] - b[2])) < 1e-12  # yaw +-pi are the same heading
 
 
 def test_quat_to_euler_of_a_zero_quaternion_is_nan() -> None:

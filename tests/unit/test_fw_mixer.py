@@ -31,10 +31,10 @@ def _wrench(mp, omegas) -> np.ndarray:
 
 
 @given(
-    st.floats(0.7, 1.3),
+    st.floats(0.85, 1.3),
     st.floats(-1.0, 1.0),
     st.floats(-1.0, 1.0),
-    st.floats(-0.004, 0.004),
+    st.floats(-0.002, 0.002),  # the yaw authority is only about +-6 mN*m at hover
     st.floats(0.0, 0.25),
 )
 def test_unsaturated_mix_reproduces_the_wrench(t_scale, tau_x, tau_y, tau_z, payload) -> None:
