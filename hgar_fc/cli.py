@@ -1,0 +1,310 @@
+"""The ``hgar-fc`` command: parse the options, build the ``Emulator``, run it, summarise on exit.
+
+Role: the emulator's entry point (ARCHITECTURE.md layout: ``cli.py``). It turns the command line
+into an ``EmulatorConfig`` (MAVLINK.md 1 and 2: sysid, instance ports, --out/--listen, autopilot
+personality, signing), prints the endpoints one line each, runs in real time (``--speedup``) or in
+lockstep, and stops cleanly on SIGINT/SIGTERM or after ``--duration`` simulated seconds with a
+one-line summary (simulated and wall time, real-time factor, jitter, overruns, frames in/out).
+
+The UNIX epoch of ``t_us = 0`` is read here, once, and passed down (SYSTEM_TIME, signing, tlog);
+nothing below reads the wall clock except the scheduler and the transport. Units on the command
+line: degrees and metres AMSL (``--home``), kg (``--payload``), simulated seconds
+(``--duration``). No MODEL.md equation is implemented here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType
+
+from hgar_fc import __version__
+from hgar_fc.airframe import PRESETS
+from hgar_fc.app import Emulator, EmulatorConfig, Home
+from hgar_fc.mavlink.heartbeat import AUTOPILOTS
+from hgar_fc.mavlink.signing import SECRET_KEY_LEN
+from hgar_fc.mavlink.transport import MAX_INSTANCE, Address, TransportError, parse_address
+from hgar_fc.vehicle import CONFIGURATIONS
+
+LOG = logging.getLogger("hgar-fc")
+LOG_LEVELS = ("debug", "info", "warning", "error")
+EXIT_OK = 0
+EXIT_RUNTIME_ERROR = 1
+EXIT_USAGE = 2
+
+
+def _address(text: str) -> Address:
+    try:
+        return parse_address(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _home(text: str) -> Home:
+    fields = [f.strip() for f in text.split(",")]
+    if len(fields) not in (3, 4):
+        raise argparse.ArgumentTypeError(f"{text!r} is not LAT,LON,ALT[,YAW]")
+    try:
+        values = [float(f) for f in fields]
+        return Home(*values)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def _signing_key(text: str) -> bytes:
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError("signing key must be hexadecimal") from None
+    if len(key) != SECRET_KEY_LEN:
+        raise argparse.ArgumentTypeError(
+            f"signing key must be {SECRET_KEY_LEN} bytes ({2 * SECRET_KEY_LEN} hex digits), "
+            f"got {len(key)}"
+        )
+    return key
+
+
+def _instance(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= value <= MAX_INSTANCE:
+        raise argparse.ArgumentTypeError(f"instance {value} outside 0..{MAX_INSTANCE}")
+    return value
+
+
+def _sysid(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= value <= 255:
+        raise argparse.ArgumentTypeError(f"sysid {value} outside 1..255")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value >= 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="hgar-fc",
+        description="MAVLink flight-controller emulator of the Hybrid Ground Aerial Robot. "
+        "With no options it behaves like PX4 SITL instance 0: QGroundControl on this machine "
+        "connects with no settings (udp 14550), MAVSDK on udpin://:14540.",
+    )
+    p.add_argument("--version", action="version", version=f"hgar-fc {__version__}")
+    p.add_argument(
+        "--instance",
+        type=_instance,
+        default=0,
+        metavar="N",
+        help="shift every port and the sysid by N (sysid 1+N, ports 18570+N, 14580+N)",
+    )
+    p.add_argument("--sysid", type=_sysid, help="MAVLink system id (default 1 + instance)")
+    p.add_argument(
+        "--out",
+        type=_address,
+        action="append",
+        default=[],
+        metavar="HOST:PORT",
+        help="also send telemetry to HOST:PORT (repeatable)",
+    )
+    p.add_argument(
+        "--listen",
+        type=_address,
+        action="append",
+        default=[],
+        metavar="HOST:PORT",
+        help="also listen on HOST:PORT, e.g. 0.0.0.0:14600 for other machines (repeatable)",
+    )
+    timing = p.add_mutually_exclusive_group()
+    timing.add_argument(
+        "--speedup",
+        type=_positive,
+        default=1.0,
+        metavar="N",
+        help="run at N times real time (default 1)",
+    )
+    timing.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="run as fast as possible; MAVLink is still exchanged every 1 ms tick, so "
+        "time_boot_ms runs faster than the wall clock",
+    )
+    p.add_argument(
+        "--home",
+        type=_home,
+        default=Home(),
+        metavar="LAT,LON,ALT[,YAW]",
+        help="NED origin (deg, deg, m AMSL) and initial heading (deg, default 0); "
+        "default PX4 SITL's Zurich home",
+    )
+    p.add_argument(
+        "--params",
+        type=Path,
+        metavar="FILE",
+        help="load parameters from FILE ('NAME VALUE' lines or a QGC .params file) if it "
+        "exists, and save the final values back to it on exit",
+    )
+    p.add_argument(
+        "--params-save",
+        type=Path,
+        metavar="FILE",
+        help="save the final parameters to FILE instead (FILE given to --params is then only read)",
+    )
+    p.add_argument(
+        "--payload",
+        type=_non_negative,
+        metavar="KG",
+        help="true payload carried by the gripper (SIM_PAYLOAD_KG, 0..0.25 kg)",
+    )
+    p.add_argument(
+        "--gains",
+        choices=sorted(PRESETS),
+        help="gain preset (default: the parameter file's HGAR_GAIN_PRESET, else 'default')",
+    )
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (reproducible runs)")
+    p.add_argument(
+        "--tlog",
+        type=Path,
+        metavar="FILE",
+        help="write a telemetry log (mavlogdump.py, MAVExplorer)",
+    )
+    p.add_argument(
+        "--configuration",
+        choices=CONFIGURATIONS,
+        default="air",
+        help="start state: arms unfolded for flight (air, default) or folded for driving",
+    )
+    p.add_argument(
+        "--autopilot",
+        choices=tuple(AUTOPILOTS),
+        default="px4",
+        help="HEARTBEAT autopilot field: PX4-compatible personality (default) or generic",
+    )
+    p.add_argument(
+        "--duration",
+        type=_non_negative,
+        metavar="S",
+        help="stop after S simulated seconds",
+    )
+    p.add_argument(
+        "--signing-key",
+        type=_signing_key,
+        metavar="HEX",
+        help=f"sign MAVLink 2 frames with this {SECRET_KEY_LEN}-byte key (hex); unsigned "
+        "input other than HEARTBEAT/RADIO_STATUS is then dropped",
+    )
+    p.add_argument("--log-level", choices=LOG_LEVELS, default="info")
+    return p
+
+
+def config_from_args(args: argparse.Namespace, epoch_unix_us: int) -> EmulatorConfig:
+    """The emulator configuration of parsed options (raises ValueError on a bad combination)."""
+    return EmulatorConfig(
+        instance=args.instance,
+        sysid=args.sysid,
+        out=tuple(args.out),
+        listen=tuple(args.listen),
+        lockstep=args.lockstep,
+        speedup=args.speedup,
+        home=args.home,
+        params_file=args.params,
+        params_save=args.params_save,
+        payload_kg=args.payload,
+        gains=args.gains,
+        seed=args.seed,
+        tlog=args.tlog,
+        configuration=args.configuration,
+        autopilot=args.autopilot,
+        duration_s=args.duration,
+        signing_key=args.signing_key,
+        epoch_unix_us=epoch_unix_us,
+    )
+
+
+class _StopOnSignal:
+    """SIGINT/SIGTERM ask the emulator to stop after its tick; a second one interrupts."""
+
+    def __init__(self, emulator: Emulator) -> None:
+        self._emulator = emulator
+        self.received: str | None = None
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        if self.received is not None:
+            raise KeyboardInterrupt
+        self.received = signal.Signals(signum).name
+        self._emulator.stop()
+
+    def install(self) -> None:
+        signal.signal(signal.SIGINT, self)
+        signal.signal(signal.SIGTERM, self)
+
+
+def _print(line: str) -> None:
+    print(line, flush=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=getattr(logging, args.log_level.upper()),
+        format="hgar-fc: %(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
+    epoch_unix_us = time.time_ns() // 1000
+    try:
+        config = config_from_args(args, epoch_unix_us)
+        emulator = Emulator(config)
+    except ValueError as exc:
+        parser.error(str(exc))
+    except (TransportError, OSError) as exc:
+        LOG.error("%s", exc)
+        return EXIT_RUNTIME_ERROR
+    stopper = _StopOnSignal(emulator)
+    stopper.install()
+    status = EXIT_OK
+    try:
+        for warning in emulator.warnings:
+            LOG.warning("%s", warning)
+        for line in emulator.startup_lines():
+            _print(line)
+        for line in emulator.scheduler.table_description():
+            LOG.debug("task %s", line)
+        emulator.run()
+    except KeyboardInterrupt:
+        stopper.received = stopper.received or "SIGINT"
+    except Exception:
+        LOG.exception("emulator stopped by an internal error")
+        status = EXIT_RUNTIME_ERROR
+    finally:
+        for problem in emulator.close():
+            LOG.error("%s", problem)
+    why = f"on {stopper.received}" if stopper.received else "after --duration"
+    _print(f"hgar-fc stopped {why}: {emulator.summary().line()}")
+    return status
