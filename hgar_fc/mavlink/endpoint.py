@@ -632,6 +632,20 @@ class MavlinkEndpoint:
             self._on_command(link, cmds.CommandArgs.from_int(msg), t_us)
 
     def _on_command(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> None:
+        local = self._local_commands.get(args.command)
+        if local is not None:
+            # Requests answered here have no side effect: a repeat is a new question (its
+            # answer may have changed), so they are executed every time, never deduplicated.
+            try:
+                result, follow_ups = local(link, args, t_us)
+            except cmds.CommandRefusedError as exc:
+                result, follow_ups = CommandResult(exc.result, exc.reason), ()
+            self._ack(link, args, result)
+            for m in follow_ups:
+                link.send(m)
+            if result.result in _REFUSALS and result.reason:
+                self._notify(link, Severity.WARNING, result.reason)
+            return
         key = args.dedupe_key()
         cached = self._dedupe.lookup(link.key, key, t_us)
         if cached is not None:
@@ -641,11 +655,9 @@ class MavlinkEndpoint:
                 )
             self._ack(link, args, cached)
             return
-        result, follow_ups = self._execute(link, args, t_us)
+        result = self._execute(args, t_us)
         self._dedupe.remember(link.key, key, t_us, result)
         self._ack(link, args, result)
-        for m in follow_ups:
-            link.send(m)
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
             if name is not None:
@@ -664,23 +676,17 @@ class MavlinkEndpoint:
     def _ack(self, link: _Link, args: cmds.CommandArgs, result: CommandResult) -> None:
         link.send(cmds.ack_message(args.command, result, args.sender_system, args.sender_component))
 
-    def _execute(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> _Answer:
-        local = self._local_commands.get(args.command)
-        if local is not None:
-            try:
-                return local(link, args, t_us)
-            except cmds.CommandRefusedError as exc:
-                return CommandResult(exc.result, exc.reason), ()
+    def _execute(self, args: cmds.CommandArgs, t_us: int) -> CommandResult:
         mapper = cmds.FACADE_COMMANDS.get(args.command)
         if mapper is None:
-            return CommandResult(Result.UNSUPPORTED, f"command {args.command} unsupported"), ()
+            return CommandResult(Result.UNSUPPORTED, f"command {args.command} unsupported")
         try:
             cmd = mapper(args, self._snapshot(t_us))
         except cmds.CommandRefusedError as exc:
-            return CommandResult(exc.result, exc.reason), ()
+            return CommandResult(exc.result, exc.reason)
         if cmd is None:
-            return CommandResult(Result.ACCEPTED), ()
-        return self._submit(cmd), ()
+            return CommandResult(Result.ACCEPTED)
+        return self._submit(cmd)
 
     def _on_command_cancel_frame(self, link: _Link, frame: bytes, t_us: int) -> None:
         if link.signed and not (
