@@ -8,14 +8,17 @@ speed and yaw rate from wheel odometry (MODEL.md 7.3). Units: SI, NED/FRD.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from hgar_fc.interfaces import SensorFrame, Vec3
 
 
-@dataclass(frozen=True, slots=True)
-class Estimate:
-    """Best knowledge of the vehicle state at ``t_s``."""
+class Estimate(NamedTuple):
+    """Best knowledge of the vehicle state at ``t_s``.
+
+    A NamedTuple rather than a frozen dataclass: it is built in every 500 Hz update, and a frozen
+    dataclass's ``__init__`` costs ~3 us there against ~0.4 us for a tuple (same immutability).
+    """
 
     t_s: float
     pos_ned_m: Vec3

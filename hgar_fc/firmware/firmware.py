@@ -134,6 +134,7 @@ class Firmware:
         self.sensors: SensorFrame | None = None
         self.est: Estimate | None = None
         self.configuration = Configuration.GROUND
+        self._arms_key: tuple | None = None
         self.flying = False
         self._lifted_since_arm = False
         self._landed_since_s: float | None = None
@@ -330,8 +331,13 @@ class Firmware:
     def _update_configuration(self, sensors: SensorFrame) -> None:
         if self.sequencer.active or self.sequencer.fault:
             self.configuration = self.sequencer.configuration
-        else:
-            self.configuration = self.sequencer.configuration_from_arms(sensors.arms)
+            self._arms_key = None
+            return
+        arms = sensors.arms
+        key = (arms.angle_rad, arms.locked)
+        if key != self._arms_key:  # the arms rarely move: classify them only when they do
+            self._arms_key = key
+            self.configuration = self.sequencer.configuration_from_arms(arms)
 
     def _update_flying(self, est: Estimate, t_s: float) -> None:
         flying = not est.on_ground

@@ -77,6 +77,7 @@ class FlightController:
         self._velocity: tuple[float, float, float, float] | None = None
         self._att_cmd: tuple[float, float] | None = None
         self._h_r = 0.0
+        self._ref_end_s = 0.0
         self.last_omega_rad_s: Quad = (0.0, 0.0, 0.0, 0.0)
         self.ref_pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
         self.ref_euler_rad: Vec3 = (0.0, 0.0, 0.0)
@@ -110,6 +111,7 @@ class FlightController:
     def reset_at(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
         """Start holding exactly here (used when flight control starts from the ground)."""
         self.ref.reset(t_s, n, e, h, yaw)
+        self._ref_end_s = t_s
         self._target = None
         self._velocity = None
         self._att_cmd = None
@@ -118,8 +120,12 @@ class FlightController:
 
     # -- references
     def reference_done(self, t_s: float) -> bool:
-        """True when the quintic references have reached their target and rest."""
-        return self._velocity is None and self.ref.done(t_s)
+        """True when the quintic references have reached their target and rest.
+
+        Outside velocity control every segment is a quintic or a hold, so "done" is just the end
+        time of the last one, cached when the reference is (re)started (a 500 Hz question).
+        """
+        return self._velocity is None and t_s >= self._ref_end_s
 
     def go_to(self, sp: HoverAt, t_s: float) -> None:
         """Start quintics from the current reference to ``sp`` when the target changes."""
@@ -130,13 +136,14 @@ class FlightController:
         self._target = target
         self._velocity = None
         self._att_cmd = None
-        self.ref.start(
+        self._ref_end_s = self.ref.start(
             t_s, n, e, -d, sp.yaw_rad, speed_max_m_s=sp.speed_m_s, min_duration_s=sp.min_duration_s
         )
 
     def step_reference(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
         """Put the reference at a point at once (a step): the paper's initial-error runs."""
         self.ref.reset(t_s, n, e, h, yaw)
+        self._ref_end_s = t_s
         self._target = None
         self._velocity = None
         self._att_cmd = None
