@@ -237,6 +237,11 @@ class TransformSequencer:
         self._events: list[TransformEvent] = []
         self._last_arms: ArmSample | None = None
         self._output = REST_OUTPUT
+        self.arm_ref_rad: Quad = (0.0, 0.0, 0.0, 0.0)
+        """Per arm, the angle the last update drove it to (beta_d for tracked arms, the measured
+        angle for arms resting on a stop), for logs and telemetry [rad]."""
+        self.arm_tracking: QuadBool = (False, False, False, False)
+        """Per arm, whether the last update drove it with the eq. 47 law."""
 
     # ------------------------------------------------------------------ public API
 
@@ -513,6 +518,8 @@ class TransformSequencer:
     def _command(self, stage: _Stage, t_s: float, arms: ArmSample) -> TransformOutput:
         phase = self.phase
         omega = [0.0] * NUM_ARMS
+        ref = list(arms.angle_rad)
+        tracked = [False] * NUM_ARMS
         if stage.powered and phase in (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK):
             kt = self._kt
             if phase is _P.SPIN_UP:
@@ -521,18 +528,22 @@ class TransformSequencer:
                 for i in stage.arms:
                     omega[i] = w
             else:
-                b_d, b_dd, b_ddd = self._reference(stage, t_s)
+                ref_q, ref_rate, ref_accel = self._reference(stage, t_s)
                 kp, kd, j, mg = self._kp, self._kd, self._j, self._mg
                 l1, t_max = self._l1, self._t_max
                 for i in stage.arms:
                     beta = arms.angle_rad[i]
-                    u = b_ddd + kp * (b_d - beta) + kd * (b_dd - arms.rate_rad_s[i])
+                    u = ref_accel + kp * (ref_q - beta) + kd * (ref_rate - arms.rate_rad_s[i])
                     thrust = (j * u + mg * math.sin(_HALF_PI - beta)) / l1
                     if not thrust > 0.0:
                         thrust = 0.0
                     elif thrust > t_max:
                         thrust = t_max
                     omega[i] = math.sqrt(thrust / kt)
+                    tracked[i] = True
+                    ref[i] = ref_q
+        self.arm_ref_rad = (ref[0], ref[1], ref[2], ref[3])
+        self.arm_tracking = (tracked[0], tracked[1], tracked[2], tracked[3])
         locks = self._locks
         return TransformOutput(
             (omega[0], omega[1], omega[2], omega[3]), (locks[0], locks[1], locks[2], locks[3])
@@ -562,6 +573,7 @@ class TransformSequencer:
         self._cancel_pending = False
         self.phase = TransformPhase.FAULT
         self.fault = reason
+        self.arm_tracking = (False, False, False, False)
         self._locks = [True] * NUM_ARMS
         self._output = REST_OUTPUT
         self._emit(EventKind.FAULT, f"Transform failed: {reason}")
@@ -569,6 +581,7 @@ class TransformSequencer:
 
     def _finish(self) -> None:
         self.active = False
+        self.arm_tracking = (False, False, False, False)
         self._locks = [True] * NUM_ARMS
         self._output = REST_OUTPUT
         self.progress = 100

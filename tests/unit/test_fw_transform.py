@@ -87,23 +87,21 @@ class Run:
             if cancel_at is not None and self.t_s >= cancel_at:
                 assert self.seq.cancel(self.t_s) is None
                 cancel_at = None
+            betas = tuple(self.arms.beta)
             out = self.seq.update(self.t_s, self.arms.sample())
-            move = self.seq.phase is P.MOVE and self.seq._ref is not None
-            ref = self.seq._ref.sample(self.t_s)[0] if move else None
-            self.log.append(
-                (self.t_s, self.seq.phase, self.seq.progress, tuple(self.arms.beta), out, ref)
-            )
+            ref = (self.seq.arm_ref_rad, self.seq.arm_tracking)
+            self.log.append((self.t_s, self.seq.phase, self.seq.progress, betas, out, ref))
             self.arms.step(out.rotor_omega_rad_s, out.arm_lock_engaged)
         self.events += self.seq.drain_events()
         return self
 
     def max_tracking_error(self) -> float:
+        """Largest |beta - beta_d| over the arms the law drives (move, seat and lock)."""
         err = 0.0
-        for _, _, _, betas, out, ref in self.log:
-            if ref is not None:
-                for i in range(4):
-                    if out.rotor_omega_rad_s[i] > 0.0:
-                        err = max(err, abs(betas[i] - ref))
+        for _, _, _, betas, _, (ref, tracked) in self.log:
+            for i in range(4):
+                if tracked[i]:
+                    err = max(err, abs(betas[i] - ref[i]))
         return err
 
     def max_thrust(self) -> float:
@@ -169,6 +167,17 @@ def test_fold_stages_move_arms_1_3_then_2_4_with_the_others_stopped(fold: Run) -
         assert spinning in (set(), {0, 2}, {1, 3})
     first_b = next(k for k, e in enumerate(fold.log) if e[4].rotor_omega_rad_s[1] > 0.0)
     assert all(abs(b - LOCK) < TOL for b in (fold.log[first_b][3][0], fold.log[first_b][3][2]))
+
+
+def test_the_law_drives_only_the_moving_pair(fold: Run) -> None:
+    tracked = {entry[5][1] for entry in fold.log if entry[1] is P.MOVE}
+    assert tracked == {(True, False, True, False), (False, True, False, True)}
+    for _, phase, _, betas, _, (ref, flags) in fold.log:
+        if phase in (P.SPIN_UP, P.STOP, P.PARK):
+            assert not any(flags)
+        for i in range(4):
+            if not flags[i]:
+                assert ref[i] == betas[i]
 
 
 def test_unfold_moves_arms_2_4_first(unfold: Run) -> None:
