@@ -143,6 +143,15 @@ def arm_thrust(
     return thrust_max_n if t > thrust_max_n else t
 
 
+_TOWARDS: dict[Configuration, Configuration] = {
+    Configuration.GROUND: Configuration.TO_GROUND,
+    Configuration.TO_GROUND: Configuration.TO_GROUND,
+    Configuration.AIR: Configuration.TO_AIR,
+    Configuration.TO_AIR: Configuration.TO_AIR,
+}
+"""The in-between configuration of a run heading for a configuration."""
+
+
 def configuration_from_arms(
     arms: ArmSample, arm: ArmMechanism = ARM, heading: Configuration | None = None
 ) -> Configuration:
@@ -157,10 +166,9 @@ def configuration_from_arms(
             return Configuration.AIR
         if all(abs(b - lock) < tol for b in angles):
             return Configuration.GROUND
-    if heading is Configuration.GROUND or heading is Configuration.TO_GROUND:
-        return Configuration.TO_GROUND
-    if heading is Configuration.AIR or heading is Configuration.TO_AIR:
-        return Configuration.TO_AIR
+    towards = _TOWARDS.get(heading) if heading is not None else None
+    if towards is not None:
+        return towards
     mean = sum(angles) / NUM_ARMS
     return Configuration.TO_AIR if mean >= 0.5 * lock else Configuration.TO_GROUND
 
@@ -183,7 +191,7 @@ class _Stage:
 
 
 def _arm_list(arms: tuple[int, ...]) -> str:
-    """ "arm 2" or "arms 1 and 3" (1-based numbers)."""
+    """Arm numbers for messages, 1-based: "arm 2" or "arms 1 and 3"."""
     numbers = " and ".join(str(i + 1) for i in arms)
     return f"arm {numbers}" if len(arms) == 1 else f"arms {numbers}"
 
@@ -287,7 +295,8 @@ class TransformSequencer:
         if self.active:
             return "a transformation is already running"
         if target not in (Configuration.GROUND, Configuration.AIR):
-            return f"target must be the ground or air configuration, not {target!r}"
+            name = CONFIGURATION_NAMES.get(target, str(target))
+            return f"target must be the ground or air configuration, not {name}"
         bad = _invalid_reading(arms)
         if bad is not None:
             return bad
