@@ -406,10 +406,9 @@ class PositionReference:
     ) -> float:
         """Begin quintics to a target; returns the time the last axis arrives [s].
 
-        A None or non-finite component keeps that axis's current target.
-
         North, east and altitude share one duration (the largest any of the horizontal or
         vertical limits needs); yaw takes the shortest way round with its own duration.
+        A None or non-finite component keeps that axis's current target;
         ``speed_max_m_s`` lowers the horizontal speed limit for this leg.
         """
         lim = self.limits
