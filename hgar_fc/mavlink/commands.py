@@ -163,16 +163,26 @@ def required(value: float, what: str) -> float:
     return value
 
 
+NO_STATE = "vehicle state not available yet"
+
+
+def state(snap: TelemetrySnapshot | None) -> TelemetrySnapshot:
+    """The snapshot a command needs, or TEMPORARILY_REJECTED while the firmware has none."""
+    if snap is None:
+        raise CommandRefusedError(NO_STATE, Result.TEMPORARILY_REJECTED)
+    return snap
+
+
 def _unwrap(value: Any) -> Any:
     if isinstance(value, convert.Refusal):
         raise CommandRefusedError(value.reason)
     return value
 
 
-def _height_above_home_m(alt_m: float, frame: int, snap: TelemetrySnapshot) -> float:
+def _height_above_home_m(alt_m: float, frame: int, snap: TelemetrySnapshot | None) -> float:
     """Height above home (h = -z) of an altitude given in a global frame."""
     if frame in AMSL_FRAMES:
-        return -convert.amsl_m_to_down_m(alt_m, snap.origin)
+        return -convert.amsl_m_to_down_m(alt_m, state(snap).origin)
     if frame in RELATIVE_ALT_FRAMES:
         return -convert.relative_alt_m_to_down_m(alt_m)
     raise CommandRefusedError(
@@ -180,25 +190,27 @@ def _height_above_home_m(alt_m: float, frame: int, snap: TelemetrySnapshot) -> f
     )
 
 
-def _horizontal_ned_m(args: CommandArgs, snap: TelemetrySnapshot) -> tuple[float, float] | None:
+def _horizontal_ned_m(
+    args: CommandArgs, snap: TelemetrySnapshot | None
+) -> tuple[float, float] | None:
     """(north_m, east_m) of the command's latitude/longitude, or None when they are not set."""
     if args.is_int:
         if args.x == INT32_UNSET or args.y == INT32_UNSET:
             return None
-        return convert.lat_lon_e7_to_ned(args.x, args.y, snap.origin)
+        return convert.lat_lon_e7_to_ned(args.x, args.y, state(snap).origin)
     lat = optional(args.params[4], "latitude")
     lon = optional(args.params[5], "longitude")
     if lat is None or lon is None:
         return None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
         raise CommandRefusedError(f"latitude/longitude {lat!r}/{lon!r} out of range")
-    return convert.lat_lon_deg_to_ned(lat, lon, snap.origin)
+    return convert.lat_lon_deg_to_ned(lat, lon, state(snap).origin)
 
 
 # --------------------------------------------------------------------------- the mapping table
 
 
-def _arm_disarm(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _arm_disarm(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     force = a.params[1] == ARM_FORCE_MAGIC
     if a.params[0] == 1.0:
         return Arm(force=force)
@@ -207,31 +219,31 @@ def _arm_disarm(a: CommandArgs, s: TelemetrySnapshot) -> Command:
     raise CommandRefusedError(f"param1 {a.params[0]!r} must be 1 (arm) or 0 (disarm)")
 
 
-def _takeoff(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _takeoff(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     alt = optional(a.params[6], "takeoff altitude")
     if alt is None:
         return Takeoff(None)
     return Takeoff(_height_above_home_m(alt, a.frame, s))
 
 
-def _land(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _land(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return Land()
 
 
-def _return_to_launch(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _return_to_launch(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return ReturnToLaunch()
 
 
-def _set_mode(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _set_mode(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     p = a.params
     return SetMode(_unwrap(convert.mode_from_do_set_mode(p[0], p[1], p[2])))
 
 
-def _set_standard_mode(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _set_standard_mode(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return SetMode(_unwrap(convert.mode_from_standard_mode(a.params[0])))
 
 
-def _reposition(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _reposition(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     p = a.params
     speed = optional(p[0], "ground speed")
     if speed is not None and speed < 0.0:
@@ -248,7 +260,7 @@ def _reposition(a: CommandArgs, s: TelemetrySnapshot) -> Command:
     )
 
 
-def _change_altitude(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _change_altitude(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     alt = required(a.params[0], "altitude (param1)")
     frame = optional(a.params[1], "frame (param2)")
     return ChangeAltitude(
@@ -256,7 +268,7 @@ def _change_altitude(a: CommandArgs, s: TelemetrySnapshot) -> Command:
     )
 
 
-def _change_speed(a: CommandArgs, s: TelemetrySnapshot) -> Command | None:
+def _change_speed(a: CommandArgs, s: TelemetrySnapshot | None) -> Command | None:
     speed = optional(a.params[1], "speed (param2)")
     if speed is None or speed == -1.0:
         return None  # "no change"
@@ -265,7 +277,7 @@ def _change_speed(a: CommandArgs, s: TelemetrySnapshot) -> Command | None:
     return ChangeSpeed(speed)
 
 
-def _gripper(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _gripper(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     action = a.params[1]
     if action == hgar.GRIPPER_ACTION_GRAB:
         return Gripper(grab=True)
@@ -282,24 +294,24 @@ def _seq(value: float | None, what: str) -> int:
     return int(value)
 
 
-def _mission_start(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _mission_start(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return StartMission(_seq(optional(a.params[0], "first item"), "first item"))
 
 
-def _set_mission_current(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _set_mission_current(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     seq = required(a.params[0], "mission sequence number (param1)")
     return SetMissionCurrent(_seq(seq, "mission sequence number"))
 
 
-def _transform(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _transform(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return Transform(_unwrap(convert.transform_target(a.params[0])))
 
 
-def _set_payload(a: CommandArgs, s: TelemetrySnapshot) -> Command:
+def _set_payload(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return SetPayload(required(a.params[0], "payload mass (param1, kg)"))
 
 
-Mapper = Callable[[CommandArgs, TelemetrySnapshot], Command | None]
+Mapper = Callable[[CommandArgs, TelemetrySnapshot | None], Command | None]
 """Builds the facade command (None: nothing to do, ACCEPTED) or raises CommandRefusedError."""
 
 FACADE_COMMANDS: dict[int, Mapper] = {
@@ -324,7 +336,7 @@ LONG_COMMANDS: dict[int, str] = {hgar.MAV_CMD_HGAR_TRANSFORM: "transform"}
 """Commands that may answer IN_PROGRESS, by the ``LongCommandFinished.command`` that ends them."""
 
 
-def to_facade_command(args: CommandArgs, snap: TelemetrySnapshot) -> Command | None:
+def to_facade_command(args: CommandArgs, snap: TelemetrySnapshot | None) -> Command | None:
     """The facade command of ``args`` (KeyError if the id is not in ``FACADE_COMMANDS``)."""
     return FACADE_COMMANDS[args.command](args, snap)
 

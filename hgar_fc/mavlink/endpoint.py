@@ -127,6 +127,8 @@ class EndpointStats:
     """CRC-valid frames refused by decode: bad or missing signature, undecodable payload."""
     handler_errors: int = 0
     encode_errors: int = 0
+    snapshot_errors: int = 0
+    """``snapshot()`` calls that raised (the firmware had no state yet)."""
     frames_out: int = 0
 
 
@@ -439,12 +441,26 @@ class MavlinkEndpoint:
             self.stats.handler_errors += 1
             return CommandResult(Result.FAILED, f"internal error: {type(exc).__name__}: {exc}")
 
-    def _snapshot(self, t_us: int) -> TelemetrySnapshot:
+    def _snapshot(self, t_us: int) -> TelemetrySnapshot | None:
+        """The facade's snapshot, cached for one ``t_us`` (and dropped after any command).
+
+        None while the firmware has no state to report (before its first update the real
+        firmware refuses ``snapshot()``): streams pause and requests needing state are refused.
+        """
         snap = self._snap
         if snap is None or self._snap_t != t_us:
-            snap = self._snap = self._fw.snapshot()
+            try:
+                snap = self._fw.snapshot()
+            except Exception:
+                self.stats.snapshot_errors += 1
+                return None
+            self._snap = snap
             self._snap_t = t_us
         return snap
+
+    def _progress(self, t_us: int) -> int | None:
+        snap = self._snapshot(t_us)
+        return None if snap is None else snap.transform_progress
 
     def _notify(self, link: _Link, severity: Severity, text: str) -> None:
         self._chunk_id = (self._chunk_id + 1) & 0xFFFF
@@ -474,7 +490,9 @@ class MavlinkEndpoint:
                 send(m)
         sched = lk.streams
         if t_us >= sched.earliest_us:
-            self._send_streams(lk, sched.due(t_us), t_us)
+            snap = self._snapshot(t_us)
+            if snap is not None:  # else the due streams wait for the firmware's first state
+                self._send_streams(lk, sched.due(t_us), snap, t_us)
         frames = lk.outbox.frames
         if not frames:
             return []
@@ -492,8 +510,9 @@ class MavlinkEndpoint:
                 out[key] = frames
         return out
 
-    def _send_streams(self, link: _Link, due: list[int], t_us: int) -> None:
-        snap = self._snapshot(t_us)
+    def _send_streams(
+        self, link: _Link, due: list[int], snap: TelemetrySnapshot, t_us: int
+    ) -> None:
         ident = self._ident
         send = link.send
         table = streams.MESSAGES
@@ -534,7 +553,7 @@ class MavlinkEndpoint:
                 lc.last_progress_us = t_us
                 lk = self._links.get(lc.link)
                 if lk is not None:
-                    progress = self._snapshot(t_us).transform_progress
+                    progress = self._progress(t_us)
                     self._clock(lk, t_us)
                     lk.send(
                         cmds.ack_message(
@@ -561,7 +580,10 @@ class MavlinkEndpoint:
             self._broadcast_mission_current(t_us, ev.seq)
 
     def _broadcast_mission_current(self, t_us: int, seq: int | None = None) -> None:
-        (msg,) = streams.mission_current(self._ident, self._snapshot(t_us), t_us, 0)
+        snap = self._snapshot(t_us)
+        if snap is None:
+            return
+        (msg,) = streams.mission_current(self._ident, snap, t_us, 0)
         if seq is not None:
             msg.seq = seq
         for lk in self._links.values():
@@ -650,9 +672,7 @@ class MavlinkEndpoint:
         cached = self._dedupe.lookup(link.key, key, t_us)
         if cached is not None:
             if cached.result is Result.IN_PROGRESS:
-                cached = CommandResult(
-                    Result.IN_PROGRESS, progress=self._snapshot(t_us).transform_progress
-                )
+                cached = CommandResult(Result.IN_PROGRESS, progress=self._progress(t_us))
             self._ack(link, args, cached)
             return
         result = self._execute(args, t_us)
@@ -717,7 +737,10 @@ class MavlinkEndpoint:
         mdef = streams.MESSAGES_BY_ID.get(msg_id)
         if mdef is None:
             raise cmds.CommandRefusedError(f"message {msg_id} cannot be produced")
-        msgs = mdef.build(self._ident, self._snapshot(t_us), t_us, index)
+        snap = self._snapshot(t_us)
+        if snap is None:
+            raise cmds.CommandRefusedError(cmds.NO_STATE, Result.TEMPORARILY_REJECTED)
+        msgs = mdef.build(self._ident, snap, t_us, index)
         if msgs is None:
             raise cmds.CommandRefusedError(f"{mdef.name} index {index} out of range")
         return msgs
@@ -764,29 +787,25 @@ class MavlinkEndpoint:
                 link.missions, msg, self._peer(msg), t_us, link.send, self._notifier(link)
             )
 
+    # Without a snapshot (no origin, no firmware plan yet) a mission message is left unanswered;
+    # the client's own timeout resends it.
+
     def _on_mission_item_int(self, link: _Link, msg: Any, t_us: int) -> None:
-        if self._for_us(msg.target_system, msg.target_component):
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
             self._missions.on_item_int(
-                link.missions,
-                msg,
-                self._peer(msg),
-                t_us,
-                self._snapshot(t_us),
-                link.send,
-                self._notifier(link),
+                link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
             )
 
     def _on_mission_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
-        if self._for_us(msg.target_system, msg.target_component):
-            self._missions.on_request_list(
-                link.missions, msg, self._peer(msg), self._snapshot(t_us), link.send
-            )
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request_list(link.missions, msg, self._peer(msg), snap, link.send)
 
     def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
-        if self._for_us(msg.target_system, msg.target_component):
-            self._missions.on_request(
-                link.missions, msg, self._peer(msg), self._snapshot(t_us), link.send
-            )
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request(link.missions, msg, self._peer(msg), snap, link.send)
 
     def _on_mission_ack(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
@@ -813,13 +832,18 @@ class MavlinkEndpoint:
         if not result.ok and result.reason:
             self._notify(link, Severity.WARNING, result.reason)
 
+    # Setpoints need the vehicle's position and origin; without a snapshot one is dropped (they
+    # stream at 2 Hz or more).
+
     def _on_target_local(self, link: _Link, msg: Any, t_us: int) -> None:
-        if self._for_us(msg.target_system, msg.target_component):
-            self._setpoint(link, cmds.offboard_from_local(msg, self._snapshot(t_us)))
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._setpoint(link, cmds.offboard_from_local(msg, snap))
 
     def _on_target_global(self, link: _Link, msg: Any, t_us: int) -> None:
-        if self._for_us(msg.target_system, msg.target_component):
-            self._setpoint(link, cmds.offboard_from_global(msg, self._snapshot(t_us)))
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._setpoint(link, cmds.offboard_from_global(msg, snap))
 
     def _setpoint(self, link: _Link, sp: Any) -> None:
         if isinstance(sp, str):
