@@ -67,6 +67,9 @@ _COMMAND_CANCEL_CRC_EXTRA = 14
 pymavlink 2.4.50's dialects and hgar.xml lack it; until the dialect declares it, the endpoint
 frames and reads it itself (``_command_cancel_fields``)."""
 
+_GCS_SYSIDS = frozenset({245, 255})
+"""System ids ground stations use for themselves."""
+
 _REFUSALS = frozenset({Result.DENIED, Result.TEMPORARILY_REJECTED, Result.FAILED})
 """Results whose reason is also announced by STATUSTEXT (MAVLINK.md 3)."""
 
@@ -114,6 +117,18 @@ class EndpointConfig:
             raise ValueError("sysid and compid must be 1..255")
         if self.signing is not None and self.epoch_unix_us is None:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
+
+    def warnings(self) -> list[str]:
+        """Start-up warnings for an identity clients will mistake (MAVLINK.md 1)."""
+        out = []
+        if self.sysid in _GCS_SYSIDS:
+            out.append(
+                f"sysid {self.sysid} is a ground station's (QGC 255, MAVSDK/MAVProxy 245): "
+                "clients may not see this vehicle"
+            )
+        if self.compid != hgar.MAV_COMP_ID_AUTOPILOT1:
+            out.append(f"compid {self.compid}: QGC builds a vehicle only from compid 1")
+        return out
 
 
 @dataclass

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hgar_fc.firmware.types import Arm, OffboardSetpoint
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.endpoint import split_frames
+from hgar_fc.mavlink.endpoint import EndpointConfig, split_frames
 from tests.unit.mavlink_helpers import Gcs, endpoint, exchange, of_type, quiet_streams
 
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
@@ -140,3 +141,28 @@ def test_random_noise_never_raises_and_never_hides_the_next_frame(noise):
     assert len(_acks(replies)) == 3
     assert fw.commands[:1] == [Arm(force=False)]
     assert ep.stats.handler_errors == 0
+
+
+def test_links_are_independent_and_removable():
+    ep, _fw = endpoint()
+    a, b = Gcs(), Gcs(sysid=254)
+    ep.receive(a.command_long(ARM, 1), 0, "a")
+    ep.add_link("b")
+    out = ep.pump_all(0)
+    assert set(out) == {"a", "b"}
+    acks_a = of_type(a.decode(out["a"]), "COMMAND_ACK")
+    acks_b = of_type(b.decode(out["b"]), "COMMAND_ACK")
+    assert (len(acks_a), len(acks_b)) == (1, 0)  # the reply goes to the asking link only
+    assert [f[4] for f in out["a"]][:3] == [0, 1, 2]  # each link numbers its own frames
+    assert [f[4] for f in out["b"]][:3] == [0, 1, 2]
+    ep.remove_link("b")
+    assert ep.links() == ("a",)
+    assert set(ep.pump_all(1_000_000)) == {"a"}
+
+
+def test_config_warns_about_identities_clients_mistake():
+    assert EndpointConfig().warnings() == []
+    assert len(EndpointConfig(sysid=255).warnings()) == 1
+    assert len(EndpointConfig(sysid=245, compid=2).warnings()) == 2
+    with pytest.raises(ValueError):
+        EndpointConfig(sysid=0)
