@@ -32,7 +32,6 @@ NEVER_US = 2**62
 
 UINT16_MAX = convert.UINT16_MAX
 STATUSTEXT_CHUNK_LEN = 50
-NAMED_VALUE_NAME_LEN = 10
 
 _SENSORS = (
     hgar.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -213,7 +212,7 @@ def vfr_hud(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tup
             ground_speed,
             ground_speed,
             convert.heading_deg(s.euler_rad[2]),
-            max(0, convert.remaining_percent(s.throttle_frac)),
+            max(0, convert.remaining_percent(s.throttle_frac)),  # fraction -> 0..100 %
             convert.alt_amsl_m(s.pos_ned_m[2], s.origin),
             -vd,
         ),
