@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from hgar_fc.firmware.geometry import wrap_pi
 
@@ -59,7 +60,9 @@ class Quintic:
     duration_s: float
     v0: float = 0.0
     a0: float = 0.0
-    _c: tuple[float, float, float, float, float] = field(init=False, repr=False, compare=False)
+    _k: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _before: Sample = field(init=False, repr=False, compare=False)
+    _after: Sample = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         t = self.duration_s if self.duration_s > 0.0 else 0.0
@@ -68,14 +71,21 @@ class Quintic:
         a = self.a0 * t * t
         # q(tau) = q0 + v tau + a/2 tau^2 + c3 tau^3 + c4 tau^4 + c5 tau^5 with q, q', q'' at
         # tau = 1 equal to (q1, 0, 0).
-        c = (
-            v,
-            0.5 * a,
-            10.0 * d - 6.0 * v - 1.5 * a,
-            -15.0 * d + 8.0 * v + 1.5 * a,
-            6.0 * d - 3.0 * v - 0.5 * a,
+        c1, c2 = v, 0.5 * a
+        c3 = 10.0 * d - 6.0 * v - 1.5 * a
+        c4 = -15.0 * d + 8.0 * v + 1.5 * a
+        c5 = 6.0 * d - 3.0 * v - 0.5 * a
+        inv_t = 1.0 / t if t > 0.0 else 0.0
+        inv_t2 = inv_t * inv_t
+        # Rate and acceleration polynomials in tau, already divided by T and T^2.
+        k = (
+            *(self.t0_s, t, inv_t, self.q0, c1, c2, c3, c4, c5),
+            *(c1 * inv_t, 2.0 * c2 * inv_t, 3.0 * c3 * inv_t, 4.0 * c4 * inv_t, 5.0 * c5 * inv_t),
+            *(2.0 * c2 * inv_t2, 6.0 * c3 * inv_t2, 12.0 * c4 * inv_t2, 20.0 * c5 * inv_t2),
         )
-        object.__setattr__(self, "_c", c)
+        object.__setattr__(self, "_k", k)
+        object.__setattr__(self, "_before", (self.q0, 0.0, 0.0))
+        object.__setattr__(self, "_after", (self.q1, 0.0, 0.0))
 
     @property
     def end_s(self) -> float:
@@ -83,22 +93,19 @@ class Quintic:
 
     def sample(self, t_s: float) -> Sample:
         """(q, q_dot, q_ddot) at ``t_s``."""
-        dt = t_s - self.t0_s
+        k = self._k
+        dt = t_s - k[0]
         if dt < 0.0:
-            return (self.q0, 0.0, 0.0)
-        duration = self.duration_s
-        if dt >= duration:
-            return (self.q1, 0.0, 0.0)
-        c1, c2, c3, c4, c5 = self._c
-        tau = dt / duration
-        q = self.q0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
-        qd = (c1 + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))) / (
-            duration
+            return self._before
+        if dt >= k[1]:
+            return self._after
+        _, _, inv_t, q0, c1, c2, c3, c4, c5, d1, d2, d3, d4, d5, e2, e3, e4, e5 = k
+        tau = dt * inv_t
+        return (
+            q0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5)))),
+            d1 + tau * (d2 + tau * (d3 + tau * (d4 + tau * d5))),
+            e2 + tau * (e3 + tau * (e4 + tau * e5)),
         )
-        qdd = (2.0 * c2 + tau * (6.0 * c3 + tau * (12.0 * c4 + tau * 20.0 * c5))) / (
-            duration * duration
-        )
-        return (q, qd, qdd)
 
 
 @dataclass(frozen=True, slots=True)
@@ -299,8 +306,7 @@ class ReferenceLimits:
     yaw_rate_max_rad_s: float = math.inf
 
 
-@dataclass(frozen=True, slots=True)
-class PositionRef:
+class PositionRef(NamedTuple):
     """Position-mode reference at one instant: north, east [m], altitude h = -z [m], yaw [rad],
     each with its first and second time derivative (``_d`` per s, ``_dd`` per s^2)."""
 
