@@ -352,6 +352,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_target_global,
             hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
+            MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -724,13 +725,22 @@ class MavlinkEndpoint:
         return self._submit(cmd)
 
     def _on_command_cancel_frame(self, link: _Link, frame: bytes, t_us: int) -> None:
+        """COMMAND_CANCEL while the dialect lacks it: decode (and check the signature) here."""
         if link.signed and not (
             frame[2] & _IFLAG_SIGNED
             and link.mav.check_signature(bytearray(frame), frame[5], frame[6])
         ):
             self.stats.frames_rejected += 1
             return
-        command, target_system, target_component = _command_cancel_fields(frame)
+        self._cancel(link, *_command_cancel_fields(frame))
+
+    def _on_command_cancel(self, link: _Link, msg: Any, t_us: int) -> None:
+        """COMMAND_CANCEL once the dialect declares it (pymavlink then decodes it)."""
+        self._cancel(link, msg.command, msg.target_system, msg.target_component)
+
+    def _cancel(self, link: _Link, command: int, target_system: int, target_component: int) -> None:
+        """Cancel a running long command; its final ACK (CANCELLED) follows the firmware's
+        LongCommandFinished. A cancel for nothing running is ignored, as the spec allows."""
         if not self._for_us(target_system, target_component):
             return
         name = cmds.LONG_COMMANDS.get(command)

@@ -4,6 +4,7 @@ final ACK each, resends executed once, long commands with progress, cancel, stre
 from __future__ import annotations
 
 import math
+import types
 
 import pytest
 
@@ -379,3 +380,16 @@ def test_only_gcs_heartbeats_count_as_gcs():
     assert fw.commands == []
     _send(ep, gcs, gcs.heartbeat())
     assert fw.commands == [GcsHeartbeat()]
+
+
+def test_cancel_also_works_once_the_dialect_decodes_command_cancel():
+    # hgar.xml does not declare COMMAND_CANCEL yet; when it does, pymavlink hands the endpoint a
+    # decoded message instead of raw bytes. Feed such a message through the handler table.
+    ep, fw, gcs = _setup()
+    fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
+    _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 1), 0)
+    decoded = types.SimpleNamespace(command=C.MAV_CMD_HGAR_TRANSFORM, target_system=1,
+                                    target_component=1)  # fmt: skip
+    handler = ep._handlers[80]
+    handler(ep._links["default"], decoded, 1000)
+    assert fw.of_type(CancelTransform) == [CancelTransform()]
