@@ -94,7 +94,8 @@ class CommandArgs:
     confirmation: int
 
     def dedupe_key(self) -> bytes:
-        """Bytes that equal for a resend of the same command (NaN compares equal by its bits)."""
+        """Bytes that equal for a resend of the same command (NaN compares equal by its bits);
+        the last two are the sender's system and component ids."""
         return _KEY.pack(
             self.command, self.frame, self.is_int, *self.params, self.x, self.y
         ) + bytes((self.sender_system & 0xFF, self.sender_component & 0xFF))
@@ -359,6 +360,7 @@ def ack_message(
 
 @dataclass
 class _Remembered:
+    key: bytes
     result: CommandResult
     last_seen_us: int
     pinned: bool
@@ -366,42 +368,49 @@ class _Remembered:
 
 
 class CommandDeduper:
-    """Remembers recent command results so that resends are answered, not executed again.
+    """Remembers each sender's last command so that its resends are answered, not re-executed.
 
-    A resend arriving within ``window_us`` of the previous copy refreshes the entry, so a client's
-    whole resend train (MAVSDK: every 0.5 s) maps onto one execution.
+    Only the *last* command of a sender (per link) counts: a client resends a command only while
+    it waits for that command's ACK, so a different command in between means the earlier one is
+    done -- ARM, DISARM, ARM within the window therefore arms again. A resend arriving within
+    ``window_us`` of the previous copy refreshes the entry, so a whole resend train (MAVSDK: every
+    0.5 s) maps onto one execution; a running long command's entry does not expire.
     """
 
     def __init__(self, window_us: int) -> None:
         self._window_us = window_us
-        self._entries: dict[tuple[object, bytes], _Remembered] = {}
+        self._last: dict[tuple[object, bytes], _Remembered] = {}
+
+    @staticmethod
+    def _sender(key: bytes) -> bytes:
+        return key[-2:]
 
     def lookup(self, link: object, key: bytes, t_us: int) -> CommandResult | None:
-        entry = self._entries.get((link, key))
-        if entry is None:
+        """The remembered result if ``key`` resends the sender's last command, else None."""
+        slot = (link, self._sender(key))
+        entry = self._last.get(slot)
+        if entry is None or entry.key != key:
             return None
         if not entry.pinned and t_us - entry.last_seen_us > self._window_us:
-            del self._entries[(link, key)]
+            del self._last[slot]
             return None
         entry.last_seen_us = t_us
         return entry.result
 
     def remember(self, link: object, key: bytes, t_us: int, result: CommandResult) -> None:
-        self._prune(t_us)
         pinned = result.result is Result.IN_PROGRESS
-        self._entries[(link, key)] = _Remembered(result, t_us, pinned)
+        self._last[(link, self._sender(key))] = _Remembered(key, result, t_us, pinned)
 
     def finish(self, link: object, key: bytes, t_us: int, result: CommandResult) -> None:
-        """The final result of a long command: later resends get it, within the window."""
-        self._entries[(link, key)] = _Remembered(result, t_us, False)
+        """The final result of a long command: its resends get it, within the window."""
+        slot = (link, self._sender(key))
+        entry = self._last.get(slot)
+        if entry is not None and entry.key == key:
+            self._last[slot] = _Remembered(key, result, t_us, False)
 
-    def _prune(self, t_us: int) -> None:
-        window = self._window_us
-        stale = [
-            k for k, e in self._entries.items() if not e.pinned and t_us - e.last_seen_us > window
-        ]
-        for k in stale:
-            del self._entries[k]
+    def forget_link(self, link: object) -> None:
+        for slot in [s for s in self._last if s[0] == link]:
+            del self._last[slot]
 
 
 @dataclass

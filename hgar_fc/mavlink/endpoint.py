@@ -373,6 +373,7 @@ class MavlinkEndpoint:
     def remove_link(self, link: Hashable) -> None:
         """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact)."""
         self._links.pop(link, None)
+        self._dedupe.forget_link(link)
         for name in [n for n, lc in self._long.items() if lc.link == link]:
             del self._long[name]
 

@@ -235,6 +235,21 @@ def test_resend_is_answered_again_and_executed_once():
     assert len(fw.commands) == 2
 
 
+def test_a_different_command_in_between_ends_the_resend_window():
+    ep, fw, gcs = _setup()
+    for t, p1 in ((1000, 1), (200_000, 0), (400_000, 1)):  # arm, disarm, arm again
+        _send(ep, gcs, gcs.command_long(C.MAV_CMD_COMPONENT_ARM_DISARM, p1), t)
+    assert fw.commands == [Arm(force=False), Disarm(force=False), Arm(force=False)]
+
+
+def test_resends_are_told_apart_by_sender():
+    ep, fw, gcs = _setup()
+    other = Gcs(sysid=254, compid=190)
+    _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND), 1000)
+    _send(ep, other, other.command_long(C.MAV_CMD_NAV_LAND), 2000)
+    assert fw.commands == [Land(), Land()]
+
+
 def test_nan_parameters_compare_equal_for_resends():
     ep, fw, gcs = _setup()
     for t in (1000, 400_000):
