@@ -181,9 +181,11 @@ def _unwrap(value: Any) -> Any:
 
 
 def _height_above_home_m(alt_m: float, frame: int, snap: TelemetrySnapshot | None) -> float:
-    """Height above home (h = -z) of an altitude given in a global frame."""
+    """Height above home of an altitude given in a global frame (AMSL minus home's AMSL, or the
+    relative altitude as it is)."""
     if frame in AMSL_FRAMES:
-        return -convert.amsl_m_to_down_m(alt_m, state(snap).origin)
+        s = state(snap)
+        return s.home_ned_m[2] - convert.amsl_m_to_down_m(alt_m, s.origin)
     if frame in RELATIVE_ALT_FRAMES:
         return -convert.relative_alt_m_to_down_m(alt_m)
     raise CommandRefusedError(

@@ -32,6 +32,7 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.link_params import LINK_PARAMS
+from hgar_fc.mavlink.streams import MESSAGES
 from hgar_fc.params import ParamDef, ParamRegistry, ParamType
 
 COMMAND_CANCEL_CRC_EXTRA = 14
@@ -265,8 +266,6 @@ def texts(msgs: Iterable[Any]) -> list[str]:
 
 def quiet_streams(ep: MavlinkEndpoint, gcs: Gcs, t_us: int = 0, link: object = "default") -> None:
     """Switch every default stream off on ``link`` so protocol tests see only replies."""
-    from hgar_fc.mavlink.streams import MESSAGES
-
     for m in MESSAGES:
         if m.rate is not None:
             ep.receive(

@@ -3,6 +3,7 @@ final ACK each, resends executed once, long commands with progress, cancel, stre
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 
@@ -145,6 +146,13 @@ def test_command_int_reposition_uses_dege7_and_the_frame():
     )
     (cmd,) = fw.commands
     assert _approx_equal(cmd, Reposition(100.0, 50.0, 15.0, None, None), 0.01)  # degE7: 1.1 cm
+
+
+def test_amsl_altitudes_are_taken_above_home_not_above_the_origin():
+    ep, fw, gcs = _setup()
+    fw.snap = dataclasses.replace(fw.snap, home_ned_m=(0.0, 0.0, -2.0))  # home 490 m AMSL
+    _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_TAKEOFF, *([NAN] * 6), 500.0))
+    assert fw.commands == [Takeoff(10.0)]
 
 
 def test_command_int_takeoff_relative_frame():
