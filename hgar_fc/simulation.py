@@ -108,6 +108,8 @@ LOG_FIELDS: tuple[tuple[str, int], ...] = (
     ("landed", 1),
     ("configuration", 1),
     ("armed", 1),
+    ("arm_ref_rad", 4),
+    ("arm_moving", 4),
 )
 
 
@@ -241,6 +243,8 @@ class Simulation:
                 float(s.landed),
                 float(int(fw.configuration)),
                 float(fw.armed),
+                fw.sequencer.arm_ref_rad,
+                fw.sequencer.arm_tracking,
             )
         )
 

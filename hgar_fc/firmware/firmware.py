@@ -329,12 +329,12 @@ class Firmware:
         self.ctx.gripper_busy = self.payload.grabbing
 
     def _update_configuration(self, sensors: SensorFrame) -> None:
-        if self.sequencer.active or self.sequencer.fault:
+        if self.sequencer.active:
             self.configuration = self.sequencer.configuration
             self._arms_key = None
             return
         arms = sensors.arms
-        key = (arms.angle_rad, arms.locked)
+        key = (arms.angle_rad, arms.locked, self.sequencer.fault)
         if key != self._arms_key:  # the arms rarely move: classify them only when they do
             self._arms_key = key
             self.configuration = self.sequencer.configuration_from_arms(arms)
