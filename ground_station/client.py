@@ -31,7 +31,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from hgar_fc.firmware.types import GeoOrigin
 from hgar_fc.mavlink import convert
@@ -55,7 +55,9 @@ RESULT_NAMES = {
 }
 """MAV_RESULT names (pymavlink 2.4.50 lacks CANCELLED)."""
 ACCEPTED = 0
+FAILED = 4
 IN_PROGRESS = 5
+CANCELLED = 6
 
 CONFIGURATIONS = {
     "ground": mavlink.HGAR_CONFIGURATION_GROUND,
@@ -238,6 +240,29 @@ def _text(value: Any) -> str:
     return str(value).split("\x00", 1)[0]
 
 
+class CommandCancelMessage(mavlink.MAVLink_message):
+    """COMMAND_CANCEL (common.xml id 80, CRC extra 14), missing from pymavlink 2.4.50's XML and
+    from hgar.xml; the vehicle's endpoint frames it itself (hgar_fc.mavlink.endpoint)."""
+
+    id = 80
+    msgname = "COMMAND_CANCEL"
+    fieldnames: ClassVar[list[str]] = ["target_system", "target_component", "command"]
+    ordered_fieldnames: ClassVar[list[str]] = ["command", "target_system", "target_component"]
+    crc_extra = 14
+    unpacker = struct.Struct("<HBB")
+
+    def __init__(self, target_system: int, target_component: int, command: int) -> None:
+        mavlink.MAVLink_message.__init__(self, self.id, self.msgname)
+        self._fieldnames = self.fieldnames
+        self.target_system = target_system
+        self.target_component = target_component
+        self.command = command
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        payload = self.unpacker.pack(self.command, self.target_system, self.target_component)
+        return self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1)
+
+
 class _Inbox:
     """Messages of some types, queued for one waiting call."""
 
@@ -274,6 +299,7 @@ class Client:
         self._texts: list[StatusText] = []
         self._chunks: dict[int, str] = {}
         self._named: dict[str, float] = {}
+        self._reached: list[int] = []
         self._time_ms: int | None = None
         self.time_regressions = 0
         """time_boot_ms values lower than an earlier one (a monotonic clock gives 0)."""
@@ -335,6 +361,8 @@ class Client:
                 self._on_statustext(msg)
             elif mtype == "NAMED_VALUE_FLOAT":
                 self._named[_text(msg.name)] = msg.value
+            elif mtype == "MISSION_ITEM_REACHED":
+                self._reached.append(msg.seq)
             for inbox in self._inboxes:
                 if mtype in inbox.types:
                     inbox.messages.append(msg)
@@ -517,6 +545,12 @@ class Client:
         """Every STATUSTEXT seen, in order."""
         with self._cv:
             return [t.text for t in self._texts]
+
+    @property
+    def items_reached(self) -> list[int]:
+        """MISSION_ITEM_REACHED sequence numbers, in arrival order."""
+        with self._cv:
+            return list(self._reached)
 
     @property
     def named_values(self) -> dict[str, float]:
@@ -782,6 +816,15 @@ class Client:
             final=True,
             final_timeout_s=timeout_s,
         )
+
+    def cancel_transform(self) -> None:
+        """COMMAND_CANCEL of a running MAV_CMD_HGAR_TRANSFORM: the vehicle returns to the start
+        configuration and the transform's final ACK is CANCELLED (or FAILED)."""
+        msg = CommandCancelMessage(
+            self.target_system or 0, self.target_component, mavlink.MAV_CMD_HGAR_TRANSFORM
+        )
+        with self._send_lock:
+            self.mav.send(msg)
 
     def set_payload(self, kg: float) -> Ack:
         """MAV_CMD_HGAR_SET_PAYLOAD: the payload mass the controllers use."""
