@@ -102,6 +102,10 @@ COMMAND_RESEND_S = 0.5
 PARAM_RETRY_S = 1.0
 REASON_WAIT_S = 0.1
 """How long a refusal waits for the STATUSTEXT that explains it [vehicle s]."""
+REASON_SEVERITY_MAX = mavlink.MAV_SEVERITY_WARNING
+"""The vehicle explains refusals at WARNING (phase announcements and the like are INFO)."""
+_ANSWERS = frozenset({"COMMAND_ACK", "PARAM_VALUE", "MISSION_ACK"})
+"""Answers whose refusal STATUSTEXT follows them: each is stamped with the text count."""
 _POLL_S = 0.05
 
 
@@ -132,6 +136,8 @@ class Ack:
     progress: int
     in_progress: tuple[int, ...] = ()
     """``progress`` of the IN_PROGRESS answers before this one, in arrival order."""
+    statustext_mark: int = 0
+    """STATUSTEXTs seen when it arrived: the vehicle's reason for a refusal comes next."""
 
     @property
     def result_name(self) -> str:
@@ -363,6 +369,8 @@ class Client:
                 self._named[_text(msg.name)] = msg.value
             elif mtype == "MISSION_ITEM_REACHED":
                 self._reached.append(msg.seq)
+            if mtype in _ANSWERS:
+                msg.statustext_mark = len(self._texts)
             for inbox in self._inboxes:
                 if mtype in inbox.types:
                     inbox.messages.append(msg)
@@ -714,24 +722,25 @@ class Client:
                         f"no final COMMAND_ACK within {final_timeout_s:g} s",
                     )
                 ack = nxt
-        return Ack(command, ack.result, ack.progress, tuple(progress))
+        return Ack(command, ack.result, ack.progress, tuple(progress), ack.statustext_mark)
 
-    def _reason_since(self, mark: int) -> str | None:
-        """The STATUSTEXTs after ``mark`` (waiting briefly for one if none arrived yet)."""
-        with self._cv:
-            self._wait(lambda: len(self._texts) > mark, REASON_WAIT_S)
-            texts = [t.text for t in self._texts[mark:]]
-        return "; ".join(texts) or None
+    def _reason_after(self, mark: int) -> str | None:
+        """The first WARNING-or-worse STATUSTEXT from index ``mark`` on (the refusal reason the
+        vehicle sends right after its answer), waiting briefly for it."""
 
-    def _text_mark(self) -> int:
+        def reason() -> str | None:
+            for t in self._texts[mark:]:
+                if t.severity <= REASON_SEVERITY_MAX:
+                    return t.text
+            return None
+
         with self._cv:
-            return len(self._texts)
+            return self._wait(reason, REASON_WAIT_S)
 
     def _require(self, what: str, command: int, *params: float, **kw: Any) -> Ack:
-        mark = self._text_mark()
         ack = self.command_long(command, *params, **kw)
         if not ack.accepted:
-            raise CommandError(what, ack, self._reason_since(mark))
+            raise CommandError(what, ack, self._reason_after(ack.statustext_mark))
         return ack
 
     def arm(self, force: bool = False) -> Ack:
@@ -774,7 +783,6 @@ class Client:
         """MAV_CMD_DO_REPOSITION as COMMAND_INT (QGC's and MAVSDK's goto): a point north/east of
         the origin at ``altitude_m`` above home; in ground configuration a drive target."""
         lat, lon = convert.ned_to_lat_lon_e7(north_m, east_m, self.origin())
-        mark = self._text_mark()
         ack = self.command_int(
             mavlink.MAV_CMD_DO_REPOSITION,
             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -784,7 +792,7 @@ class Client:
             altitude_m,
         )
         if not ack.accepted:
-            raise CommandError("reposition", ack, self._reason_since(mark))
+            raise CommandError("reposition", ack, self._reason_after(ack.statustext_mark))
         return ack
 
     def land(self) -> Ack:
@@ -911,7 +919,6 @@ class Client:
             param_type = self._param_type(name)
         wire = _int_bits_as_float(int(value)) if param_type == PARAM_TYPE_INT32 else float(value)
         pid = name.encode("ascii")
-        mark = self._text_mark()
         with self._inbox("PARAM_VALUE") as inbox:
             ready = self._take(inbox, lambda m: _text(m.param_id) == name)
             msg = None
@@ -929,7 +936,8 @@ class Client:
         held = _decode_param(msg)
         expected = float(int(value)) if param_type == PARAM_TYPE_INT32 else _f32(value)
         if held != expected:
-            raise CommandError(f"set {name} = {value:g}", None, self._reason_since(mark))
+            reason = self._reason_after(msg.statustext_mark)
+            raise CommandError(f"set {name} = {value:g}", None, reason)
         return held
 
     def _param_type(self, name: str) -> int:
@@ -999,7 +1007,6 @@ class Client:
         origin = self.origin() if any(i.north_m is not None for i in items) else None
         wires = [self._item_wire(i, item, origin) for i, item in enumerate(items)]
         ts, tc = self.target_system or 0, self.target_component
-        mark = self._text_mark()
         with self._inbox("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK") as inbox:
 
             def next_message() -> Any:
@@ -1028,7 +1035,7 @@ class Client:
                         raise CommandError(
                             f"mission upload (MAV_MISSION_RESULT {msg.type})",
                             None,
-                            self._reason_since(mark),
+                            self._reason_after(msg.statustext_mark),
                         )
                     return int(msg.type)
                 seq = msg.seq
