@@ -22,11 +22,12 @@ ROOT = Path(__file__).resolve().parents[2]
 PYMAVLINK_V20 = Path(mavparse.__file__).resolve().parents[1] / "dialects" / "v20"
 
 # Upstream CRC extras and payload lengths of the standard messages hgar.xml re-declares.
-# Source: mavlink/mavlink message_definitions/v1.0/common.xml (ESC_INFO 290, ESC_STATUS 291) and
-# minimal.xml (PROTOCOL_VERSION 300), the definitions QGC and MAVSDK compile in; the values are
-# the generated C headers' MAVLINK_MSG_ID_<NAME>_CRC and _LEN (ESC_INFO 251/46, ESC_STATUS 10/57,
-# PROTOCOL_VERSION 217/22).
+# Source: mavlink/mavlink message_definitions/v1.0/common.xml (COMMAND_CANCEL 80, ESC_INFO 290,
+# ESC_STATUS 291) and minimal.xml (PROTOCOL_VERSION 300), the definitions QGC and MAVSDK compile
+# in; the values are the generated C headers' MAVLINK_MSG_ID_<NAME>_CRC and _LEN (COMMAND_CANCEL
+# 14/4, ESC_INFO 251/46, ESC_STATUS 10/57, PROTOCOL_VERSION 217/22).
 UPSTREAM = {
+    "COMMAND_CANCEL": (80, 14, 4),
     "ESC_INFO": (290, 251, 46),
     "ESC_STATUS": (291, 10, 57),
     "PROTOCOL_VERSION": (300, 217, 22),
@@ -137,7 +138,7 @@ def test_included_standard_messages_keep_their_crc(all_xml) -> None:
     shared = set(ours) & set(messages)
     assert {435, 436, 437, 0, 33, 148} <= shared
     assert all(ours[i] == messages[i] for i in shared)
-    assert set(ours) - set(messages) == {290, 291, 300, hgar.MAVLINK_MSG_ID_HGAR_STATUS}
+    assert set(ours) - set(messages) == {80, 290, 291, 300, hgar.MAVLINK_MSG_ID_HGAR_STATUS}
 
 
 def test_enums_equal_firmware_values() -> None:

@@ -358,6 +358,30 @@ class Enum(Dict[int, EnumEntry]):
 
 enums: Dict[str, Enum] = {}
 
+# MAV_RESULT
+enums["MAV_RESULT"] = Enum()
+enums["MAV_RESULT"].bitmask = False
+MAV_RESULT_ACCEPTED = 0
+enums["MAV_RESULT"][0] = EnumEntry("MAV_RESULT_ACCEPTED", """Command is valid (is supported and has valid parameters), and was executed.""")
+MAV_RESULT_TEMPORARILY_REJECTED = 1
+enums["MAV_RESULT"][1] = EnumEntry("MAV_RESULT_TEMPORARILY_REJECTED", """Command is valid, but cannot be executed at this time. This is used to indicate a problem that should be fixed just by waiting (e.g. a state machine is busy, can't arm because have not got GPS lock, etc.). Retrying later should work.""")
+MAV_RESULT_DENIED = 2
+enums["MAV_RESULT"][2] = EnumEntry("MAV_RESULT_DENIED", """Command is invalid; it is supported but one or more parameter values are invalid (i.e. parameter reserved, value allowed by spec but not supported by flight stack, and so on). Retrying the same command and parameters will not work.""")
+MAV_RESULT_UNSUPPORTED = 3
+enums["MAV_RESULT"][3] = EnumEntry("MAV_RESULT_UNSUPPORTED", """Command is not supported (unknown).""")
+MAV_RESULT_FAILED = 4
+enums["MAV_RESULT"][4] = EnumEntry("MAV_RESULT_FAILED", """Command is valid, but execution has failed. This is used to indicate any non-temporary or unexpected problem, i.e. any problem that must be fixed before the command can succeed/be retried. For example, attempting to write a file when out of memory, attempting to arm when sensors are not calibrated, etc.""")
+MAV_RESULT_IN_PROGRESS = 5
+enums["MAV_RESULT"][5] = EnumEntry("MAV_RESULT_IN_PROGRESS", """Command is valid and is being executed. This will be followed by further progress updates, i.e. the component may send further COMMAND_ACK messages with result MAV_RESULT_IN_PROGRESS (at a rate decided by the implementation), and must terminate by sending a COMMAND_ACK message with final result of the operation. The COMMAND_ACK.progress field can be used to indicate the progress of the operation. There is no need for the sender to retry the command, but if done during execution, the component will return MAV_RESULT_IN_PROGRESS with an updated progress.""")
+MAV_RESULT_CANCELLED = 6
+enums["MAV_RESULT"][6] = EnumEntry("MAV_RESULT_CANCELLED", """Command has been cancelled (as a result of receiving a COMMAND_CANCEL message).""")
+MAV_RESULT_COMMAND_LONG_ONLY = 7
+enums["MAV_RESULT"][7] = EnumEntry("MAV_RESULT_COMMAND_LONG_ONLY", """Command is only accepted when sent as a COMMAND_LONG.""")
+MAV_RESULT_COMMAND_INT_ONLY = 8
+enums["MAV_RESULT"][8] = EnumEntry("MAV_RESULT_COMMAND_INT_ONLY", """Command is only accepted when sent as a COMMAND_INT.""")
+MAV_RESULT_ENUM_END = 9
+enums["MAV_RESULT"][9] = EnumEntry("MAV_RESULT_ENUM_END", """""")
+
 # ESC_CONNECTION_TYPE
 enums["ESC_CONNECTION_TYPE"] = Enum()
 enums["ESC_CONNECTION_TYPE"].bitmask = False
@@ -3870,28 +3894,6 @@ enums["MAV_PARAM_EXT_TYPE"][11] = EnumEntry("MAV_PARAM_EXT_TYPE_CUSTOM", """Cust
 MAV_PARAM_EXT_TYPE_ENUM_END = 12
 enums["MAV_PARAM_EXT_TYPE"][12] = EnumEntry("MAV_PARAM_EXT_TYPE_ENUM_END", """""")
 
-# MAV_RESULT
-enums["MAV_RESULT"] = Enum()
-enums["MAV_RESULT"].bitmask = False
-MAV_RESULT_ACCEPTED = 0
-enums["MAV_RESULT"][0] = EnumEntry("MAV_RESULT_ACCEPTED", """Command is valid (is supported and has valid parameters), and was executed.""")
-MAV_RESULT_TEMPORARILY_REJECTED = 1
-enums["MAV_RESULT"][1] = EnumEntry("MAV_RESULT_TEMPORARILY_REJECTED", """Command is valid, but cannot be executed at this time. This is used to indicate a problem that should be fixed just by waiting (e.g. a state machine is busy, can't arm because have not got GPS lock, etc.). Retrying later should work.""")
-MAV_RESULT_DENIED = 2
-enums["MAV_RESULT"][2] = EnumEntry("MAV_RESULT_DENIED", """Command is invalid; it is supported but one or more parameter values are invalid (i.e. parameter reserved, value allowed by spec but not supported by flight stack, and so on). Retrying the same command and parameters will not work.""")
-MAV_RESULT_UNSUPPORTED = 3
-enums["MAV_RESULT"][3] = EnumEntry("MAV_RESULT_UNSUPPORTED", """Command is not supported (unknown).""")
-MAV_RESULT_FAILED = 4
-enums["MAV_RESULT"][4] = EnumEntry("MAV_RESULT_FAILED", """Command is valid, but execution has failed. This is used to indicate any non-temporary or unexpected problem, i.e. any problem that must be fixed before the command can succeed/be retried. For example, attempting to write a file when out of memory, attempting to arm when sensors are not calibrated, etc.""")
-MAV_RESULT_IN_PROGRESS = 5
-enums["MAV_RESULT"][5] = EnumEntry("MAV_RESULT_IN_PROGRESS", """Command is valid and is being executed. This will be followed by further progress updates, i.e. the component may send further COMMAND_ACK messages with result MAV_RESULT_IN_PROGRESS (at a rate decided by the implementation), and must terminate by sending a COMMAND_ACK message with final result of the operation. The COMMAND_ACK.progress field can be used to indicate the progress of the operation. There is no need for the sender to retry the command, but if done during execution, the component will return MAV_RESULT_IN_PROGRESS with an updated progress.""")
-MAV_RESULT_COMMAND_LONG_ONLY = 7
-enums["MAV_RESULT"][7] = EnumEntry("MAV_RESULT_COMMAND_LONG_ONLY", """Command is only accepted when sent as a COMMAND_LONG.""")
-MAV_RESULT_COMMAND_INT_ONLY = 8
-enums["MAV_RESULT"][8] = EnumEntry("MAV_RESULT_COMMAND_INT_ONLY", """Command is only accepted when sent as a COMMAND_INT.""")
-MAV_RESULT_ENUM_END = 9
-enums["MAV_RESULT"][9] = EnumEntry("MAV_RESULT_ENUM_END", """""")
-
 # MAV_MISSION_RESULT
 enums["MAV_MISSION_RESULT"] = Enum()
 enums["MAV_MISSION_RESULT"].bitmask = False
@@ -6664,6 +6666,7 @@ enums["MAV_COMPONENT"][251] = EnumEntry("MAV_COMPONENT_ENUM_END", """""")
 # message IDs
 MAVLINK_MSG_ID_BAD_DATA = -1
 MAVLINK_MSG_ID_UNKNOWN = -2
+MAVLINK_MSG_ID_COMMAND_CANCEL = 80
 MAVLINK_MSG_ID_ESC_INFO = 290
 MAVLINK_MSG_ID_ESC_STATUS = 291
 MAVLINK_MSG_ID_PROTOCOL_VERSION = 300
@@ -6885,6 +6888,51 @@ MAVLINK_MSG_ID_HYGROMETER_SENSOR = 12920
 MAVLINK_MSG_ID_GLOBAL_POSITION_INT = 33
 MAVLINK_MSG_ID_AUTOPILOT_VERSION = 148
 MAVLINK_MSG_ID_HEARTBEAT = 0
+
+
+class MAVLink_command_cancel_message(MAVLink_message):
+    """
+    Cancel a long running command. The target system should respond
+    with a COMMAND_ACK to the original command with
+    result=MAV_RESULT_CANCELLED if the long running process was
+    cancelled. If it has already completed, the cancel action can be
+    ignored. The cancel action can be retried until some sort of
+    acknowledgement to the original command has been received.
+    """
+
+    id = MAVLINK_MSG_ID_COMMAND_CANCEL
+    msgname = "COMMAND_CANCEL"
+    fieldnames = ["target_system", "target_component", "command"]
+    ordered_fieldnames = ["command", "target_system", "target_component"]
+    fieldtypes = ["uint8_t", "uint8_t", "uint16_t"]
+    fielddisplays_by_name: Dict[str, str] = {}
+    fieldenums_by_name: Dict[str, str] = {"command": "MAV_CMD"}
+    fieldunits_by_name: Dict[str, str] = {}
+    native_format = bytearray(b"<HBB")
+    orders = [1, 2, 0]
+    lengths = [1, 1, 1]
+    array_lengths = [0, 0, 0]
+    crc_extra = 14
+    unpacker = struct.Struct("<HBB")
+    instance_field = None
+    instance_offset = -1
+
+    def __init__(self, target_system: int, target_component: int, command: int):
+        MAVLink_message.__init__(self, MAVLink_command_cancel_message.id, MAVLink_command_cancel_message.msgname)
+        self._fieldnames = MAVLink_command_cancel_message.fieldnames
+        self._instance_field = MAVLink_command_cancel_message.instance_field
+        self._instance_offset = MAVLink_command_cancel_message.instance_offset
+        self.target_system = target_system
+        self.target_component = target_component
+        self.command = command
+
+    def pack(self, mav: "MAVLink", force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.command, self.target_system, self.target_component), force_mavlink1=force_mavlink1)
+
+
+# Define name on the class for backwards compatibility (it is now msgname).
+# Done with setattr to hide the class variable from mypy.
+setattr(MAVLink_command_cancel_message, "name", mavlink_msg_deprecated_name_property())
 
 
 class MAVLink_esc_info_message(MAVLink_message):
@@ -17524,6 +17572,7 @@ setattr(MAVLink_heartbeat_message, "name", mavlink_msg_deprecated_name_property(
 
 
 mavlink_map: Dict[int, Type[MAVLink_message]] = {
+    MAVLINK_MSG_ID_COMMAND_CANCEL: MAVLink_command_cancel_message,
     MAVLINK_MSG_ID_ESC_INFO: MAVLink_esc_info_message,
     MAVLINK_MSG_ID_ESC_STATUS: MAVLink_esc_status_message,
     MAVLINK_MSG_ID_PROTOCOL_VERSION: MAVLink_protocol_version_message,
@@ -18140,6 +18189,38 @@ class MAVLink(object):
         m._crc = crc
         m._header = MAVLink_header(msgId, incompat_flags, compat_flags, mlen, seq, srcSystem, srcComponent)
         return m
+
+    def command_cancel_encode(self, target_system: int, target_component: int, command: int) -> MAVLink_command_cancel_message:
+        """
+        Cancel a long running command. The target system should respond with a
+        COMMAND_ACK to the original command with
+        result=MAV_RESULT_CANCELLED if the long running process was
+        cancelled. If it has already completed, the cancel action can
+        be ignored. The cancel action can be retried until some sort
+        of acknowledgement to the original command has been received.
+
+        target_system             : System executing long running command. Should not be broadcast (0). (type:uint8_t)
+        target_component          : Component executing long running command. (type:uint8_t)
+        command                   : Command ID (of command to cancel). (type:uint16_t, values:MAV_CMD)
+
+        """
+        return MAVLink_command_cancel_message(target_system, target_component, command)
+
+    def command_cancel_send(self, target_system: int, target_component: int, command: int, force_mavlink1: bool = False) -> None:
+        """
+        Cancel a long running command. The target system should respond with a
+        COMMAND_ACK to the original command with
+        result=MAV_RESULT_CANCELLED if the long running process was
+        cancelled. If it has already completed, the cancel action can
+        be ignored. The cancel action can be retried until some sort
+        of acknowledgement to the original command has been received.
+
+        target_system             : System executing long running command. Should not be broadcast (0). (type:uint8_t)
+        target_component          : Component executing long running command. (type:uint8_t)
+        command                   : Command ID (of command to cancel). (type:uint16_t, values:MAV_CMD)
+
+        """
+        self.send(self.command_cancel_encode(target_system, target_component, command), force_mavlink1=force_mavlink1)
 
     def esc_info_encode(self, index: int, time_usec: int, counter: int, count: int, connection_type: int, info: int, failure_flags: Sequence[int], error_count: Sequence[int], temperature: Sequence[int]) -> MAVLink_esc_info_message:
         """

@@ -21,6 +21,12 @@
   <dialect>0</dialect>
   <enums>
     <!-- ================================================ upstream enums missing in pymavlink 2.4.50 -->
+    <enum name="MAV_RESULT">
+      <description>Result from MAVLink command (upstream common.xml; pymavlink 2.4.50 stops at IN_PROGRESS).</description>
+      <entry value="6" name="MAV_RESULT_CANCELLED">
+        <description>Command has been cancelled (as a result of receiving a COMMAND_CANCEL message).</description>
+      </entry>
+    </enum>
     <enum name="ESC_CONNECTION_TYPE">
       <description>Indicates the ESC connection type.</description>
       <entry value="0" name="ESC_CONNECTION_TYPE_PPM">
@@ -174,6 +180,12 @@
   </enums>
   <messages>
     <!-- ================================================ upstream messages missing in pymavlink 2.4.50 -->
+    <message id="80" name="COMMAND_CANCEL">
+      <description>Cancel a long running command. The target system should respond with a COMMAND_ACK to the original command with result=MAV_RESULT_CANCELLED if the long running process was cancelled. If it has already completed, the cancel action can be ignored. The cancel action can be retried until some sort of acknowledgement to the original command has been received.</description>
+      <field type="uint8_t" name="target_system">System executing long running command. Should not be broadcast (0).</field>
+      <field type="uint8_t" name="target_component">Component executing long running command.</field>
+      <field type="uint16_t" name="command" enum="MAV_CMD">Command ID (of command to cancel).</field>
+    </message>
     <message id="290" name="ESC_INFO">
       <description>ESC information for lower rate streaming. Recommended streaming rate 1Hz. See ESC_STATUS for higher-rate ESC data.</description>
       <field type="uint8_t" name="index" instance="true">Index of the first ESC in this message. minValue = 0, maxValue = 60, increment = 4.</field>
