@@ -22,7 +22,6 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 
 from __future__ import annotations
 
-import struct
 from collections import deque
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -60,12 +59,6 @@ _HEADER_V2 = 10
 _HEADER_V1 = 6
 _SIGNATURE_LEN = 13
 _IFLAG_SIGNED = 0x01
-
-MSG_ID_COMMAND_CANCEL = 80
-_COMMAND_CANCEL_CRC_EXTRA = 14
-"""COMMAND_CANCEL (common.xml, id 80, CRC extra 14: target_system, target_component, command).
-pymavlink 2.4.50's dialects and hgar.xml lack it; until the dialect declares it, the endpoint
-frames and reads it itself (``_command_cancel_fields``)."""
 
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
@@ -187,9 +180,7 @@ class _Link:
 
 
 def _crc_extras() -> dict[int, int]:
-    extras = {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
-    extras.setdefault(MSG_ID_COMMAND_CANCEL, _COMMAND_CANCEL_CRC_EXTRA)
-    return extras
+    return {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
 
 
 _CRC_EXTRAS = _crc_extras()
@@ -284,25 +275,11 @@ def _next_marker(buf: bytearray, start: int) -> int:
     return a if b < 0 or a < b else b
 
 
-def _frame_msg_id(frame: bytes) -> int:
-    if frame[0] == _STX_V2:
-        return frame[7] | (frame[8] << 8) | (frame[9] << 16)
-    return frame[5]
-
-
 def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
     """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
     hdr = _HEADER_V2 if frame[0] == _STX_V2 else _HEADER_V1
     body = bytes(frame[hdr : hdr + frame[1]])
     return body + bytes(max(0, min_len - len(body)))
-
-
-_CANCEL = struct.Struct("<HBB")
-
-
-def _command_cancel_fields(frame: bytes) -> tuple[int, int, int]:
-    """(command, target_system, target_component) of a COMMAND_CANCEL frame."""
-    return _CANCEL.unpack(_payload(frame, _CANCEL.size)[: _CANCEL.size])
 
 
 class MavlinkEndpoint:
@@ -352,7 +329,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_target_global,
             hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
-            MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
+            hgar.MAVLINK_MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -435,8 +412,6 @@ class MavlinkEndpoint:
         stats.frames_in += 1
         try:
             if isinstance(msg, hgar.MAVLink_unknown):
-                if _frame_msg_id(frame) == MSG_ID_COMMAND_CANCEL:
-                    self._on_command_cancel_frame(link, frame, t_us)
                 return
             handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
@@ -725,18 +700,8 @@ class MavlinkEndpoint:
             return CommandResult(Result.ACCEPTED)
         return self._submit(cmd)
 
-    def _on_command_cancel_frame(self, link: _Link, frame: bytes, t_us: int) -> None:
-        """COMMAND_CANCEL while the dialect lacks it: decode (and check the signature) here."""
-        if link.signed and not (
-            frame[2] & _IFLAG_SIGNED
-            and link.mav.check_signature(bytearray(frame), frame[5], frame[6])
-        ):
-            self.stats.frames_rejected += 1
-            return
-        self._cancel(link, *_command_cancel_fields(frame))
-
     def _on_command_cancel(self, link: _Link, msg: Any, t_us: int) -> None:
-        """COMMAND_CANCEL once the dialect declares it (pymavlink then decodes it)."""
+        """COMMAND_CANCEL (message 80)."""
         self._cancel(link, msg.command, msg.target_system, msg.target_component)
 
     def _cancel(self, link: _Link, command: int, target_system: int, target_component: int) -> None:
