@@ -537,17 +537,6 @@ def set_mode_command(msg: Any) -> SetMode | str:
 def manual_control(msg: Any) -> ManualControl:
     """MANUAL_CONTROL -> ManualControl: x, y, r in -1..1, z (throttle) in 0..1; an axis marked
     invalid (INT16_MAX) reads as centred."""
-    axis = _wire_axis_to_unit
+    axis = convert.manual_axis_to_unit
     z = min(max(axis(msg.z, 0.5), 0.0), 1.0)
     return ManualControl(x=axis(msg.x, 0.0), y=axis(msg.y, 0.0), z=z, r=axis(msg.r, 0.0))
-
-
-def _wire_axis_to_unit(value: int, invalid: float) -> float:
-    """MANUAL_CONTROL axis (-1000..1000, INT16_MAX invalid) -> -1..1.
-
-    A wire-unit conversion that belongs in ``convert`` (requested there); kept here, private and
-    alone, until it exists.
-    """
-    if value == convert.INT16_MAX:
-        return invalid
-    return min(max(value / 1000.0, -1.0), 1.0)

@@ -252,6 +252,18 @@ def remaining_percent(remaining_frac: float) -> int:
     return _sat(remaining_frac * 100.0, 0, 100, INT8_UNKNOWN)
 
 
+def percent(fraction: float) -> int:
+    """A 0..1 fraction as a whole percent 0..100 (VFR_HUD throttle); NaN -> 0."""
+    return _sat(fraction * 100.0, 0, 100, 0)
+
+
+def manual_axis_to_unit(value: int, invalid: float) -> float:
+    """MANUAL_CONTROL axis (-1000..1000, INT16_MAX = invalid) -> -1..1; invalid -> ``invalid``."""
+    if value == INT16_MAX:
+        return invalid
+    return min(max(value / 1000.0, -1.0), 1.0)
+
+
 def celsius_to_cdegc(temperature_c: float) -> int:
     """SCALED_PRESSURE / BATTERY_STATUS temperature: int16 cdegC (NaN -> INT16_MAX unknown)."""
     return _sat(temperature_c * 100.0, INT16_MIN, INT16_MAX - 1, INT16_MAX)

@@ -212,7 +212,7 @@ def vfr_hud(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tup
             ground_speed,
             ground_speed,
             convert.heading_deg(s.euler_rad[2]),
-            max(0, convert.remaining_percent(s.throttle_frac)),  # fraction -> 0..100 %
+            convert.percent(s.throttle_frac),
             convert.alt_amsl_m(s.pos_ned_m[2], s.origin),
             -vd,
         ),

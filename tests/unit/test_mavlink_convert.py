@@ -431,3 +431,11 @@ def test_any_wire_input_gives_an_item_or_a_reason(frame, command, params, x, y, 
     assert math.isfinite(out.value)
     assert out.pos_ned_m is None or all(math.isfinite(v) for v in out.pos_ned_m)
     assert out.kind in ALLOWED_KINDS[MT(mission_type)]
+
+
+def test_percent_and_manual_axis() -> None:
+    assert cv.percent(0.424) == 42 and cv.percent(1.7) == 100
+    assert cv.percent(-0.2) == 0 and cv.percent(math.nan) == 0
+    assert cv.manual_axis_to_unit(500, 0.0) == 0.5
+    assert cv.manual_axis_to_unit(-2000, 0.0) == -1.0
+    assert cv.manual_axis_to_unit(cv.INT16_MAX, 0.5) == 0.5
