@@ -1110,13 +1110,20 @@ def connect(
     source_component: int = GCS_COMPONENT_ID,
     target_system: int | None = None,
     ready_timeout_s: float | None = 15.0,
+    signing_key: bytes | None = None,
     **options: Any,
 ) -> Client:
     """Open ``url`` (pymavlink syntax: ``udpin:127.0.0.1:14540``, ``udpout:127.0.0.1:18570``)
-    and, unless ``ready_timeout_s`` is None, wait for the vehicle's heartbeat and telemetry."""
+    and, unless ``ready_timeout_s`` is None, wait for the vehicle's heartbeat and telemetry.
+
+    ``signing_key`` (32 bytes, the vehicle's ``--signing-key``) signs every frame sent; pymavlink
+    stamps them from the wall clock, so use it with real-time runs (a vehicle in lockstep runs its
+    signing clock ahead and refuses new streams stamped more than a minute behind it)."""
     conn = mavutil.mavlink_connection(
         url, source_system=source_system, source_component=source_component, dialect="hgar"
     )
+    if signing_key is not None:
+        conn.setup_signing(signing_key, sign_outgoing=True)
     client = Client(conn, target_system=target_system, **options)
     if ready_timeout_s is not None:
         try:

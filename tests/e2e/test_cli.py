@@ -1,0 +1,120 @@
+"""The ``hgar-fc`` command line end to end: start-up lines, warnings, refusals of bad options,
+port clashes, signals and summary, --home, --configuration, --autopilot, --payload, signing."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+
+import pytest
+
+from ground_station.client import CommandError, connect, mavlink
+from tests.e2e.conftest import hgar_fc_command, start_vehicle
+
+pytestmark = pytest.mark.e2e
+
+KEY_HEX = "a5" * 32
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*hgar_fc_command(), *args], capture_output=True, text=True, timeout=30, check=False
+    )
+
+
+def test_startup_prints_each_endpoint_on_one_line(launch) -> None:
+    v = launch("--lockstep")
+    gcs_lines = [ln for ln in v.banner if ln.startswith("gcs: ")]
+    api_lines = [ln for ln in v.banner if ln.startswith("api: ")]
+    assert len(gcs_lines) == len(api_lines) == 1
+    assert f"udp 127.0.0.1:{v.gcs_port}" in gcs_lines[0] and "127.0.0.1:14550" in gcs_lines[0]
+    assert f"udp 127.0.0.1:{v.api_port}" in api_lines[0]
+    assert f"sysid {v.sysid} " in v.banner[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("--home", "47.1,8.5"), "LAT,LON"),
+        (("--home", "95,8.5,400"), "latitude"),
+        (("--signing-key", "abcd"), "32 bytes"),
+        (("--speedup", "0"), "positive"),
+        (("--payload", "0.9", "--duration", "0"), "SIM_PAYLOAD_KG"),
+        (("--lockstep", "--speedup", "2"), "not allowed"),
+        (("--out", "nohost"), "HOST:PORT"),
+    ],
+)
+def test_bad_options_are_refused_with_a_reason(args, message) -> None:
+    result = _run("--instance", "254", *args)
+    assert result.returncode == 2, result
+    assert message in result.stderr
+
+
+def test_sysid_255_warns_and_duration_stops(launch) -> None:
+    v = launch("--lockstep", "--sysid", "255", "--duration", "2")
+    assert v.wait() == 0
+    assert "sysid 255" in v.stderr and "WARNING" in v.stderr
+    assert v.summary.startswith("hgar-fc stopped after --duration: sim 2.000 s")
+
+
+def test_second_vehicle_on_the_same_instance_fails_with_a_hint(launch) -> None:
+    v = launch("--lockstep")
+    result = _run("--instance", str(v.instance), "--lockstep")
+    assert result.returncode == 1
+    assert "cannot bind" in result.stderr and "--instance" in result.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_cleanly_with_a_summary(launch, sig) -> None:
+    v = launch("--speedup", "2")
+    c = v.client()
+    c.sleep(1.0)
+    assert v.stop(sig) == 0
+    line = v.summary
+    assert line.startswith(f"hgar-fc stopped on {signal.Signals(sig).name}: sim ")
+    for part in ("s wall (x", "jitter p50/p99/max", "overruns", "frames in", "out"):
+        assert part in line
+    frames_in = int(line.split("frames in ")[1].split()[0])
+    assert frames_in >= 2  # at least the client's heartbeats
+
+
+def test_home_sets_origin_and_initial_heading(launch) -> None:
+    v = launch("--lockstep", "--home", "10.5,20.25,100,90")
+    c = v.client()
+    origin = c.origin()
+    assert (origin.lat_deg, origin.lon_deg, origin.alt_amsl_m) == pytest.approx(
+        (10.5, 20.25, 100.0), abs=1e-6
+    )
+    att = c.wait_message("ATTITUDE")
+    assert att.yaw == pytest.approx(math.pi / 2, abs=0.01)
+    gp = c.wait_message("GLOBAL_POSITION_INT")
+    assert gp.hdg == pytest.approx(9000, abs=100)
+    assert gp.alt == pytest.approx(100_000, abs=100)
+
+
+def test_ground_configuration_generic_autopilot_and_payload(launch) -> None:
+    v = launch(
+        "--lockstep", "--configuration", "ground", "--autopilot", "generic", "--payload", "0.1"
+    )
+    c = v.client()
+    assert c.wait_message("HEARTBEAT").autopilot == mavlink.MAV_AUTOPILOT_GENERIC
+    c.wait_configuration("ground", timeout_s=1.0)
+    assert c.get_param("SIM_PAYLOAD_KG") == pytest.approx(0.1)
+    assert c.wait_message("HGAR_STATUS").payload == pytest.approx(0.1)
+
+
+def test_signing_drops_unsigned_commands_and_answers_signed_ones(launch) -> None:
+    v = launch("--signing-key", KEY_HEX)
+    signed = v.client(signing_key=bytes.fromhex(KEY_HEX))
+    assert signed.wait_message("HEARTBEAT").get_signed()
+    assert signed.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE, 148).accepted
+    unsigned = connect(f"udpout:127.0.0.1:{v.api_port}")
+    v.clients.append(unsigned)
+    with pytest.raises(CommandError, match="no COMMAND_ACK"):
+        unsigned.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE, 148, timeout_s=1.0)
+
+
+def test_start_vehicle_helper_refuses_a_broken_command_line() -> None:
+    with pytest.raises(RuntimeError, match="hgar-fc"):
+        start_vehicle("--gains", "nonsense", instance=254)
