@@ -14,7 +14,7 @@ Paper figure -> what is plotted (the captions of section VI):
     10 yaw                    psi_paper = -psi                combined run
     11 pitch                  theta_paper = -theta            combined run
     12 roll                   phi_paper = phi                 combined run
-    13 arm angle              beta (paper phi), arms 1 and 2  fold 0 -> 85 deg, unfold 85 -> 0
+    13 arm angle              beta (paper phi), arms 1, 2     fold 0 -> 85 deg, unfold 85 -> 0
     14 arm rate               beta' (paper phi')              same runs
 The sign flips are MODEL.md 1.4 (NED/FRD inside, the paper's Z-up frame in the plots, stated in
 each axis label).
@@ -464,9 +464,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gains", choices=GAIN_CHOICES, default="paper", help="gain preset")
     parser.add_argument("--quick", action="store_true", help="shorter runs, for tests")
     args = parser.parse_args(argv)
-    report = generate(args.out, args.gains, args.quick)
+    try:
+        report = generate(args.out, args.gains, args.quick)
+    except (OSError, RuntimeError) as exc:  # an unwritable --out, a refused or failed run
+        print(f"paper_figures: {exc}", file=sys.stderr)
+        return 1
     print("\n".join(str(p) for p in report.paths))
-    print(format_table(report.figures))
+    print(f"maximum tracking errors and rotor speed ranges, {args.gains.upper()} gains:")
+    print(format_table(dict(sorted(report.figures.items()))))
     print(json.dumps(report.figures, sort_keys=True))
     return 0
 

@@ -160,3 +160,10 @@ def test_unknown_gain_preset_is_refused(capsys) -> None:
     with pytest.raises(SystemExit):
         pf.main(["--gains", "nope"])
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_unwritable_output_directory_is_a_readable_refusal(tmp_path, capsys) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert pf.main(["--quick", "--out", str(blocker / "figures")]) == 1
+    assert "paper_figures:" in capsys.readouterr().err
