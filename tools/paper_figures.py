@@ -264,6 +264,8 @@ FLIGHT_FIGURES: tuple[FlightFigure, ...] = (
 
 @dataclass(frozen=True)
 class RotorFigure:
+    """The rotor speeds figure: the four omega_i of one flight run, a panel per payload."""
+
     number: int
     slug: str
     caption: str
@@ -306,7 +308,7 @@ def max_abs_error(desired: np.ndarray, actual: np.ndarray) -> float:
 
 
 def payload_tag(payload_kg: float) -> str:
-    """ "0g", "250g": the payload as it appears in the JSON keys."""
+    """The payload as it appears in the JSON keys, e.g. 0.25 kg -> 250g."""
     return f"{round(payload_kg * 1000.0)}g"
 
 
@@ -449,9 +451,8 @@ def generate(out: Path, gains: str = "paper", quick: bool = False) -> Report:
         key: f"{man.describe()}; {gains.upper()} gains, payload {payloads}"
         for key, (man, _) in manoeuvres.items()
     }
-    arm_subtitle = (
-        f"fold then unfold, {gains.upper()} gains, payload {PAYLOADS_KG[0] * 1000.0:.0f} g"
-    )
+    arm_legs = " then ".join(run.label for run in legs[PAYLOADS_KG[0]])
+    arm_subtitle = f"{arm_legs}, {gains.upper()} gains, payload {PAYLOADS_KG[0] * 1000.0:.0f} g"
     paths = [plot_flight(s, runs[s.run], subtitles[s.run], out) for s in FLIGHT_FIGURES]
     paths.append(plot_rotors(runs[ROTOR_FIGURE.run], subtitles[ROTOR_FIGURE.run], out))
     paths.extend(plot_arm(s, legs[PAYLOADS_KG[0]], arm_subtitle, out) for s in ARM_FIGURES)
