@@ -26,6 +26,7 @@ from hgar_fc.airframe import hover_rotor_speeds
 from hgar_fc.firmware.types import (
     CONFIGURATION_NAMES,
     Arm,
+    AttitudeTarget,
     ChangeAltitude,
     Command,
     CommandResult,
@@ -331,6 +332,20 @@ class Simulation:
         )
         self.command(Arm(force=True))
         self.firmware.hold_reference((0.0, 0.0, -altitude_m), hold_yaw_rad)
+
+    def fly_attitude(
+        self,
+        altitude_m: float,
+        roll_rad: float,
+        pitch_rad: float,
+        yaw_rad: float,
+        duration_s: float | None = None,
+    ) -> None:
+        """Reference mode (b) of MODEL.md 5.1: quintics for altitude, roll, pitch and yaw.
+
+        The position loop is off while it runs (the paper's Fig. 6 and 10-12), so a held tilt
+        moves the vehicle; ``goto`` or ``set_altitude`` return to position control."""
+        self.command(AttitudeTarget(altitude_m, roll_rad, pitch_rad, yaw_rad, duration_s))
 
     def land(self) -> None:
         self.command(Land())

@@ -32,6 +32,7 @@ from hgar_fc.firmware.parameters import PRESET_NAMES, apply_preset
 from hgar_fc.firmware.payload import PayloadBelief
 from hgar_fc.firmware.setpoints import (
     IDLE,
+    AttitudeTo,
     Drive,
     DriveTo,
     FlyAttitude,
@@ -44,6 +45,7 @@ from hgar_fc.firmware.transform import TransformSequencer
 from hgar_fc.firmware.types import (
     ACCEPTED,
     Arm,
+    AttitudeTarget,
     CancelTransform,
     ChangeAltitude,
     ChangeSpeed,
@@ -161,6 +163,7 @@ class Firmware:
             Reposition: self._cmd_reposition,
             ChangeAltitude: self._cmd_change_altitude,
             ChangeSpeed: self._cmd_change_speed,
+            AttitudeTarget: self._cmd_attitude_target,
             Transform: self._cmd_transform,
             CancelTransform: self._cmd_cancel_transform,
             SetPayload: self._cmd_set_payload,
@@ -281,7 +284,7 @@ class Firmware:
         """Setpoint -> controller, by type (one table row each)."""
         in_air_config = self.configuration is Configuration.AIR
         mass = self.payload.mass
-        if isinstance(sp, (HoverAt, FlyVelocity, FlyAttitude)) and in_air_config:
+        if isinstance(sp, (HoverAt, FlyVelocity, FlyAttitude, AttitudeTo)) and in_air_config:
             if not self._was_flight_active:
                 n, e, d = est.pos_ned_m
                 self.flight.reset_at(t_s, n, e, -d, est.yaw_rad)
@@ -290,6 +293,8 @@ class Firmware:
                 self.flight.go_to(sp, t_s)
             elif isinstance(sp, FlyVelocity):
                 self.flight.fly_velocity(sp, t_s)
+            elif isinstance(sp, AttitudeTo):
+                self.flight.attitude_to(sp, t_s)
             else:
                 self.flight.fly_attitude(sp, t_s)
             omegas = self.flight.update(est, t_s, dt_s, self._gains, self.rotor.omega_idle_rad_s)
@@ -633,6 +638,26 @@ class Firmware:
         if not (0.0 < cmd.altitude_m <= 100.0):
             return _denied(f"Change altitude refused: {cmd.altitude_m:g} m outside 0..100 m")
         return self._cmd_reposition(Reposition(altitude_m=cmd.altitude_m))
+
+    def _cmd_attitude_target(self, cmd: AttitudeTarget) -> CommandResult:  # type: ignore
+        values = (cmd.altitude_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad)
+        if not all(math.isfinite(v) for v in values):
+            return _denied("Attitude target refused: non-finite value")
+        if not self.flying:
+            return _denied("Attitude target refused: not flying")
+        tilt = math.radians(self.params["HGAR_TILT_MAX"])
+        if abs(cmd.roll_rad) > tilt or abs(cmd.pitch_rad) > tilt:
+            return _denied(f"Attitude target refused: tilt above HGAR_TILT_MAX "
+                           f"({self.params['HGAR_TILT_MAX']:g} deg)")  # fmt: skip
+        self.ctx.attitude_target = AttitudeTo(
+            cmd.altitude_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad, cmd.duration_s
+        )
+        if self.mode_id is ModeId.HOLD:
+            hold = self.modes[ModeId.HOLD]
+            assert isinstance(hold, HoldMode)
+            hold.retarget(self.ctx)
+            return ACCEPTED
+        return self._set_mode(ModeId.HOLD)
 
     def _cmd_change_speed(self, cmd: ChangeSpeed) -> CommandResult:  # type: ignore[override]
         speed = cmd.speed_m_s

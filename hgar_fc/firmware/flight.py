@@ -21,9 +21,19 @@ from hgar_fc.firmware.control.attitude import attitude_torque
 from hgar_fc.firmware.control.position import TiltFilter, horizontal_accel, tilt_from_accel
 from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.mixer import Mixer
-from hgar_fc.firmware.setpoints import FlyAttitude, FlyVelocity, HoverAt
-from hgar_fc.firmware.trajectory import PositionReference, ReferenceLimits
+from hgar_fc.firmware.setpoints import AttitudeTo, FlyAttitude, FlyVelocity, HoverAt
+from hgar_fc.firmware.trajectory import (
+    AttitudeLimits,
+    AttitudeReference,
+    PositionReference,
+    ReferenceLimits,
+)
 from hgar_fc.interfaces import Quad, Vec3
+
+TILT_RATE_MAX_RAD_S = 1.0
+TILT_ACCEL_MAX_RAD_S2 = 4.0
+"""Limits of attitude-mode (b) quintics when no duration is given: far inside the roll/pitch
+authority (about 70 rad/s^2, MODEL.md 3.5), so the tracking stays exact."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +83,11 @@ class FlightController:
         self._pitch_f = TiltFilter()
         self.limits: FlightLimits | None = None
         self.ref = PositionReference(ReferenceLimits(1.0, 1.0, 1.0, 1.0, 1.0, 0.025))
+        self.att_ref = AttitudeReference(AttitudeLimits(1.0, 1.0, 1.0, 0.5, 1.0, 4.0, 0.025))
+        self._att_profile: tuple[float, ...] | None = None
+        """The AttitudeTo target being flown in reference mode (b), else None."""
+        self._last_point = (0.0, 0.0, 0.0, 0.0)
+        self._last_euler: Vec3 = (0.0, 0.0, 0.0)
         self._target: tuple[float, ...] | None = None
         self._velocity: tuple[float, float, float, float] | None = None
         self._att_cmd: tuple[float, float] | None = None
@@ -102,6 +117,17 @@ class FlightController:
                 yaw_accel_max_rad_s2=limits.yaw_accel_rad_s2,
             )
         )
+        self.att_ref.set_limits(
+            AttitudeLimits(
+                climb_speed_max_m_s=limits.speed_up_m_s,
+                descent_speed_max_m_s=limits.speed_down_m_s,
+                vert_accel_max_m_s2=limits.accel_z_m_s2,
+                tilt_max_rad=limits.tilt_rad,
+                tilt_rate_max_rad_s=TILT_RATE_MAX_RAD_S,
+                tilt_accel_max_rad_s2=TILT_ACCEL_MAX_RAD_S2,
+                yaw_accel_max_rad_s2=limits.yaw_accel_rad_s2,
+            )
+        )
 
     def set_filter_bandwidth(self, omega_f_rad_s: float) -> None:
         """Tilt reference filter bandwidth (MODEL.md 5.3: 15 rad/s)."""
@@ -110,6 +136,7 @@ class FlightController:
 
     def reset_at(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
         """Start holding exactly here (used when flight control starts from the ground)."""
+        self._att_profile = None
         self.ref.reset(t_s, n, e, h, yaw)
         self._ref_end_s = t_s
         self._target = None
@@ -131,6 +158,7 @@ class FlightController:
         """Start quintics from the current reference to ``sp`` when the target changes."""
         n, e, d = sp.pos_ned_m
         target = (n, e, -d, sp.yaw_rad, sp.speed_m_s, sp.min_duration_s)
+        self._leave_attitude_profile(t_s)
         if target == self._target:
             return
         self._target = target
@@ -142,6 +170,7 @@ class FlightController:
 
     def step_reference(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
         """Put the reference at a point at once (a step): the paper's initial-error runs."""
+        self._att_profile = None
         self.ref.reset(t_s, n, e, h, yaw)
         self._ref_end_s = t_s
         self._target = None
@@ -153,6 +182,7 @@ class FlightController:
         vn, ve, vd = sp.vel_ned_m_s
         velocity = (vn, ve, -vd, sp.yaw_rate_rad_s)
         self._att_cmd = None
+        self._leave_attitude_profile(t_s)
         if velocity == self._velocity:
             return
         self._velocity = velocity
@@ -162,12 +192,40 @@ class FlightController:
     def fly_attitude(self, sp: FlyAttitude, t_s: float) -> None:
         """Altitude mode: stick tilt replaces the position loop; climb and yaw rates ramp."""
         velocity = (0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)
+        self._leave_attitude_profile(t_s)
         if velocity != self._velocity:
             self._velocity = velocity
             self._target = None
             self.ref.start_velocity(t_s, 0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)
         tilt = self.limits.tilt_rad if self.limits else 0.5
         self._att_cmd = (max(-tilt, min(tilt, sp.roll_rad)), max(-tilt, min(tilt, sp.pitch_rad)))
+
+    def attitude_to(self, sp: AttitudeTo, t_s: float) -> None:
+        """Reference mode (b): new quintics for h, roll, pitch, yaw when the target changes."""
+        target = (sp.altitude_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, sp.duration_s)
+        if target == self._att_profile:
+            return
+        if self._att_profile is None:
+            _, _, h, _ = self._last_point
+            roll, pitch, yaw = self._last_euler
+            self.att_ref.reset(t_s, h, roll, pitch, yaw)
+        self._att_profile = target
+        self._target = None
+        self._velocity = None
+        self._att_cmd = None
+        self._ref_end_s = self.att_ref.start(
+            t_s, sp.altitude_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, duration_s=sp.duration_s
+        )
+
+    def _leave_attitude_profile(self, t_s: float) -> None:
+        """Back to position references: restart them from where the vehicle is."""
+        if self._att_profile is not None:
+            self._att_profile = None
+            self._target = None
+            self._velocity = None
+            self.ref.reset(t_s, *self._last_point)
+            self._roll_f.reset(self._last_euler[0])
+            self._pitch_f.reset(self._last_euler[1])
 
     # -- the fast loop
     def update(
@@ -177,6 +235,10 @@ class FlightController:
         pn, pe, pd = est.pos_ned_m
         vn, ve, vd = est.vel_ned_m_s
         roll, pitch, yaw = est.euler_rad
+        self._last_point = (pn, pe, -pd, yaw)
+        self._last_euler = est.euler_rad
+        if self._att_profile is not None:
+            return self._update_attitude_profile(est, t_s, gains, omega_lo_rad_s)
         h_rate = -vd
         m = self.mass.mass_kg
         r = self.ref.sample(t_s)
@@ -217,6 +279,32 @@ class FlightController:
             gains.kp_att,
             gains.kd_att,
         )
+        self.ref_pos_ned_m = (r.n, r.e, -r.h)
+        self.ref_euler_rad = (r_q[0], p_q[0], r.yaw)
+        return self._mix(thrust, tau, omega_lo_rad_s)
+
+    def _update_attitude_profile(
+        self, est: Estimate, t_s: float, gains: FlightGains, omega_lo_rad_s: float
+    ) -> Quad:
+        """Reference mode (b): the attitude quintics feed the attitude law directly (no position
+        loop, no tilt filter: the quintic is already smooth), the altitude quintic the thrust."""
+        a = self.att_ref.sample(t_s)
+        roll, pitch, _ = est.euler_rad
+        thrust, _ = altitude_thrust(
+            a.h, a.h_d, a.h_dd, -est.pos_ned_m[2], -est.vel_ned_m_s[2], roll, pitch,
+            self.mass.mass_kg, gains.kp_alt, gains.kd_alt, gains.k_f[2], self.g,
+        )  # fmt: skip
+        tau = attitude_torque(
+            a.eta, a.eta_d, a.eta_dd, est.euler_rad, est.omega_frd_rad_s, self._inertia,
+            self._h_r, gains.k_fa, gains.kp_att, gains.kd_att,
+        )  # fmt: skip
+        n, e, _, _ = self._last_point
+        self.ref_pos_ned_m = (n, e, -a.h)
+        self.ref_euler_rad = a.eta
+        return self._mix(thrust, tau, omega_lo_rad_s)
+
+    def _mix(self, thrust: float, tau: Vec3, omega_lo_rad_s: float) -> Quad:
+        """Mixer (MODEL.md 5.6), and the rotor momentum h_r the next attitude update uses."""
         omegas = self.mixer.mix(
             thrust, tau[0], tau[1], tau[2], omega_lo_rad_s, self.rotor.omega_max_rad_s
         )
@@ -225,7 +313,5 @@ class FlightController:
             s[0] * omegas[0] + s[1] * omegas[1] + s[2] * omegas[2] + s[3] * omegas[3]
         )
         self.last_omega_rad_s = omegas
-        self.ref_pos_ned_m = (r.n, r.e, -r.h)
-        self.ref_euler_rad = (r_q[0], p_q[0], r.yaw)
         self.thrust_n = thrust
         return omegas

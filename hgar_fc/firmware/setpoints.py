@@ -41,6 +41,17 @@ class FlyAttitude:
 
 
 @dataclass(frozen=True, slots=True)
+class AttitudeTo:
+    """Reference mode (b): quintics to an altitude (above the NED origin) and attitude."""
+
+    altitude_m: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    duration_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
 class Drive:
     """Ground mode: forward speed and yaw rate references (MODEL.md 7.3 command mode)."""
 
@@ -63,4 +74,4 @@ class Idle:
 
 IDLE = Idle()
 
-Setpoint = HoverAt | FlyVelocity | FlyAttitude | Drive | DriveTo | Idle
+Setpoint = HoverAt | FlyVelocity | FlyAttitude | AttitudeTo | Drive | DriveTo | Idle

@@ -153,6 +153,21 @@ class Reposition:
 
 
 @dataclass(frozen=True)
+class AttitudeTarget:
+    """Reference mode (b) of MODEL.md 5.1: quintics for altitude, roll, pitch and yaw directly.
+
+    Research use (the paper's Fig. 6 and 10-12): the position loop is off, so a held tilt
+    accelerates the vehicle horizontally. ``duration_s`` None lets the limits set the durations.
+    """
+
+    altitude_m: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    duration_s: float | None = None
+
+
+@dataclass(frozen=True)
 class ChangeAltitude:
     altitude_m: float
 
@@ -252,6 +267,7 @@ Command = (
     | Reposition
     | ChangeAltitude
     | ChangeSpeed
+    | AttitudeTarget
     | Transform
     | CancelTransform
     | SetPayload

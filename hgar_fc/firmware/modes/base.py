@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from hgar_fc.firmware.estimate import Estimate
-from hgar_fc.firmware.setpoints import IDLE, DriveTo, HoverAt, Setpoint
+from hgar_fc.firmware.setpoints import IDLE, AttitudeTo, DriveTo, HoverAt, Setpoint
 from hgar_fc.firmware.types import (
     Command,
     CommandResult,
@@ -80,6 +80,7 @@ class ModeContext:
         self.transform_active = False
         self.gripper_busy = False
         self.reposition: Target | None = None
+        self.attitude_target: AttitudeTo | None = None
 
     # -- helpers shared by several modes
     @property
