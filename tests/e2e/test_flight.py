@@ -65,9 +65,7 @@ def test_altitude_by_change_altitude_reposition_and_offboard(gcs) -> None:
     assert gcs.altitude_m == pytest.approx(5.0, abs=ALT_TOL_M)
 
     gcs.goto(3.0, -2.0, 3.0)
-    gcs.wait_for(
-        lambda c: math.dist(c.position_ned_m, (3.0, -2.0, -3.0)) < 0.1, 30.0, "reposition"
-    )
+    gcs.wait_for(lambda c: math.dist(c.position_ned_m, (3.0, -2.0, -3.0)) < 0.1, 30.0, "reposition")
     gcs.sleep(1.0)
     assert gcs.position_ned_m == pytest.approx((3.0, -2.0, -3.0), abs=0.1)
 
