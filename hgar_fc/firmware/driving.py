@@ -7,6 +7,7 @@ the CG position of the estimate as P = p - Rz(psi) [x_c, y_c] with the believed 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from hgar_fc.airframe import GroundParams, MassProperties
@@ -22,6 +23,7 @@ class GroundDriver:
         self.ground = ground
         self.controller = GroundController(ground)
         self._target: tuple[float, float] | None = None
+        self._capped: tuple[float, GroundParams] | None = None
         self.reached = False
 
     @property
@@ -32,6 +34,15 @@ class GroundDriver:
     def set_limits(self, ground: GroundParams) -> None:
         self.ground = ground
         self.controller = GroundController(ground)
+        self._capped = None
+
+    def _limits_for(self, speed_m_s: float | None) -> GroundParams:
+        """The ground limits with the speed capped for this leg (cached: a 500 Hz question)."""
+        if speed_m_s is None or not speed_m_s < self.ground.speed_max_m_s:
+            return self.ground
+        if self._capped is None or self._capped[0] != speed_m_s:
+            self._capped = (speed_m_s, dataclasses.replace(self.ground, speed_max_m_s=speed_m_s))
+        return self._capped[1]
 
     def axle_point(self, est: Estimate, mass: MassProperties) -> tuple[float, float]:
         n, e, _ = est.pos_ned_m
@@ -57,7 +68,7 @@ class GroundDriver:
             return self._torques(0.0, 0.0, est, mass)
         pn, pe = self.axle_point(est, mass)
         v_ref, r_ref, reached = waypoint_refs(
-            pn, pe, est.yaw_rad, sp.north_m, sp.east_m, self.ground
+            pn, pe, est.yaw_rad, sp.north_m, sp.east_m, self._limits_for(sp.speed_m_s)
         )
         if reached:
             self.reached = True

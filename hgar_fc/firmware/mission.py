@@ -126,7 +126,7 @@ def _waypoint(ctx: ModeContext, run: ItemRun) -> Step:
     here_n, here_e, here_z = ctx.estimate.pos_ned_m
     if ctx.configuration is Configuration.GROUND:
         reached = not run.target.drive or ctx.drive_reached_target == (n, e)
-        setpoint: Setpoint = IDLE if reached else DriveTo(n, e)
+        setpoint: Setpoint = IDLE if reached else DriveTo(n, e, ctx.speed_override_m_s)
     else:
         dist = math.sqrt((n - here_n) ** 2 + (e - here_e) ** 2 + (z - here_z) ** 2)
         reached = ctx.flight_reference_done and dist < ctx.params["NAV_ACC_RAD"]

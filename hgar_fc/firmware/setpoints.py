@@ -61,10 +61,13 @@ class Drive:
 
 @dataclass(frozen=True, slots=True)
 class DriveTo:
-    """Ground mode: drive to a point (NED north/east) with the waypoint outer loop of 7.3."""
+    """Ground mode: drive to a point (NED north/east) with the waypoint outer loop of 7.3.
+
+    ``speed_m_s`` lowers the ground speed limit for this leg (a mission's CHANGE_SPEED)."""
 
     north_m: float
     east_m: float
+    speed_m_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

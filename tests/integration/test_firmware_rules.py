@@ -33,11 +33,14 @@ MODE_ENTRY = [
     (ModeId.POSITION, "ground", False, Result.ACCEPTED, None),
     (ModeId.ALTITUDE, "air", False, Result.ACCEPTED, None),
     (ModeId.ALTITUDE, "ground", False, Result.DENIED, "not available in ground configuration"),
+    (ModeId.HOLD, "air", False, Result.ACCEPTED, None),
     (ModeId.HOLD, "ground", False, Result.ACCEPTED, None),
     (ModeId.TAKEOFF, "air", True, Result.ACCEPTED, None),
     (ModeId.TAKEOFF, "air", False, Result.DENIED, "needs the vehicle armed"),
     (ModeId.TAKEOFF, "ground", True, Result.DENIED, "not available in ground configuration"),
+    (ModeId.LAND, "air", False, Result.ACCEPTED, None),
     (ModeId.LAND, "ground", False, Result.ACCEPTED, None),
+    (ModeId.RETURN, "air", False, Result.ACCEPTED, None),
     (ModeId.RETURN, "ground", False, Result.ACCEPTED, None),
     (ModeId.MISSION, "air", False, Result.DENIED, "no mission uploaded"),
     (ModeId.MISSION, "ground", False, Result.DENIED, "no mission uploaded"),
@@ -61,6 +64,17 @@ def test_mode_entry_in_each_configuration(mode, config, armed, result, reason) -
         assert sim.firmware.mode_id is mode
     else:
         assert reason in answer.reason and sim.firmware.mode_id is ModeId.HOLD
+
+
+@pytest.mark.parametrize("mode", [m for m in ModeId if m is not ModeId.HOLD])
+def test_every_mode_change_waits_while_transforming(mode) -> None:
+    sim = Simulation()
+    sim.arm()
+    sim.command(Transform(Configuration.GROUND))
+    sim.run_for(0.3)
+    answer = sim.firmware.handle_command(SetMode(mode))
+    assert answer.result is Result.TEMPORARILY_REJECTED
+    assert "transformation in progress" in answer.reason
 
 
 def test_offboard_accepted_with_fresh_setpoints_and_falls_back_to_hold() -> None:

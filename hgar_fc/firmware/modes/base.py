@@ -155,4 +155,4 @@ def hold_setpoint(ctx: ModeContext, target: Target) -> Setpoint:
     n, e, _ = target.pos_ned_m
     if not target.drive or ctx.drive_reached_target == (n, e):
         return IDLE
-    return DriveTo(n, e)
+    return DriveTo(n, e, ctx.speed_override_m_s)
