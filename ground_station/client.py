@@ -190,6 +190,20 @@ class PlanItem:
     autocontinue: bool = True
 
 
+@dataclass(frozen=True)
+class WireItem:
+    """A MISSION_ITEM_INT as it goes on the wire (plan files: QGC .plan, QGC WPL 110)."""
+
+    frame: int
+    command: int
+    params: tuple[float, float, float, float]
+    x: int
+    """Latitude degE7 in global frames, metres x 1e4 in LOCAL_NED."""
+    y: int
+    z: float
+    autocontinue: bool = True
+
+
 def waypoint(north_m: float, east_m: float, alt_m: float, hold_s: float = 0.0) -> PlanItem:
     """MAV_CMD_NAV_WAYPOINT; alt 0 on the ground is a drive target."""
     return PlanItem(
@@ -1000,11 +1014,14 @@ class Client:
     # ------------------------------------------------------------------ missions
 
     def upload_mission(
-        self, items: Sequence[PlanItem], mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION
+        self,
+        items: Sequence[PlanItem | WireItem],
+        mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
     ) -> int:
         """Upload a plan (MISSION_COUNT, MISSION_REQUEST_INT..., MISSION_ACK); returns the
         MAV_MISSION_RESULT (raises CommandError unless ACCEPTED)."""
-        origin = self.origin() if any(i.north_m is not None for i in items) else None
+        needs_origin = any(isinstance(i, PlanItem) and i.north_m is not None for i in items)
+        origin = self.origin() if needs_origin else None
         wires = [self._item_wire(i, item, origin) for i, item in enumerate(items)]
         ts, tc = self.target_system or 0, self.target_component
         with self._inbox("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK") as inbox:
@@ -1052,7 +1069,18 @@ class Client:
                 last_sent = send_item
 
     @staticmethod
-    def _item_wire(seq: int, item: PlanItem, origin: GeoOrigin | None) -> tuple:
+    def _item_wire(seq: int, item: PlanItem | WireItem, origin: GeoOrigin | None) -> tuple:
+        if isinstance(item, WireItem):
+            return (
+                item.frame,
+                item.command,
+                0,
+                int(item.autocontinue),
+                *item.params,
+                item.x,
+                item.y,
+                item.z,
+            )
         alt = math.nan if item.alt_m is None else item.alt_m
         if item.north_m is not None and item.east_m is not None:
             assert origin is not None
