@@ -3,17 +3,18 @@
 Role: fly the MODEL.md section 8 runs through ``hgar_fc.Simulation`` (the firmware's own
 controllers on the plant) with the PAPER gains (Table III) at payloads 0 and 250 g, plot desired
 against actual as PNG files with matplotlib (Agg backend, no display), and print the maximum
-tracking error of every figure and payload: an aligned table, then one JSON object on the last
-line (flat, like tools/bench.py) for tests and CI.
+tracking error of every figure and payload, plus the MODEL.md 8 checks of runs whose axis is
+not plotted: an aligned table, then one JSON object on the last line (flat, like tools/bench.py)
+for tests and CI.
 
 Paper figure -> what is plotted (the captions of section VI):
     6  altitude               h = -z above the hover start    altitude run (5 s quintic, +2 m)
     7  Y-axis position        Y = -y (paper Y is west)        combined run
     8  X-axis position        X = x (north)                   combined run
     9  rotor speeds           omega_1..omega_4 [rad/s]        altitude run
-    10 yaw                    psi_paper = -psi                combined run
-    11 pitch                  theta_paper = -theta            combined run
-    12 roll                   phi_paper = phi                 combined run
+    10 yaw                    psi_paper = -psi                attitude run
+    11 pitch                  theta_paper = -theta            attitude run
+    12 roll                   phi_paper = phi                 attitude run
     13 arm angle              beta (paper phi), arms 1, 2     fold 0 -> 85 deg, unfold 85 -> 0
     14 arm rate               beta' (paper phi')              same runs
 The sign flips are MODEL.md 1.4 (NED/FRD inside, the paper's Z-up frame in the plots, stated in
@@ -23,9 +24,17 @@ Runs (MODEL.md 8; the recipes of tests/integration/test_model_section8.py):
 * altitude: free hover at ``START_ALT_M`` for 2 s, then a rest-to-rest quintic (MODEL.md 5.1)
   of +2 m in exactly 5 s (``goto(..., duration_s=5)``); MODEL.md 8: max |e_h| = 5.5e-5 m.
 * combined: north 0 -> 2 m, east 0 -> 1 m, altitude +2 m in 8 s and yaw 0 -> 20 deg in 10 s
-  (HGAR_YAW_ACC_MAX = 5.774 dpsi / T^2 makes the yaw quintic 10 s long). The firmware flies
-  reference mode (a) of MODEL.md 5.1, so the roll and pitch references of figures 11-12 are the
-  tilt references of the position loop (5.3, after the 15 rad/s filter), not attitude quintics.
+  (HGAR_YAW_ACC_MAX = 5.774 dpsi / T^2 makes the yaw quintic 10 s long), reference mode (a) of
+  MODEL.md 5.1: the position loop makes the tilt references, so only x and y are plotted; its
+  altitude and yaw errors are printed as the ``combined_*`` checks of MODEL.md 8.
+* attitude: reference mode (b) of MODEL.md 5.1, as the paper flies Fig. 10-12
+  (``Simulation.fly_attitude``): quintics of altitude +2 m and, in the paper's frame, phi +3 deg,
+  theta +4 deg and psi +20 deg together in 10 s, then 4 s of hold: the yaw error peaks 1.8 s
+  after the quintic ends, on the barely damped 8.9 s swing of the PAPER yaw loop (MODEL.md 8),
+  and keeps that amplitude after. The duration keeps the yaw quintic within MODEL.md 3.5
+  (|psi''| <= HGAR_YAW_ACC_MAX, so T >= sqrt(5.774 |dpsi| / 0.025) = 9.0 s; checked before
+  flying); a few degrees of tilt keep the drift it causes (the position loop is off) modest.
+  Its altitude error is the ``attitude_*`` check.
 * transform: fold (stage A arms 1+3, stage B arms 2+4) then unfold, eq. 46-48 with L1; the
   desired rate is the time derivative of the logged quintic reference (500 Hz samples).
 
@@ -35,7 +44,7 @@ and for the arms over the samples where the sequencer tracks a reference.
 Usage:
     python tools/paper_figures.py [--out DIR] [--gains paper|default] [--quick]
 ``--quick`` keeps the altitude run (the MODEL.md 8 figure) exact and shortens the hover, logs
-the combined and transform runs at 100 Hz and skips the unfold: for tests, a few seconds.
+the combined, attitude and transform runs at 100 Hz and skips the unfold: for tests, seconds.
 """
 
 from __future__ import annotations
@@ -58,7 +67,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from hgar_fc import Simulation
-from hgar_fc.firmware.trajectory import QUINTIC_PEAK_ACCEL
+from hgar_fc.firmware.trajectory import QUINTIC_PEAK_ACCEL, yaw_duration
 from hgar_fc.firmware.types import LongCommandFinished, Reposition, Result
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "out" / "figures"
@@ -71,6 +80,11 @@ QUICK_LOG_HZ = 100.0
 TRANSFORM_TIMEOUT_S = 14.0
 TRANSFORM_POLL_S = 0.1
 DPI = 100
+
+
+PAPER_EULER_SIGN = (1.0, -1.0, -1.0)
+"""MODEL.md 1.4: phi_paper = phi, theta_paper = -theta, psi_paper = -psi."""
+PAPER_EULER_NAMES = ("phi", "theta", "psi")
 
 
 @dataclass(frozen=True)
@@ -100,8 +114,50 @@ class Manoeuvre:
         return f"hover {self.hover_s:g} s, then " + ", ".join(legs)
 
 
+@dataclass(frozen=True)
+class AttitudeManoeuvre:
+    """A hover start and one AttitudeTarget (reference mode b, MODEL.md 5.1): quintics of the
+    altitude (relative to the hover point), roll, pitch and yaw (NED/FRD), all over duration_s."""
+
+    hover_s: float
+    climb_m: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    duration_s: float
+    run_s: float
+    """Time flown after the command."""
+
+    def describe(self) -> str:
+        """One line for the figure titles, the angles in the paper's frame as plotted."""
+        euler = (self.roll_rad, self.pitch_rad, self.yaw_rad)
+        angles = ", ".join(
+            f"{name} {sign * math.degrees(value):+.3g}"
+            for name, sign, value in zip(PAPER_EULER_NAMES, PAPER_EULER_SIGN, euler, strict=True)
+        )
+        return (
+            f"hover {self.hover_s:g} s, then reference mode (b): altitude {self.climb_m:+g} m, "
+            f"paper {angles} deg, all in {self.duration_s:g} s"
+        )
+
+    def yaw_refusal(self, yaw_accel_max_rad_s2: float) -> str | None:
+        """Why the yaw quintic would outrun the yaw authority (MODEL.md 3.5), or None."""
+        shortest_s = yaw_duration(self.yaw_rad, yaw_accel_max_rad_s2)
+        if self.duration_s >= shortest_s:
+            return None
+        return (
+            f"attitude run: yaw {math.degrees(self.yaw_rad):+g} deg in {self.duration_s:g} s "
+            f"exceeds HGAR_YAW_ACC_MAX = {yaw_accel_max_rad_s2:g} rad/s^2 "
+            f"(MODEL.md 3.5 needs at least {shortest_s:.2f} s)"
+        )
+
+
 ALTITUDE = Manoeuvre(2.0, 0.0, 0.0, 2.0, 5.0, 0.0, 0.0, 6.0)
 COMBINED = Manoeuvre(1.0, 2.0, 1.0, 2.0, 8.0, math.radians(20.0), 10.0, 14.0)
+ATTITUDE = AttitudeManoeuvre(
+    1.0, 2.0, math.radians(3.0), math.radians(-4.0), math.radians(-20.0), 10.0, 14.0
+)
+"""Steps of +3, +4 and +20 deg in the paper's frame (theta_paper = -theta, psi_paper = -psi)."""
 QUICK_HOVER_S = 0.5
 
 
@@ -153,6 +209,29 @@ def fly(payload_kg: float, gains: str, man: Manoeuvre, log_hz: float) -> FlightR
     target = (man.north_m, man.east_m, START_ALT_M + man.climb_m)
     sim.command(Reposition(*target, yaw_rad=man.yaw_rad, duration_s=man.duration_s))
     sim.run_for(man.run_s)
+    return _flight_run(sim, payload_kg, t_start, t0)
+
+
+def fly_attitude(payload_kg: float, gains: str, man: AttitudeManoeuvre, log_hz: float) -> FlightRun:
+    """Hover at START_ALT_M, then fly ``man`` in reference mode (b); raises RuntimeError if its
+    yaw quintic would need more yaw acceleration than HGAR_YAW_ACC_MAX allows."""
+    sim = Simulation(payload_kg=payload_kg, gains=gains, log_rate_hz=log_hz)
+    refusal = man.yaw_refusal(sim.params["HGAR_YAW_ACC_MAX"])
+    if refusal is not None:
+        raise RuntimeError(refusal)
+    sim.start_hover(START_ALT_M)
+    t_start = sim.t_s
+    sim.run_for(man.hover_s)
+    t0 = sim.t_s
+    sim.fly_attitude(
+        START_ALT_M + man.climb_m, man.roll_rad, man.pitch_rad, man.yaw_rad, man.duration_s
+    )
+    sim.run_for(man.run_s)
+    return _flight_run(sim, payload_kg, t_start, t0)
+
+
+def _flight_run(sim: Simulation, payload_kg: float, t_start: float, t0: float) -> FlightRun:
+    """The log from the hover start, time from the command ``t0``, about the hover point."""
     log = sim.log
     keep = log.t_s >= t_start
     origin = np.array([0.0, 0.0, -START_ALT_M])
@@ -226,7 +305,7 @@ class FlightFigure:
     slug: str
     caption: str
     run: str
-    """Key of the run: "altitude" or "combined"."""
+    """Key of the run: "altitude", "combined" or "attitude"."""
     ylabel: str
     unit: str
     series: Callable[[FlightRun], Series]
@@ -253,13 +332,30 @@ FLIGHT_FIGURES: tuple[FlightFigure, ...] = (
                  "m", _position(1, -1.0), 1e3, "mm"),
     FlightFigure(8, "x", "X-axis position", "combined", "paper X = x_NED (north)",
                  "m", _position(0, 1.0), 1e3, "mm"),
-    FlightFigure(10, "yaw", "yawing angle", "combined", "paper psi = -psi_NED",
-                 "deg", _angle_deg(2, -1.0), 1.0, "deg"),
-    FlightFigure(11, "pitch", "pitching angle", "combined", "paper theta = -theta_NED",
-                 "deg", _angle_deg(1, -1.0), 1.0, "deg"),
-    FlightFigure(12, "roll", "rolling angle", "combined", "paper phi = phi_NED",
-                 "deg", _angle_deg(0, 1.0), 1.0, "deg"),
+    FlightFigure(10, "yaw", "yawing angle", "attitude", "paper psi = -psi_NED",
+                 "deg", _angle_deg(2, PAPER_EULER_SIGN[2]), 1e3, "mdeg"),
+    FlightFigure(11, "pitch", "pitching angle", "attitude", "paper theta = -theta_NED",
+                 "deg", _angle_deg(1, PAPER_EULER_SIGN[1]), 1e3, "mdeg"),
+    FlightFigure(12, "roll", "rolling angle", "attitude", "paper phi = phi_NED",
+                 "deg", _angle_deg(0, PAPER_EULER_SIGN[0]), 1e3, "mdeg"),
 )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Check:
+    """A MODEL.md 8 error of a run whose axis no figure shows: key RUN_slug_err_max_UNIT_Pg."""
+
+    run: str
+    slug: str
+    unit: str
+    series: Callable[[FlightRun], Series]
+
+
+CHECKS: tuple[Check, ...] = (
+    Check("combined", "altitude", "m", _position(2, -1.0)),
+    Check("combined", "yaw", "deg", _angle_deg(2, PAPER_EULER_SIGN[2])),
+    Check("attitude", "altitude", "m", _position(2, -1.0)),
+)
 
 
 @dataclass(frozen=True)
@@ -313,14 +409,19 @@ def payload_tag(payload_kg: float) -> str:
 
 
 def flight_errors(runs: dict[str, list[FlightRun]]) -> dict[str, float]:
-    """Max tracking error per flight figure and payload (figNN_slug_err_max_UNIT_Pg), and the
-    rotor speed range of figure 9 (figNN_omegaI_min/max_rad_s_Pg)."""
+    """Max tracking error per flight figure and payload (figNN_slug_err_max_UNIT_Pg), of the
+    CHECKS (RUN_slug_err_max_UNIT_Pg), and the rotor speed range of figure 9
+    (figNN_omegaI_min/max_rad_s_Pg)."""
     figures: dict[str, float] = {}
     for spec in FLIGHT_FIGURES:
         for run in runs[spec.run]:
             tag = payload_tag(run.payload_kg)
             key = f"fig{spec.number:02d}_{spec.slug}_err_max_{spec.unit}_{tag}"
             figures[key] = max_abs_error(*spec.series(run))
+    for check in CHECKS:
+        for run in runs[check.run]:
+            key = f"{check.run}_{check.slug}_err_max_{check.unit}_{payload_tag(run.payload_kg)}"
+            figures[key] = max_abs_error(*check.series(run))
     prefix = f"fig{ROTOR_FIGURE.number:02d}"
     for run in runs[ROTOR_FIGURE.run]:
         tag = payload_tag(run.payload_kg)
@@ -378,7 +479,9 @@ def plot_flight(spec: FlightFigure, runs: list[FlightRun], subtitle: str, out: P
         _desired_actual(top, run.t_s, (desired, actual), color, tag)
         err = (actual - desired) * spec.err_scale
         bottom.plot(run.t_s, err, color=color, lw=1.0, label=tag)
-    fig.suptitle(f"Fig. {spec.number}: trajectory response for the {spec.caption}\n{subtitle}")
+    fig.suptitle(
+        f"Fig. {spec.number}: trajectory response for the {spec.caption}\n{subtitle}", wrap=True
+    )
     top.set_ylabel(f"{spec.ylabel} [{spec.unit}]")
     top.legend(loc="best", fontsize=8, ncols=2)
     bottom.set_ylabel(f"actual - desired [{spec.err_unit}]")
@@ -402,7 +505,7 @@ def plot_rotors(runs: list[FlightRun], subtitle: str, out: Path) -> Path:
         ax.legend(loc="best", fontsize=8)
         _grid(ax)
     axes[0].set_ylabel("rotor speed omega_i [rad/s]")
-    fig.suptitle(f"Fig. {spec.number}: {spec.caption}\n{subtitle}")
+    fig.suptitle(f"Fig. {spec.number}: {spec.caption}\n{subtitle}", wrap=True)
     return _save(fig, out, spec.number, spec.slug)
 
 
@@ -422,11 +525,19 @@ def plot_arm(spec: ArmFigure, runs: list[ArmRun], subtitle: str, out: Path) -> P
         _grid(top, bottom)
     grid[0][0].set_ylabel(f"{spec.ylabel} [{spec.unit}]")
     grid[1][0].set_ylabel(f"actual - desired [{spec.unit}]")
-    fig.suptitle(f"Fig. {spec.number}: {spec.caption}\n{subtitle}")
+    fig.suptitle(f"Fig. {spec.number}: {spec.caption}\n{subtitle}", wrap=True)
     return _save(fig, out, spec.number, spec.slug)
 
 
 # ---------------------------------------------------------------- the whole set
+def _fly_any(
+    payload_kg: float, gains: str, man: Manoeuvre | AttitudeManoeuvre, log_hz: float
+) -> FlightRun:
+    if isinstance(man, AttitudeManoeuvre):
+        return fly_attitude(payload_kg, gains, man, log_hz)
+    return fly(payload_kg, gains, man, log_hz)
+
+
 def format_table(figures: dict[str, float]) -> str:
     """Figures as an aligned two-column table (units are in the names)."""
     width = max((len(k) for k in figures), default=0)
@@ -438,12 +549,14 @@ def generate(out: Path, gains: str = "paper", quick: bool = False) -> Report:
     out.mkdir(parents=True, exist_ok=True)
     log_hz = QUICK_LOG_HZ if quick else FULL_LOG_HZ
     hover = {"hover_s": QUICK_HOVER_S} if quick else {}
-    manoeuvres = {
+    manoeuvres: dict[str, tuple[Manoeuvre | AttitudeManoeuvre, float]] = {
         "altitude": (dataclasses.replace(ALTITUDE, **hover), FULL_LOG_HZ),
         "combined": (dataclasses.replace(COMBINED, **hover), log_hz),
+        "attitude": (dataclasses.replace(ATTITUDE, **hover), log_hz),
     }
     runs = {
-        key: [fly(p, gains, man, hz) for p in PAYLOADS_KG] for key, (man, hz) in manoeuvres.items()
+        key: [_fly_any(p, gains, man, hz) for p in PAYLOADS_KG]
+        for key, (man, hz) in manoeuvres.items()
     }
     legs = {p: transform(p, gains, log_hz, unfold=not quick) for p in PAYLOADS_KG}
     payloads = " and ".join(f"{p * 1000.0:.0f} g" for p in PAYLOADS_KG)

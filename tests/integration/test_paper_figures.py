@@ -1,12 +1,15 @@
 """tools/paper_figures.py: the paper's figures 6-14 from the closed loop, and their error table.
 
 The CLI run (--quick) must write nine readable PNGs and print, on its last line, errors that
-reproduce MODEL.md 8 (5 s altitude quintic within 1e-4 m, rotor speed ranges, arm within 0.1 deg).
-The paper-frame sign table (MODEL.md 1.4) and the arm reference rate are checked on synthetic runs.
+reproduce MODEL.md 8 (5 s altitude quintic within 1e-4 m, rotor speed ranges, arm within 0.1 deg)
+and the attitude-mode (b) tracking of Fig. 10-12. The attitude run's references must be the
+closed-form quintics of MODEL.md 5.1, and its yaw step must respect MODEL.md 3.5. The paper-frame
+sign table (MODEL.md 1.4) and the arm reference rate are checked on synthetic runs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -17,6 +20,7 @@ import numpy as np
 import pytest
 from matplotlib import image
 
+from hgar_fc.vehicle import FIRMWARE_RATE_HZ
 from tools import paper_figures as pf
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -78,10 +82,60 @@ def test_rotor_speeds_and_arm_errors_reproduce_model_md(quick_run) -> None:
     assert f["fig09_omega2_max_rad_s_250g"] == pytest.approx(105.8, abs=0.1)
     for tag in ("0g", "250g"):
         assert f[f"fig13_arm_angle_fold_err_max_deg_{tag}"] <= 0.1  # MODEL.md 8: 0.06 deg
-        # the combined run, within twice the tabulated errors (north 1.4 cm, east 0.7 cm, 0.005 deg)
+        # the combined run, within twice the tabulated errors (north 1.4 cm, east 0.7 cm,
+        # altitude 2e-5 m, yaw 0.005 deg)
         assert f[f"fig08_x_err_max_m_{tag}"] <= 2 * 0.014
         assert f[f"fig07_y_err_max_m_{tag}"] <= 2 * 0.007
-        assert f[f"fig10_yaw_err_max_deg_{tag}"] <= 2 * 0.005
+        assert f[f"combined_altitude_err_max_m_{tag}"] <= 2 * 2e-5
+        assert f[f"combined_yaw_err_max_deg_{tag}"] <= 2 * 0.005
+
+
+@pytest.mark.slow
+def test_attitude_mode_figures_track_the_quintics_to_the_control_hold(quick_run) -> None:
+    _, _, f = quick_run
+    for tag in ("0g", "250g"):
+        # reference mode (b): the feedback linearisation makes eta'' = U, so only the 500 Hz
+        # control hold is left (the acceptance bound of tests/integration/test_attitude_mode.py)
+        for key in (f"fig11_pitch_err_max_deg_{tag}", f"fig12_roll_err_max_deg_{tag}"):
+            assert 0.0 < f[key] <= math.degrees(1e-4), key
+        # yaw flies the same 20 deg / 10 s quintic as the MODEL.md 8 combined run, whose hold
+        # error (0.005 deg) the barely damped PAPER yaw loop (Kd = 0.003) keeps, not decays
+        assert 0.0 < f[f"fig10_yaw_err_max_deg_{tag}"] <= 2 * 0.005
+        assert 0.0 < f[f"attitude_altitude_err_max_m_{tag}"] <= 1e-4
+
+
+@pytest.mark.slow
+def test_attitude_run_references_are_the_commanded_quintics() -> None:
+    man = dataclasses.replace(pf.ATTITUDE, hover_s=0.2, run_s=pf.ATTITUDE.duration_s + 0.5)
+    run = pf.fly_attitude(0.0, "paper", man, 100.0)
+    tau = np.clip(run.t_s / man.duration_s, 0.0, 1.0)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # MODEL.md 5.1, from rest to rest
+    steps = (man.roll_rad, man.pitch_rad, man.yaw_rad, man.climb_m)
+    desired = np.column_stack((run.ref_euler_rad, -run.ref_pos_ned_m[:, 2]))
+    # the firmware starts the quintics at its next tick: the offset costs peak rate x one period
+    slack = 1.875 * np.abs(steps) / man.duration_s / FIRMWARE_RATE_HZ
+    assert (np.abs(desired - np.outer(s, steps)).max(axis=0) <= slack * 1.01).all()
+    # the figures show them in the paper's frame: steps of +3, +4 and +20 deg
+    by_number = {spec.number: spec for spec in pf.FLIGHT_FIGURES}
+    finals = {n: by_number[n].series(run)[0][-1] for n in (12, 11, 10)}
+    assert finals == pytest.approx({12: 3.0, 11: 4.0, 10: 20.0}, abs=1e-9)
+    assert all(by_number[n].run == "attitude" for n in finals)
+    # held at a few degrees of tilt with the position loop off, the vehicle flies off
+    # north-east (pitch nose down, roll right): the run is not position-held
+    assert run.pos_ned_m[-1, 0] > 1.0 and run.pos_ned_m[-1, 1] > 1.0
+
+
+def test_attitude_yaw_step_respects_the_yaw_authority_of_model_md_3_5() -> None:
+    yaw_acc_max = 0.025  # MODEL.md 3.5: half the yaw authority
+    man = pf.ATTITUDE
+    assert 10.0 / math.sqrt(3.0) * abs(man.yaw_rad) / man.duration_s**2 <= yaw_acc_max
+    assert man.yaw_refusal(yaw_acc_max) is None
+    # MODEL.md 3.5: a 90 deg yaw needs 19 s
+    quarter = dataclasses.replace(man, yaw_rad=math.radians(90.0), duration_s=18.9)
+    assert "MODEL.md 3.5" in (quarter.yaw_refusal(yaw_acc_max) or "")
+    assert dataclasses.replace(quarter, duration_s=19.1).yaw_refusal(yaw_acc_max) is None
+    with pytest.raises(RuntimeError, match="HGAR_YAW_ACC_MAX"):
+        pf.fly_attitude(0.0, "paper", quarter, 100.0)
 
 
 def _synthetic_run(pos_ned_m: tuple, ref_pos_ned_m: tuple, euler: tuple, ref_euler: tuple):
@@ -153,6 +207,11 @@ def test_manoeuvre_description_names_every_leg() -> None:
     assert pf.ALTITUDE.describe() == "hover 2 s, then altitude +2 m in 5 s"
     assert pf.COMBINED.describe() == (
         "hover 1 s, then north +2 m, east +1 m, altitude +2 m in 8 s, yaw +20 deg in 10 s"
+    )
+    # the attitude run is commanded in NED and described in the paper's frame, as plotted
+    assert pf.ATTITUDE.describe() == (
+        "hover 1 s, then reference mode (b): altitude +2 m, paper phi +3, theta +4, psi +20 deg,"
+        " all in 10 s"
     )
 
 
