@@ -189,7 +189,7 @@ class RunSummary:
         )
         return (
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
-            f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.0f}%), {jitter}, "
+            f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
             f"frames in {self.frames_in} out {self.frames_out}"
         )
 
@@ -231,13 +231,20 @@ class Emulator:
             if self.tlog is not None:
                 self.tlog.close()
             raise
+        # The endpoint keys its links by small ints (cheap to hash in every pump); the transport's
+        # LinkId of each is kept here, and TLOG stands for the log.
         self._keys: tuple[Hashable, ...] = ()
-        self._known: set[Hashable] = set()
+        self._key_of: dict[LinkId, int] = {}
+        self._link_of: dict[int, LinkId] = {}
+        self._next_key = 0
         if self.tlog is not None:
-            self._adopt(TLOG, 0)
+            self._keys = (TLOG,)
+            self.endpoint.add_link(TLOG, 0)
         for link in self.transport.links():
             self._adopt(link, 0)
         self._forgotten = 0
+        self._rx_pending = True
+        """Paced runs: the transport reported data since the last receive (lockstep: always)."""
         self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
         self._closed = False
 
@@ -294,50 +301,70 @@ class Emulator:
 
     # ------------------------------------------------------------------ the I/O task (hot)
 
-    def _adopt(self, key: Hashable, t_us: int) -> None:
+    def _adopt(self, link: LinkId, t_us: int) -> int:
+        key = self._next_key
+        self._next_key += 1
+        self._key_of[link] = key
+        self._link_of[key] = link
         self.endpoint.add_link(key, t_us)
-        self._known.add(key)
         self._keys = (*self._keys, key)
+        return key
+
+    def _wait(self, timeout_s: float) -> bool:
+        """The paced runner's wait: the transport's, remembering that data is there."""
+        if self.transport.wait(timeout_s):
+            self._rx_pending = True
+            return True
+        return False
 
     def _io(self, t_us: int) -> None:
         if self.vehicle.frame is None:
             return  # data that arrives before the first firmware update waits for it
-        datagrams = self.transport.receive()
-        if datagrams:
-            receive = self.endpoint.receive
-            known = self._known
-            tlog = self.tlog
-            for link, data in datagrams:
-                if link not in known:
-                    self._adopt(link, t_us)
-                receive(data, t_us, link)
-                if tlog is not None:
-                    tlog.write(data, self._epoch_us + t_us)
+        if self._rx_pending:
+            # Paced runs only poll after the runner's wait saw data (it waits before every
+            # tick); lockstep runs leave the flag set and poll every tick.
+            self._rx_pending = self.config.lockstep
+            datagrams = self.transport.receive()
+            if datagrams:
+                self._deliver(datagrams, t_us)
         pump = self.endpoint.pump
         for key in self._keys:
             frames = pump(t_us, key)
             if frames:
                 self._send(key, frames, t_us)
 
+    def _deliver(self, datagrams: list[tuple[LinkId, bytes]], t_us: int) -> None:
+        receive = self.endpoint.receive
+        key_of = self._key_of
+        tlog = self.tlog
+        for link, data in datagrams:
+            key = key_of.get(link)
+            if key is None:
+                key = self._adopt(link, t_us)
+            receive(data, t_us, key)
+            if tlog is not None:
+                tlog.write(data, self._epoch_us + t_us)
+
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
         if key is TLOG:
             assert self.tlog is not None
             self.tlog.write(b"".join(frames), self._epoch_us + t_us)
             return
+        link = self._link_of[key]  # type: ignore[index]
         send = self.transport.send
         if len(frames) == 1:
-            send(key, frames[0])  # type: ignore[arg-type]
+            send(link, frames[0])
             return
         batch: list[bytes] = []
         size = 0
         for frame in frames:
             if batch and size + len(frame) > DATAGRAM_MAX_BYTES:
-                send(key, b"".join(batch))  # type: ignore[arg-type]
+                send(link, b"".join(batch))
                 batch = []
                 size = 0
             batch.append(frame)
             size += len(frame)
-        send(key, b"".join(batch))  # type: ignore[arg-type]
+        send(link, b"".join(batch))
 
     # ------------------------------------------------------------------ slow tasks
 
@@ -347,10 +374,11 @@ class Emulator:
             return
         self._forgotten = forgotten
         alive = set(self.transport.links())
-        for key in [k for k in self._keys if isinstance(k, LinkId) and k not in alive]:
+        for link in [k for k in self._key_of if k not in alive]:
+            key = self._key_of.pop(link)
+            del self._link_of[key]
             self.endpoint.remove_link(key)
-            self._known.discard(key)
-        self._keys = tuple(k for k in self._keys if k in self._known)
+        self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
 
     def _flush_tlog(self, t_us: int) -> None:
         if self.tlog is not None:
@@ -391,9 +419,7 @@ class Emulator:
             ticks = max(0, ticks - self.scheduler.tick_count)
         if cfg.lockstep:
             return self.scheduler.run_lockstep(ticks=ticks, until=until)
-        return self.scheduler.run_paced(
-            cfg.speedup, wait=self.transport.wait, ticks=ticks, until=until
-        )
+        return self.scheduler.run_paced(cfg.speedup, wait=self._wait, ticks=ticks, until=until)
 
     def stop(self) -> None:
         """Ask ``run()`` to return after the current tick; safe from a signal handler."""
@@ -404,9 +430,9 @@ class Emulator:
         return self.scheduler.t_us
 
     @property
-    def links(self) -> tuple[Hashable, ...]:
-        """The endpoint links the I/O task pumps, in the order they appeared."""
-        return self._keys
+    def links(self) -> tuple[LinkId, ...]:
+        """The peers the I/O task serves, in the order they appeared (the log link aside)."""
+        return tuple(self._link_of[k] for k in self._keys if k is not TLOG)  # type: ignore[index]
 
     def stats(self) -> SchedulerStats:
         return self.scheduler.stats()
