@@ -33,6 +33,8 @@ from hgar_fc.vehicle import CONFIGURATIONS
 
 LOG = logging.getLogger("hgar-fc")
 LOG_LEVELS = ("debug", "info", "warning", "error")
+RUNNING_LINE = "hgar-fc: running; Ctrl-C (SIGINT) or SIGTERM stops it"
+"""The last start-up line: everything above it is the banner (scripts wait for it)."""
 EXIT_OK = 0
 EXIT_RUNTIME_ERROR = 1
 EXIT_USAGE = 2
@@ -296,6 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             _print(line)
         for line in emulator.scheduler.table_description():
             LOG.debug("task %s", line)
+        _print(RUNNING_LINE)
         emulator.run()
     except KeyboardInterrupt:
         stopper.received = stopper.received or "SIGINT"

@@ -23,6 +23,7 @@ from pathlib import Path
 import pytest
 
 from ground_station.client import Client, connect
+from hgar_fc.cli import RUNNING_LINE
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,8 +31,7 @@ INSTANCE_FIRST = 100
 INSTANCE_LAST = 254
 START_TIMEOUT_S = 30.0
 STOP_TIMEOUT_S = 15.0
-BANNER_END = "api: "
-"""The api endpoint's line is the last line every banner has."""
+BANNER_END = RUNNING_LINE
 
 
 def hgar_fc_command() -> list[str]:
@@ -158,7 +158,7 @@ def start_vehicle(*args: str, instance: int | None = None, attempts: int = 5) ->
         )
         banner = _read_banner(proc)
         if banner and banner[-1].startswith(BANNER_END):
-            return VehicleProcess(proc, n, banner, tuple(args))
+            return VehicleProcess(proc, n, banner[:-1], tuple(args))
         out, err = proc.communicate(timeout=STOP_TIMEOUT_S)
         if instance is not None or "cannot bind" not in err:
             raise RuntimeError(f"hgar-fc {' '.join(args)} failed: {err or out}")

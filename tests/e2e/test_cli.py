@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 import signal
+import socket
 import subprocess
 
 import pytest
 
-from ground_station.client import CommandError, connect, mavlink
+from ground_station.client import CommandError, connect, mavlink, mavutil
 from tests.e2e.conftest import hgar_fc_command, start_vehicle
 
 pytestmark = pytest.mark.e2e
@@ -118,3 +119,51 @@ def test_signing_drops_unsigned_commands_and_answers_signed_ones(launch) -> None
 def test_start_vehicle_helper_refuses_a_broken_command_line() -> None:
     with pytest.raises(RuntimeError, match="hgar-fc"):
         start_vehicle("--gains", "nonsense", instance=254)
+
+
+def _gps_track(path) -> list[tuple[int, int, int, int]]:
+    log = mavutil.mavlink_connection(str(path), dialect="hgar")
+    track = []
+    while (msg := log.recv_match(type="GPS_RAW_INT")) is not None:
+        track.append((msg.time_usec, msg.lat, msg.lon, msg.alt))
+    log.close()
+    return track
+
+
+def test_seed_reproduces_a_noisy_run_exactly(launch, tmp_path) -> None:
+    params = tmp_path / "noise.params"
+    params.write_text("SIM_NOISE_EN 1\n")
+    tracks = []
+    for i, seed in enumerate(("7", "7", "8")):
+        log = tmp_path / f"run{i}.tlog"
+        v = launch(
+            "--lockstep",
+            "--duration",
+            "3",
+            "--seed",
+            seed,
+            "--tlog",
+            str(log),
+            "--params",
+            str(params),
+            "--params-save",
+            str(tmp_path / "out.params"),
+        )
+        assert v.wait() == 0
+        tracks.append(_gps_track(log))
+    assert len(tracks[0]) == 15  # GPS_RAW_INT at 5 Hz for 3 s
+    assert len({fix[1:] for fix in tracks[0]}) > 1  # the noise is on
+    assert tracks[0] == tracks[1]
+    assert tracks[0] != tracks[2]
+
+
+def test_listen_opens_another_endpoint_whose_peers_become_links(launch, tmp_path) -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    v = launch("--lockstep", "--listen", f"127.0.0.1:{port}")
+    assert any(ln.startswith(f"listen1: udp 127.0.0.1:{port}") for ln in v.banner)
+    c = connect(f"udpout:127.0.0.1:{port}")
+    v.clients.append(c)
+    assert c.target_system == v.sysid
+    assert c.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE, 148).accepted

@@ -26,6 +26,7 @@ import sys
 import time
 from pathlib import Path
 
+from hgar_fc.cli import RUNNING_LINE
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
 
@@ -70,7 +71,7 @@ def _start(*args: str) -> tuple[subprocess.Popen[str], int]:
     )
     assert proc.stdout is not None
     for line in proc.stdout:
-        if line.startswith("api: "):
+        if line.startswith(RUNNING_LINE):
             return proc, n
     raise RuntimeError(f"hgar-fc did not start: {proc.communicate()[1]}")
 
