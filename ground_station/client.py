@@ -31,7 +31,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 from hgar_fc.firmware.types import GeoOrigin
 from hgar_fc.mavlink import convert
@@ -45,19 +45,14 @@ GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 VEHICLE_COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
 
 RESULT_NAMES = {
-    0: "ACCEPTED",
-    1: "TEMPORARILY_REJECTED",
-    2: "DENIED",
-    3: "UNSUPPORTED",
-    4: "FAILED",
-    5: "IN_PROGRESS",
-    6: "CANCELLED",
+    value: entry.name.removeprefix("MAV_RESULT_")
+    for value, entry in mavlink.enums["MAV_RESULT"].items()
+    if not entry.name.endswith("ENUM_END")
 }
-"""MAV_RESULT names (pymavlink 2.4.50 lacks CANCELLED)."""
-ACCEPTED = 0
-FAILED = 4
-IN_PROGRESS = 5
-CANCELLED = 6
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+FAILED = mavlink.MAV_RESULT_FAILED
+IN_PROGRESS = mavlink.MAV_RESULT_IN_PROGRESS
+CANCELLED = mavlink.MAV_RESULT_CANCELLED
 
 CONFIGURATIONS = {
     "ground": mavlink.HGAR_CONFIGURATION_GROUND,
@@ -258,29 +253,6 @@ def _text(value: Any) -> str:
     if isinstance(value, bytes | bytearray):
         value = value.decode("ascii", errors="replace")
     return str(value).split("\x00", 1)[0]
-
-
-class CommandCancelMessage(mavlink.MAVLink_message):
-    """COMMAND_CANCEL (common.xml id 80, CRC extra 14), missing from pymavlink 2.4.50's XML and
-    from hgar.xml; the vehicle's endpoint frames it itself (hgar_fc.mavlink.endpoint)."""
-
-    id = 80
-    msgname = "COMMAND_CANCEL"
-    fieldnames: ClassVar[list[str]] = ["target_system", "target_component", "command"]
-    ordered_fieldnames: ClassVar[list[str]] = ["command", "target_system", "target_component"]
-    crc_extra = 14
-    unpacker = struct.Struct("<HBB")
-
-    def __init__(self, target_system: int, target_component: int, command: int) -> None:
-        mavlink.MAVLink_message.__init__(self, self.id, self.msgname)
-        self._fieldnames = self.fieldnames
-        self.target_system = target_system
-        self.target_component = target_component
-        self.command = command
-
-    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
-        payload = self.unpacker.pack(self.command, self.target_system, self.target_component)
-        return self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1)
 
 
 class _Inbox:
@@ -629,8 +601,21 @@ class Client:
         esc = self.latest("ESC_STATUS")
         return () if esc is None else tuple(esc.rpm)
 
+    def home_amsl_m(self, timeout_s: float = 5.0) -> float:
+        """Home's altitude above mean sea level [m] (HOME_POSITION.altitude)."""
+        return self._home_position(timeout_s).altitude / 1000.0
+
     def origin(self, timeout_s: float = 5.0) -> GeoOrigin:
         """The vehicle's NED origin, from HOME_POSITION (its lat/lon/alt and x/y/z offsets)."""
+        home = self._home_position(timeout_s)
+        lat_home = convert.e7_to_deg(home.latitude)
+        lat0 = lat_home - math.degrees(home.x / convert.EARTH_RADIUS_M)
+        lon0 = convert.e7_to_deg(home.longitude) - math.degrees(
+            home.y / (convert.EARTH_RADIUS_M * math.cos(math.radians(lat0)))
+        )
+        return GeoOrigin(lat0, lon0, home.altitude / 1000.0 + home.z)
+
+    def _home_position(self, timeout_s: float) -> Any:
         home = self.latest("HOME_POSITION")
         if home is None:
             with self._inbox("HOME_POSITION") as inbox:
@@ -641,12 +626,7 @@ class Client:
                     home = self._wait(self._take(inbox, lambda m: True), timeout_s)
             if home is None:
                 raise TimeoutError(f"no HOME_POSITION within {timeout_s:g} s")
-        lat_home = convert.e7_to_deg(home.latitude)
-        lat0 = lat_home - math.degrees(home.x / convert.EARTH_RADIUS_M)
-        lon0 = convert.e7_to_deg(home.longitude) - math.degrees(
-            home.y / (convert.EARTH_RADIUS_M * math.cos(math.radians(lat0)))
-        )
-        return GeoOrigin(lat0, lon0, home.altitude / 1000.0 + home.z)
+        return home
 
     # ------------------------------------------------------------------ commands
 
@@ -768,12 +748,10 @@ class Client:
         )
 
     def takeoff(self, altitude_m: float | None = None) -> Ack:
-        """MAV_CMD_NAV_TAKEOFF to ``altitude_m`` above home, sent AMSL in param7 as QGC does
-        (None: NaN, the vehicle's MIS_TAKEOFF_ALT, as MAVSDK does)."""
-        if altitude_m is None:
-            amsl = math.nan
-        else:
-            amsl = convert.alt_amsl_m(convert.relative_alt_m_to_down_m(altitude_m), self.origin())
+        """MAV_CMD_NAV_TAKEOFF to ``altitude_m`` above home, sent AMSL (home's AMSL altitude +
+        ``altitude_m``) in param7 as QGC does (None: NaN, the vehicle's MIS_TAKEOFF_ALT, as
+        MAVSDK does)."""
+        amsl = math.nan if altitude_m is None else self.home_amsl_m() + altitude_m
         nan = math.nan
         return self._require("takeoff", mavlink.MAV_CMD_NAV_TAKEOFF, nan, 0, 0, nan, nan, nan, amsl)
 
@@ -842,11 +820,10 @@ class Client:
     def cancel_transform(self) -> None:
         """COMMAND_CANCEL of a running MAV_CMD_HGAR_TRANSFORM: the vehicle returns to the start
         configuration and the transform's final ACK is CANCELLED (or FAILED)."""
-        msg = CommandCancelMessage(
-            self.target_system or 0, self.target_component, mavlink.MAV_CMD_HGAR_TRANSFORM
-        )
         with self._send_lock:
-            self.mav.send(msg)
+            self.mav.command_cancel_send(
+                self.target_system or 0, self.target_component, mavlink.MAV_CMD_HGAR_TRANSFORM
+            )
 
     def set_payload(self, kg: float) -> Ack:
         """MAV_CMD_HGAR_SET_PAYLOAD: the payload mass the controllers use."""

@@ -72,8 +72,6 @@ payload of a 1500-byte Ethernet MTU, so remote links never fragment). PX4 packs 
 QGC, MAVSDK and pymavlink parse several frames per datagram."""
 
 SLOW_TASK_RATE_HZ = 1
-RESERVED_GCS_SYSIDS = {255: "QGroundControl and MAVProxy", 245: "MAVSDK"}
-"""Vehicle sysids that clash with ground stations' own (MAVLINK.md 1: warn at start-up)."""
 
 PAYLOAD_PARAM = "SIM_PAYLOAD_KG"
 GAIN_PRESET_PARAM = "HGAR_GAIN_PRESET"
@@ -206,23 +204,17 @@ class Emulator:
         self.warnings: list[str] = []
         plan = PortPlan.for_instance(cfg.instance, out=cfg.out, listen=cfg.listen)
         self.sysid = plan.sysid if cfg.sysid is None else cfg.sysid
-        if self.sysid in RESERVED_GCS_SYSIDS:
-            self.warnings.append(
-                f"sysid {self.sysid} is the one {RESERVED_GCS_SYSIDS[self.sysid]} use for "
-                "themselves; clients may ignore this vehicle (use --sysid 1..244)"
-            )
         self.registry = self._build_registry()
         self.vehicle = self._build_vehicle()
         signing = None if cfg.signing_key is None else SigningConfig(cfg.signing_key)
-        self.endpoint = MavlinkEndpoint(
-            self.vehicle.firmware,
-            EndpointConfig(
-                sysid=self.sysid,
-                autopilot=AUTOPILOTS[cfg.autopilot],
-                epoch_unix_us=cfg.epoch_unix_us,
-                signing=signing,
-            ),
+        endpoint_config = EndpointConfig(
+            sysid=self.sysid,
+            autopilot=AUTOPILOTS[cfg.autopilot],
+            epoch_unix_us=cfg.epoch_unix_us,
+            signing=signing,
         )
+        self.warnings.extend(endpoint_config.warnings())
+        self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
         try:
@@ -318,8 +310,6 @@ class Emulator:
         return False
 
     def _io(self, t_us: int) -> None:
-        if self.vehicle.frame is None:
-            return  # data that arrives before the first firmware update waits for it
         if self._rx_pending:
             # Paced runs only poll after the runner's wait saw data (it waits before every
             # tick); lockstep runs leave the flag set and poll every tick.

@@ -52,10 +52,11 @@ def test_bad_options_are_refused_with_a_reason(args, message) -> None:
     assert message in result.stderr
 
 
-def test_sysid_255_warns_and_duration_stops(launch) -> None:
-    v = launch("--lockstep", "--sysid", "255", "--duration", "2")
+@pytest.mark.parametrize("sysid", ["255", "245"])
+def test_ground_station_sysid_warns_and_duration_stops(launch, sysid) -> None:
+    v = launch("--lockstep", "--sysid", sysid, "--duration", "2")
     assert v.wait() == 0
-    assert "sysid 255" in v.stderr and "WARNING" in v.stderr
+    assert f"sysid {sysid}" in v.stderr and "WARNING" in v.stderr
     assert v.summary.startswith("hgar-fc stopped after --duration: sim 2.000 s")
 
 

@@ -38,7 +38,7 @@ def test_takeoff_nan_climbs_to_mis_takeoff_alt_then_lands_and_disarms(gcs) -> No
 
 
 def test_takeoff_with_amsl_altitude_as_qgc_sends_it(gcs) -> None:
-    home_amsl_m = gcs.origin().alt_amsl_m
+    home_amsl_m = gcs.home_amsl_m()
     gcs.arm()
     ack = gcs.command_long(
         mavlink.MAV_CMD_NAV_TAKEOFF, math.nan, 0, 0, math.nan, math.nan, math.nan, home_amsl_m + 4.0
