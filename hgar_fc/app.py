@@ -23,8 +23,10 @@ Task table (base 1 kHz, table order within a tick, ARCHITECTURE.md "Data flow"):
   tlog        1 Hz     flush the telemetry log (only with a log)
   ==========  =======  ===========================================================================
 
-Lockstep runs as fast as the CPU allows and still exchanges MAVLink every tick (non-blocking), so a
-client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock.
+Lockstep runs as fast as the CPU allows and still polls the sockets every tick (non-blocking), so
+a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock. Paced runs poll only
+after the runner's wait (made before every tick) saw data: an idle tick costs no syscall.
+Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
 
 The telemetry log records every datagram received and what one dedicated endpoint link (``TLOG``,
 the default streams plus every event and broadcast) sends: one copy of the vehicle's telemetry,
