@@ -117,7 +117,9 @@ def _mission(c: Client, args: argparse.Namespace) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="hgar-gcs", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog="hgar-gcs", description="Ground-station verbs for a running hgar-fc (MAVLink 2, UDP)."
+    )
     p.add_argument("--instance", type=int, default=0, help="vehicle instance (default 0)")
     p.add_argument("--url", help="pymavlink connection (default udpout:127.0.0.1:18570+N)")
     p.add_argument(
