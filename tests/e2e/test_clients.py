@@ -113,9 +113,12 @@ def test_mavproxy_arms_changes_mode_and_reads_a_parameter(launch, tmp_path) -> N
 
 
 def test_mavsdk_connects_reads_telemetry_arms_takes_off_and_lands(launch) -> None:
-    mavsdk = pytest.importorskip("mavsdk", reason="MAVSDK-Python not installed")
-    from mavsdk.plugins.action import Action
-    from mavsdk.plugins.telemetry import LandedState, Telemetry
+    try:  # the native library may fail to load (LibraryNotFoundError is no ImportError)
+        import mavsdk
+        from mavsdk.plugins.action import Action
+        from mavsdk.plugins.telemetry import LandedState, Telemetry
+    except Exception as exc:
+        pytest.skip(f"MAVSDK-Python cannot be loaded here: {exc!r}")
 
     port = _free_udp_port()
     v = launch("--speedup", "4", "--out", f"127.0.0.1:{port}")
