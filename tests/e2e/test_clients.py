@@ -5,6 +5,7 @@ send their heartbeats on the wall clock, so the vehicle runs paced here, not in 
 
 from __future__ import annotations
 
+import importlib.util
 import queue
 import re
 import socket
@@ -85,6 +86,8 @@ class _Console:
 
 
 def test_mavproxy_arms_changes_mode_and_reads_a_parameter(launch, tmp_path) -> None:
+    if importlib.util.find_spec("MAVProxy") is None:
+        pytest.skip("MAVProxy is not installed in this environment")
     params = tmp_path / "v.params"
     params.write_text("MIS_TAKEOFF_ALT 3.75\n")
     v = launch("--speedup", "2", "--params", str(params))
