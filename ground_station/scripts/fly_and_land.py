@@ -32,7 +32,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with connect(args.url or default_url(args.instance)) as c:
             print(f"connected to sysid {c.target_system}, mode {c.mode}")
-            c.set_mode("Hold")  # Land, where a previous flight ended, forbids arming
             c.arm()
             c.takeoff(alt)
             c.wait_altitude(alt, TOLERANCE_M, timeout_s=30.0)

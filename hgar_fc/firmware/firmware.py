@@ -559,6 +559,10 @@ class Firmware:
             self.sequencer.abort("disarmed during transformation")
             self._drain_sequencer()
         self._emit(Severity.INFO, text)
+        if not self.modes[self.mode_id].arming_allowed:
+            # Landed by Land or Return: leave a mode that would refuse the next arming, so that
+            # "arm, take off" works again with no mode change (what MAVSDK scripts expect).
+            self._switch_mode(ModeId.HOLD, force=True)
 
     def _cmd_disarm(self, cmd: Disarm) -> CommandResult:  # type: ignore[override]
         if not self.armed:

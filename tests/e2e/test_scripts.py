@@ -57,7 +57,7 @@ def test_hgar_gcs_verbs(lockstep) -> None:
     assert gcs("land", "--wait").stdout.strip() == "landed and disarmed"
     assert gcs("payload", "0.1").returncode == 0
     assert gcs("payload", "0.3").returncode == 1
-    assert gcs("mode", "Hold").returncode == 0  # Land, where the flight ended, forbids arming
+    assert "mode Hold" in gcs("status").stdout  # auto-disarm left Land, which forbids arming
     assert gcs("arm").returncode == 0
     folded = gcs("transform", "ground")
     assert folded.returncode == 0 and "-> ACCEPTED" in folded.stdout

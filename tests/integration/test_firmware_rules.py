@@ -248,3 +248,9 @@ def test_auto_disarm_after_landing() -> None:
     assert sim.state.armed
     sim.run_for(1.2)
     assert not sim.state.armed
+    # Land refuses arming, so the disarmed vehicle is back in Hold and flies again at once
+    assert sim.state.mode == "Hold"
+    sim.arm()
+    sim.takeoff(1.0)
+    sim.run_for(3.0)
+    assert not sim.state.landed
