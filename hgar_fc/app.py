@@ -276,10 +276,10 @@ class Emulator:
             seed=cfg.seed,
             configuration=cfg.configuration,
             gains=gains,
+            yaw_rad=cfg.home.yaw_rad,
         )
         for name, value in tuned.items():
             registry.set(name, value)
-        vehicle.state = vehicle.plant.initial_state(cfg.configuration, cfg.home.yaw_rad)
         return vehicle
 
     def _tasks(self) -> list[Task]:

@@ -53,6 +53,7 @@ class Vehicle:
         gains: str = "default",
         believed_payload_kg: float | None = None,
         airframe: Airframe = HGAR,
+        yaw_rad: float = 0.0,
     ) -> None:
         if configuration not in CONFIGURATIONS:
             raise ValueError(
@@ -73,7 +74,7 @@ class Vehicle:
         self.rng = np.random.default_rng(seed)
         self.config = PlantConfig.from_params(registry)
         self.plant = Plant(self.config, airframe=airframe)
-        self.state: PlantState = self.plant.initial_state(configuration)
+        self.state: PlantState = self.plant.initial_state(configuration, yaw_rad)
         self.sensors = Sensors(
             self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, airframe
         )
