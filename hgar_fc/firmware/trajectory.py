@@ -470,22 +470,13 @@ class PositionReference:
         vn, ve = _clamp_vector(vel_north_m_s, vel_east_m_s, lim.speed_max_m_s)
         climb = _clamp(climb_rate_m_s, -lim.descent_speed_max_m_s, lim.climb_speed_max_m_s)
         yaw_rate = _clamp(yaw_rate_rad_s, -lim.yaw_rate_max_rad_s, lim.yaw_rate_max_rad_s)
-        n0, e0, h0 = self._n.sample(t_s), self._e.sample(t_s), self._h.sample(t_s)
-        y0 = self._yaw.sample(t_s)
+        n0, e0 = self._n.sample(t_s), self._e.sample(t_s)
         dv = math.hypot(vn - n0[1], ve - e0[1])
         t_h = ramp_duration(dv, lim.accel_max_m_s2)
         self._n = VelocityRamp(n0[0], n0[1], vn, t_s, t_h)
         self._e = VelocityRamp(e0[0], e0[1], ve, t_s, t_h)
-        self._h = VelocityRamp(
-            h0[0], h0[1], climb, t_s, ramp_duration(climb - h0[1], lim.vert_accel_max_m_s2)
-        )
-        self._yaw = VelocityRamp(
-            wrap_pi(y0[0]),
-            y0[1],
-            yaw_rate,
-            t_s,
-            ramp_duration(yaw_rate - y0[1], lim.yaw_accel_max_rad_s2),
-        )
+        self._h = _ramp(self._h, t_s, climb, lim.vert_accel_max_m_s2)
+        self._yaw = _ramp(self._yaw, t_s, yaw_rate, lim.yaw_accel_max_rad_s2, wrap=True)
 
     def hold(self, t_s: float) -> float:
         """Stop at the nearest point the limits allow; returns the time the reference is at rest."""
@@ -653,17 +644,8 @@ class AttitudeReference:
         lim = self.limits
         climb = _clamp(climb_rate_m_s, -lim.descent_speed_max_m_s, lim.climb_speed_max_m_s)
         yaw_rate = _clamp(yaw_rate_rad_s, -lim.yaw_rate_max_rad_s, lim.yaw_rate_max_rad_s)
-        h0, y0 = self._h.sample(t_s), self._yaw.sample(t_s)
-        self._h = VelocityRamp(
-            h0[0], h0[1], climb, t_s, ramp_duration(climb - h0[1], lim.vert_accel_max_m_s2)
-        )
-        self._yaw = VelocityRamp(
-            wrap_pi(y0[0]),
-            y0[1],
-            yaw_rate,
-            t_s,
-            ramp_duration(yaw_rate - y0[1], lim.yaw_accel_max_rad_s2),
-        )
+        self._h = _ramp(self._h, t_s, climb, lim.vert_accel_max_m_s2)
+        self._yaw = _ramp(self._yaw, t_s, yaw_rate, lim.yaw_accel_max_rad_s2, wrap=True)
 
     def sample(self, t_s: float) -> AttitudeRef:
         h, h_d, h_dd = self._h.sample(t_s)
@@ -683,6 +665,17 @@ class AttitudeReference:
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def _ramp(
+    seg: Segment, t_s: float, rate: float, accel_max: float, wrap: bool = False
+) -> VelocityRamp:
+    """A ramp from where ``seg`` is at ``t_s`` (value and rate) to ``rate``, within ``accel_max``;
+    ``wrap`` keeps an angle in (-pi, pi]."""
+    q, q_d, _ = seg.sample(t_s)
+    return VelocityRamp(
+        wrap_pi(q) if wrap else q, q_d, rate, t_s, ramp_duration(rate - q_d, accel_max)
+    )
 
 
 def _final(seg: Segment) -> float:
