@@ -601,6 +601,10 @@ class Firmware:
 
     def _hold_at(self, target: Target) -> CommandResult:
         self.ctx.reposition = target
+        return self._enter_hold()
+
+    def _enter_hold(self) -> CommandResult:
+        """Hold takes the new ``ctx.reposition`` / ``ctx.attitude_target``, entering if needed."""
         if self.mode_id is ModeId.HOLD:
             hold = self.modes[ModeId.HOLD]
             assert isinstance(hold, HoldMode)
@@ -656,12 +660,7 @@ class Firmware:
         self.ctx.attitude_target = AttitudeTo(
             cmd.altitude_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad, cmd.duration_s
         )
-        if self.mode_id is ModeId.HOLD:
-            hold = self.modes[ModeId.HOLD]
-            assert isinstance(hold, HoldMode)
-            hold.retarget(self.ctx)
-            return ACCEPTED
-        return self._set_mode(ModeId.HOLD)
+        return self._enter_hold()
 
     def _cmd_change_speed(self, cmd: ChangeSpeed) -> CommandResult:  # type: ignore[override]
         speed = cmd.speed_m_s

@@ -30,6 +30,10 @@ from hgar_fc.firmware.trajectory import (
 )
 from hgar_fc.interfaces import Quad, Vec3
 
+VELOCITY_REPLAN_M_S = 0.02
+YAW_RATE_REPLAN_RAD_S = 0.002
+"""Smallest change of a commanded velocity / yaw rate that re-plans the reference ramps."""
+
 TILT_RATE_MAX_RAD_S = 1.0
 TILT_ACCEL_MAX_RAD_S2 = 4.0
 """Limits of attitude-mode (b) quintics when no duration is given: far inside the roll/pitch
@@ -136,12 +140,7 @@ class FlightController:
 
     def reset_at(self, t_s: float, n: float, e: float, h: float, yaw: float) -> None:
         """Start holding exactly here (used when flight control starts from the ground)."""
-        self._att_profile = None
-        self.ref.reset(t_s, n, e, h, yaw)
-        self._ref_end_s = t_s
-        self._target = None
-        self._velocity = None
-        self._att_cmd = None
+        self.step_reference(t_s, n, e, h, yaw)
         self._roll_f.reset(0.0)
         self._pitch_f.reset(0.0)
 
@@ -183,17 +182,32 @@ class FlightController:
         velocity = (vn, ve, -vd, sp.yaw_rate_rad_s)
         self._att_cmd = None
         self._leave_attitude_profile(t_s)
-        if velocity == self._velocity:
+        if not self._velocity_changed(velocity):
             return
         self._velocity = velocity
         self._target = None
         self.ref.start_velocity(t_s, vn, ve, -vd, sp.yaw_rate_rad_s)
 
+    def _velocity_changed(self, velocity: tuple[float, float, float, float]) -> bool:
+        """Whether a commanded (vn, ve, climb, yaw rate) differs enough to re-plan the ramps.
+
+        Each re-plan starts an s-curve ramp at zero acceleration, so re-planning on every small
+        change (stick noise, a yaw-dependent rotation in the last digit) would keep the reference
+        from ever accelerating; below these steps the running ramp is kept.
+        """
+        last = self._velocity
+        if last is None:
+            return True
+        return (abs(velocity[0] - last[0]) > VELOCITY_REPLAN_M_S
+                or abs(velocity[1] - last[1]) > VELOCITY_REPLAN_M_S
+                or abs(velocity[2] - last[2]) > VELOCITY_REPLAN_M_S
+                or abs(velocity[3] - last[3]) > YAW_RATE_REPLAN_RAD_S)  # fmt: skip
+
     def fly_attitude(self, sp: FlyAttitude, t_s: float) -> None:
         """Altitude mode: stick tilt replaces the position loop; climb and yaw rates ramp."""
         velocity = (0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)
         self._leave_attitude_profile(t_s)
-        if velocity != self._velocity:
+        if self._velocity_changed(velocity):
             self._velocity = velocity
             self._target = None
             self.ref.start_velocity(t_s, 0.0, 0.0, sp.climb_rate_m_s, sp.yaw_rate_rad_s)

@@ -17,6 +17,7 @@ from hgar_fc.firmware.types import (
     GcsHeartbeat,
     Gripper,
     LongCommandFinished,
+    ManualControl,
     ModeId,
     OffboardSetpoint,
     PayloadSource,
@@ -254,3 +255,23 @@ def test_auto_disarm_after_landing() -> None:
     sim.takeoff(1.0)
     sim.run_for(3.0)
     assert not sim.state.landed
+
+
+@pytest.mark.parametrize("configuration", ["air", "ground"])
+def test_position_mode_sticks_move_the_vehicle_and_their_loss_is_a_failsafe(configuration) -> None:
+    sim = Simulation(configuration=configuration)
+    sim.arm()
+    if configuration == "air":
+        sim.takeoff(2.0)
+        sim.run_until(lambda s: s.mode == "Hold", timeout_s=10.0)
+    sim.command(SetMode(ModeId.POSITION))
+    for _ in range(40):  # half stick forward, streamed at 20 Hz for 2 s
+        sim.command(ManualControl(x=0.5, y=0.0, z=0.5, r=0.0))
+        sim.run_for(0.05)
+    speed_limit = sim.params["MPC_XY_VEL_MAX" if configuration == "air" else "HGAR_GND_VMAX"]
+    assert sim.state.vel_ned_m_s[0] == pytest.approx(0.5 * speed_limit, rel=0.15)
+    assert sim.state.mode == "Position"
+    sim.run_for(1.0)  # sticks silent for > COM_RC_LOSS_T: NAV_RCL_ACT (2, return) takes over
+    assert sim.state.mode == "Return"
+    texts = [e.text for e in sim.events() if isinstance(e, StatusEvent)]
+    assert any("Failsafe: manual control lost" in t for t in texts)

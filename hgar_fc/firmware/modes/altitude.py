@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from hgar_fc.firmware.modes.base import AIR_ONLY, Mode, ModeContext, hold_setpoint
-from hgar_fc.firmware.modes.position import _dead
+from hgar_fc.firmware.modes.position import stick_axes
 from hgar_fc.firmware.setpoints import FlyAttitude, Setpoint
 from hgar_fc.firmware.types import ModeId
 
@@ -21,14 +21,8 @@ class AltitudeMode(Mode):
     configurations = AIR_ONLY
 
     def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
-        sticks = ctx.manual if ctx.manual_fresh() else None
         p = ctx.params
-        x, y, r = (
-            (0.0, 0.0, 0.0)
-            if sticks is None
-            else (_dead(sticks.x), _dead(sticks.y), _dead(sticks.r))
-        )
-        z = 0.0 if sticks is None else _dead(2.0 * (sticks.z - 0.5))
+        x, y, z, r = stick_axes(ctx)
         if not ctx.flying and z <= 0.0:
             return hold_setpoint(ctx, ctx.here())
         tilt = math.radians(p["HGAR_TILT_MAX"])

@@ -21,6 +21,15 @@ def _dead(value: float) -> float:
     return 0.0 if abs(value) < STICK_DEADBAND else value
 
 
+def stick_axes(ctx: ModeContext) -> tuple[float, float, float, float]:
+    """(x, y, z, r) of fresh MANUAL_CONTROL sticks with the deadband applied, z as -1..1 around
+    the throttle centre; all zero when there are no sticks (or they went stale)."""
+    sticks = ctx.manual if ctx.manual_fresh() else None
+    if sticks is None:
+        return 0.0, 0.0, 0.0, 0.0
+    return _dead(sticks.x), _dead(sticks.y), _dead(2.0 * (sticks.z - 0.5)), _dead(sticks.r)
+
+
 class PositionMode(Mode):
     mode_id = ModeId.POSITION
     name = "Position"
@@ -32,18 +41,10 @@ class PositionMode(Mode):
         self.hold = ctx.here()
 
     def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
-        sticks = ctx.manual if ctx.manual_fresh() else None
         p = ctx.params
+        x, y, z, r = stick_axes(ctx)
         if ctx.configuration is Configuration.GROUND:
-            if sticks is None:
-                return Drive(0.0, 0.0)
-            return Drive(_dead(sticks.x) * p["HGAR_GND_VMAX"], _dead(sticks.r) * p["HGAR_GND_RMAX"])
-        x, y, r = (
-            (0.0, 0.0, 0.0)
-            if sticks is None
-            else (_dead(sticks.x), _dead(sticks.y), _dead(sticks.r))
-        )
-        z = 0.0 if sticks is None else _dead(2.0 * (sticks.z - 0.5))
+            return Drive(x * p["HGAR_GND_VMAX"], r * p["HGAR_GND_RMAX"])
         if not ctx.flying and z <= 0.0:
             self.hold = ctx.here()
             return hold_setpoint(ctx, self.hold)
