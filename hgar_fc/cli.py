@@ -19,7 +19,7 @@ import logging
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
@@ -71,24 +71,23 @@ def _signing_key(text: str) -> bytes:
     return key
 
 
-def _instance(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= value <= MAX_INSTANCE:
-        raise argparse.ArgumentTypeError(f"instance {value} outside 0..{MAX_INSTANCE}")
-    return value
+def _int_in(name: str, low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer within low..high, refusals naming the option."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{name} {value} outside {low}..{high}")
+        return value
+
+    return parse
 
 
-def _sysid(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= value <= 255:
-        raise argparse.ArgumentTypeError(f"sysid {value} outside 1..255")
-    return value
+_instance = _int_in("instance", 0, MAX_INSTANCE)
+_sysid = _int_in("sysid", 1, 255)
 
 
 def _positive(text: str) -> float:

@@ -41,7 +41,7 @@ from hgar_fc.firmware.setpoints import (
     Idle,
     Setpoint,
 )
-from hgar_fc.firmware.transform import TransformSequencer
+from hgar_fc.firmware.transform import TransformSequencer, configuration_from_arms
 from hgar_fc.firmware.types import (
     ACCEPTED,
     Arm,
@@ -502,14 +502,9 @@ class Firmware:
         return handler(cmd)
 
     def _arms_locked_full(self, sensors: SensorFrame) -> bool:
-        arms = sensors.arms
-        if not all(arms.locked):
-            return False
-        lock = self.airframe.arm.beta_lock_rad
-        tol = self.airframe.arm.seat_tolerance_rad
-        at_zero = all(abs(b) < tol for b in arms.angle_rad)
-        at_lock = all(abs(b - lock) < tol for b in arms.angle_rad)
-        return at_zero or at_lock
+        """All four arms locked in one full configuration (the sequencer's classification)."""
+        full = configuration_from_arms(sensors.arms, self.airframe.arm)
+        return full in (Configuration.AIR, Configuration.GROUND)
 
     def _arming_context(self) -> ArmingContext:
         s = self.sensors
