@@ -117,6 +117,8 @@ class EmulatorConfig:
     """None: 1 + instance."""
     out: tuple[Address, ...] = ()
     listen: tuple[Address, ...] = ()
+    default_targets: bool = True
+    """False: no 14550 / 14540+N targets, only ``out`` and peers that write first."""
     lockstep: bool = False
     speedup: float = 1.0
     """Paced runs: simulated seconds per wall second (ignored with lockstep)."""
@@ -204,7 +206,9 @@ class Emulator:
     def __init__(self, config: EmulatorConfig = EmulatorConfig()) -> None:
         self.config = cfg = config
         self.warnings: list[str] = []
-        plan = PortPlan.for_instance(cfg.instance, out=cfg.out, listen=cfg.listen)
+        plan = PortPlan.for_instance(
+            cfg.instance, out=cfg.out, listen=cfg.listen, default_targets=cfg.default_targets
+        )
         self.sysid = plan.sysid if cfg.sysid is None else cfg.sysid
         self.registry = self._build_registry()
         self.vehicle = self._build_vehicle()

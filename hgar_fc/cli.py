@@ -135,6 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="also send telemetry to HOST:PORT (repeatable)",
     )
     p.add_argument(
+        "--no-default-targets",
+        dest="default_targets",
+        action="store_false",
+        help="do not send to 127.0.0.1:14550 and 14540+N: only to --out targets and to clients "
+        "that write first (test vehicles that a QGroundControl on this machine must not see)",
+    )
+    p.add_argument(
         "--listen",
         type=_address,
         action="append",
@@ -231,6 +238,7 @@ def config_from_args(args: argparse.Namespace, epoch_unix_us: int) -> EmulatorCo
         sysid=args.sysid,
         out=tuple(args.out),
         listen=tuple(args.listen),
+        default_targets=args.default_targets,
         lockstep=args.lockstep,
         speedup=args.speedup,
         home=args.home,

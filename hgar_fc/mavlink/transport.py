@@ -24,6 +24,10 @@ and sysid = 1 + N (rcS: ``param set MAV_SYS_ID $((px4_instance+1))``). All vehic
 port 14550; QGC tells them apart by sysid. PX4 clamps the API port at 14549 from instance 10 on so
 that 14540 + N never reaches QGC's 14550; we do the same. Instances 0..254 (sysid 1..255).
 
+``--no-default-targets`` (``default_targets=False``) leaves out the two default targets, 14550 and
+14540+N: the vehicle then sends only to ``--out`` targets and to peers that wrote to it first, so
+a QGroundControl or MAVSDK open on the same machine never sees it (test vehicles, CI).
+
 ``--out HOST:PORT`` adds a target: on a loopback host it is sent from the GCS socket; on any other
 host from an extra socket bound on 0.0.0.0 with an ephemeral port (a loopback-bound socket cannot
 reach another host, and naming a remote host is the user's opt-in). ``--listen HOST:PORT`` binds
@@ -146,8 +150,10 @@ class PortPlan:
         out: Iterable[Address] = (),
         listen: Iterable[Address] = (),
         host: str = LOOPBACK_HOST,
+        default_targets: bool = True,
     ) -> PortPlan:
-        """The PX4-SITL plan for ``--instance N``, plus ``--out`` targets and ``--listen``."""
+        """The PX4-SITL plan for ``--instance N``, plus ``--out`` targets and ``--listen``;
+        ``default_targets=False`` drops the 14550 and 14540+N targets (``--no-default-targets``)."""
         if isinstance(instance, bool) or not isinstance(instance, int):
             raise ValueError(f"instance must be an integer, got {instance!r}")
         if not 0 <= instance <= MAX_INSTANCE:
@@ -160,18 +166,24 @@ class PortPlan:
         out = tuple(out)
         local_out = tuple(a for a in out if is_loopback_host(a.host))
         remote_out = tuple(a for a in out if not is_loopback_host(a.host))
+        if default_targets:
+            gcs_default = (Address(LOOPBACK_HOST, GCS_REMOTE_PORT),)
+            api_default = (Address(LOOPBACK_HOST, api_remote),)
+            gcs_purpose = "QGroundControl autoconnect" + (" and --out targets" if local_out else "")
+            api_purpose = "MAVSDK / offboard API"
+        else:
+            gcs_default = api_default = ()
+            gcs_purpose = ("--out targets; " if local_out else "") + "--no-default-targets"
+            api_purpose = "--no-default-targets"
         endpoints = [
             EndpointSpec(
                 "gcs",
                 Address(host, GCS_LOCAL_PORT_BASE + instance),
-                (Address(LOOPBACK_HOST, GCS_REMOTE_PORT), *local_out),
-                "QGroundControl autoconnect" + (" and --out targets" if local_out else ""),
+                (*gcs_default, *local_out),
+                gcs_purpose,
             ),
             EndpointSpec(
-                "api",
-                Address(host, API_LOCAL_PORT_BASE + instance),
-                (Address(LOOPBACK_HOST, api_remote),),
-                "MAVSDK / offboard API",
+                "api", Address(host, API_LOCAL_PORT_BASE + instance), api_default, api_purpose
             ),
         ]
         endpoints += [
@@ -187,6 +199,20 @@ class PortPlan:
         if clashes:
             raise ValueError(f"two endpoints would bind the same address: {', '.join(clashes)}")
         return cls(instance=instance, sysid=1 + instance, endpoints=tuple(endpoints))
+
+    def can_bind(self) -> bool:
+        """True when every fixed local address of the plan is free to bind right now: a probe
+        (another process may still take one before the vehicle binds it), used to pick an
+        unused instance number."""
+        for spec in self.endpoints:
+            if spec.bind.port == 0:
+                continue
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+                try:
+                    sock.bind(spec.bind)
+                except OSError:
+                    return False
+        return True
 
 
 @dataclass(frozen=True, slots=True)

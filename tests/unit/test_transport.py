@@ -258,6 +258,30 @@ def test_out_and_listen_extend_the_plan() -> None:
         PortPlan.for_instance(0, listen=[parse_address("127.0.0.1:18570")])
 
 
+@pytest.mark.parametrize("instance", [0, 9, 10, 254])
+def test_no_default_targets_keeps_only_out_targets_and_the_binds(instance: int) -> None:
+    default = PortPlan.for_instance(instance)
+    out = [parse_address("127.0.0.1:14560"), parse_address("192.168.1.7:14550")]
+    plan = PortPlan.for_instance(instance, out=out, default_targets=False)
+    gcs, api, out1 = plan.endpoints
+    assert [e.bind for e in (gcs, api)] == [e.bind for e in default.endpoints]
+    assert gcs.targets == (Address("127.0.0.1", 14560),)
+    assert api.targets == ()
+    assert out1.targets == (Address("192.168.1.7", 14550),)
+    bare = PortPlan.for_instance(instance, default_targets=False)
+    assert [e.targets for e in bare.endpoints] == [(), ()]
+
+
+def test_can_bind_sees_a_taken_port() -> None:
+    port = _free_udp_port()
+    probe = PortPlan(0, 1, (EndpointSpec("gcs", Address("127.0.0.1", port)),))
+    assert probe.can_bind()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", port))
+        assert not probe.can_bind()
+    assert probe.can_bind()
+
+
 def test_plan_with_out_target_binds_and_sends(client: socket.socket) -> None:
     target = Address(*client.getsockname())
     plan = PortPlan.for_instance(0, out=[target])
