@@ -28,7 +28,8 @@ def peer():
 
 
 def _emulator(**kw) -> Emulator:
-    return Emulator(EmulatorConfig(instance=INSTANCES.take(), lockstep=True, **kw))
+    config = EmulatorConfig(instance=INSTANCES.take(), lockstep=True, default_targets=False, **kw)
+    return Emulator(config)
 
 
 def _drain(sock: socket.socket) -> list[bytes]:

@@ -29,8 +29,15 @@ def test_startup_prints_each_endpoint_on_one_line(launch) -> None:
     gcs_lines = [ln for ln in v.banner if ln.startswith("gcs: ")]
     api_lines = [ln for ln in v.banner if ln.startswith("api: ")]
     assert len(gcs_lines) == len(api_lines) == 1
-    assert f"udp 127.0.0.1:{v.gcs_port}" in gcs_lines[0] and "127.0.0.1:14550" in gcs_lines[0]
-    assert f"udp 127.0.0.1:{v.api_port}" in api_lines[0]
+    # Test vehicles run with --no-default-targets: they must never reach 14550 or 14540+N.
+    assert (
+        gcs_lines[0]
+        == f"gcs: udp 127.0.0.1:{v.gcs_port}, replies to its peers (--no-default-targets)"
+    )
+    assert (
+        api_lines[0]
+        == f"api: udp 127.0.0.1:{v.api_port}, replies to its peers (--no-default-targets)"
+    )
     assert f"sysid {v.sysid} " in v.banner[0]
 
 
