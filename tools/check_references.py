@@ -261,7 +261,7 @@ def index_markdown(text: str) -> MarkdownIndex:
 
 _NUM = r"\d+(?:\.\d+)*"
 _SECTION_LIST = re.compile(
-    rf"""^(?:\s*,\s*(?=sections?\b|§)|\s*\(?\s*)   # ", section 6" needs the word
+    rf"""^`?(?:\s*,\s*(?=sections?\b|§)|\s*\(?\s*)   # ", section 6" needs the word
         (?:sections?\s+|§\s*)?
         ({_NUM}(?:\s*(?:,|-|–|\band\b|\bto\b)\s*{_NUM})*)""",
     re.X,

@@ -149,6 +149,7 @@ def test_missing_numbered_section_is_reported_for_each_number(tmp_path: Path) ->
             # docs/model.md 6.4 exists, docs/model.md 6.5 does not
             # docs/model.md sections 1, 2 and 6.4; docs/model.md 1.1-7
             # docs/model.md 6.1: 6 exists but 6.1 does not; docs/model.md section 7 (fenced)
+            # `docs/model.md` section 8 and `docs/model.md` 6.4 (after a code span)
             """,
         },
     )
@@ -159,6 +160,7 @@ def test_missing_numbered_section_is_reported_for_each_number(tmp_path: Path) ->
         (Kind.MISSING_SECTION, 2, "7"),
         (Kind.MISSING_SECTION, 3, "6.1"),
         (Kind.MISSING_SECTION, 3, "7"),
+        (Kind.MISSING_SECTION, 4, "8"),
     ]
 
 
