@@ -259,7 +259,8 @@ def index_markdown(text: str) -> MarkdownIndex:
 
 # --------------------------------------------------------------------------- reference syntax
 
-_NUM = r"\d+(?:\.\d+)*"
+_NUM = r"[1-9]\d*(?:\.\d+)*"
+"""A section number; sections count from 1, so "docs/x.md 5.1, 0 <-> ..." cites only 5.1."""
 _SECTION_LIST = re.compile(
     rf"""^`?(?:\s*,\s*(?=sections?\b|§)|\s*\(?\s*)   # ", section 6" needs the word
         (?:sections?\s+|§\s*)?

@@ -150,6 +150,7 @@ def test_missing_numbered_section_is_reported_for_each_number(tmp_path: Path) ->
             # docs/model.md sections 1, 2 and 6.4; docs/model.md 1.1-7
             # docs/model.md 6.1: 6 exists but 6.1 does not; docs/model.md section 7 (fenced)
             # `docs/model.md` section 8 and `docs/model.md` 6.4 (after a code span)
+            # docs/model.md 6.4, 0 <-> 85 deg: a list never continues with 0
             """,
         },
     )
