@@ -42,7 +42,7 @@ Errors are actual minus desired, over the whole logged run after the start (hove
 and for the arms over the samples where the sequencer tracks a reference.
 
 Usage:
-    python tools/paper_figures.py [--out DIR] [--gains paper|default] [--quick]
+    .venv/bin/python tools/paper_figures.py [--out DIR] [--gains paper|default] [--quick]
 ``--quick`` keeps the altitude run (the MODEL.md 8 figure) exact and shortens the hover, logs
 the combined, attitude and transform runs at 100 Hz and skips the unfold: for tests, seconds.
 """
@@ -58,7 +58,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError:  # the README's first set-up command installs no plotting library
+    raise SystemExit(
+        "tools/paper_figures.py needs matplotlib, which the 'plots' extra installs: "
+        ".venv/bin/pip install -e '.[plots]' (the 'test' extra has it too)"
+    ) from None
 
 matplotlib.use("Agg")
 

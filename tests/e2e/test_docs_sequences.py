@@ -260,3 +260,23 @@ def test_example_plans_are_qgc_plans_that_the_vehicle_accepts(launch) -> None:
         assert [it["doJumpId"] for it in items] == list(range(1, len(items) + 1))
         result = _run([*gcs, "mission", "upload", str(plan)])
         assert result.stdout.strip() == f"{len(items)} items uploaded", result.stderr
+
+
+BARE_PYTHON = re.compile(r"(?<![\w/.-])python3?(?= )(?! -m venv)")
+"""A bare interpreter in a command (the README's venv creation ``python3 -m venv`` excepted)."""
+
+
+def test_readme_and_docs_run_the_project_interpreter() -> None:
+    for path in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            assert not BARE_PYTHON.search(line), f"{path.relative_to(ROOT)}:{n}: {line}"
+
+
+def test_paper_figures_names_the_extra_when_matplotlib_is_missing() -> None:
+    hide = (
+        "import runpy, sys; sys.modules['matplotlib'] = None; "
+        "runpy.run_path('tools/paper_figures.py', run_name='__main__')"
+    )
+    result = _run([sys.executable, "-c", hide])
+    assert result.returncode == 1
+    assert ".venv/bin/pip install -e '.[plots]'" in result.stderr
