@@ -17,7 +17,6 @@ import importlib.util
 import json
 import re
 import shlex
-import socket
 import subprocess
 import sys
 from collections.abc import Callable
@@ -27,7 +26,7 @@ from pathlib import Path
 import pytest
 
 from tests.e2e.conftest import ROOT, VehicleProcess
-from tests.e2e.test_clients import _Console
+from tests.e2e.test_clients import _Console, _free_udp_port
 
 pytestmark = pytest.mark.e2e
 
@@ -79,12 +78,6 @@ def _sequence(name: str) -> str:
     found = [b.text for b in fenced_blocks(CONNECTING) if (b.kind, b.name) == ("sequence", name)]
     assert len(found) == 1, f"docs/connecting.md has {len(found)} sequences named {name!r}"
     return found[0]
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _localise(text: str, vehicle: VehicleProcess, listen_port: int) -> str:
