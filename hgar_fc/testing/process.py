@@ -4,7 +4,7 @@ Role: start one emulated vehicle as a user would run it, on an instance number w
 free, wait for its start-up banner, hand out its URLs and connected clients, stop it with
 SIGTERM and keep what it printed. The pytest plugin (``hgar_fc.testing.plugin``) and the
 project's own end-to-end tests (``tests/e2e/conftest.py``) both start their vehicles here, so
-there is one copy of the port rule (docs/testing.md "Ports").
+there is one copy of the port rule (docs/testing.md#ports-no-clash-and-no-qgroundcontrol).
 
 Ports. A test vehicle runs ``hgar-fc --instance N --no-default-targets`` with N in
 ``INSTANCE_FIRST..INSTANCE_LAST``, far from the interactive instances 0, 1, 2...; before a start

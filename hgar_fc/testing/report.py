@@ -1,13 +1,14 @@
 """What a failed test shows of its vehicle: console output, a tlog digest, the client's texts.
 
-Role: turn a test vehicle's log files into text sections of a pytest report (docs/testing.md
-"When a test fails"). The console is the tail of ``hgar-fc``'s stdout and stderr; the tlog digest
-is the file's path, its message counts and a time line of what is in it: the commands the vehicle
-received, its mode and arming changes, and whatever COMMAND_ACK, MISSION_ACK, MISSION_ITEM_REACHED
-and STATUSTEXT the log holds. The vehicle logs its telemetry as one dedicated link sees it, and
-answers go to the link that asked, so the STATUSTEXTs the fixture's client received (refusal
-reasons) are listed from the client. Times are vehicle seconds: since the first frame of the log
-(the vehicle stamps it with start time + vehicle time), and the client's ``time_boot_ms``.
+Role: turn a test vehicle's log files into text sections of a pytest report
+(docs/testing.md#when-a-test-fails). The console is the tail of ``hgar-fc``'s stdout and stderr; the
+tlog digest is the file's path, its message counts and a time line of what is in it: the commands
+the vehicle received, its mode and arming changes, and whatever COMMAND_ACK, MISSION_ACK,
+MISSION_ITEM_REACHED and STATUSTEXT the log holds. The vehicle logs its telemetry as one dedicated
+link sees it, and answers go to the link that asked, so the STATUSTEXTs the fixture's client
+received (refusal reasons) are listed from the client. Times are vehicle seconds: since the first
+frame of the log (the vehicle stamps it with start time + vehicle time), and the client's
+``time_boot_ms``.
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """End-to-end fixtures: ``hgar-fc`` as a subprocess on free instance numbers, clients over UDP.
 
-The vehicles are the pytest plugin's (``hgar_fc.testing.process``, docs/testing.md "Ports"): each
-gets its own ``--instance N`` from a range away from the interactive default 0, probed before the
-start and retried on a lost bind race, and runs with ``--no-default-targets``, so test modules,
-parallel runs and a QGroundControl open on the same machine never meet a test vehicle. Clients
-connect with ``udpout:127.0.0.1:<gcs port>``: the vehicle learns them from their first heartbeat.
+The vehicles are the pytest plugin's (``hgar_fc.testing.process``,
+docs/testing.md#ports-no-clash-and-no-qgroundcontrol): each gets its own ``--instance N`` from a
+range away from the interactive default 0, probed before the start and retried on a lost bind race,
+and runs with ``--no-default-targets``, so test modules, parallel runs and a QGroundControl open on
+the same machine never meet a test vehicle. Clients connect with ``udpout:127.0.0.1:<gcs port>``:
+the vehicle learns them from their first heartbeat.
 """
 
 from __future__ import annotations
