@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+from ground_station.client import mavlink
+from ground_station.plan_files import read_plan
 from tests.e2e.conftest import ROOT, VehicleProcess
 from tests.e2e.test_clients import _Console, _free_udp_port
 
@@ -241,18 +243,20 @@ def test_testing_md_shows_the_example_project_verbatim() -> None:
 
 
 def test_example_plans_are_qgc_plans_that_the_vehicle_accepts(launch) -> None:
+    """Each plan is in QGC's format and uploads (the mixed one is also flown, above, through
+    ``hgar-gcs``; here the upload goes through the same plan reader, in this process)."""
     plans = sorted((ROOT / "examples" / "plans").glob("*.plan"))
     assert [p.name for p in plans] == ["fly.plan", "fold_drive_unfold.plan", "mixed.plan"]
-    v = launch("--lockstep")
-    gcs = [str(Path(sys.executable).parent / "hgar-gcs"), "--url", v.gcs_url]
+    client = launch("--lockstep").client()
     for plan in plans:
         doc = json.loads(plan.read_text())
         assert (doc["fileType"], doc["version"], doc["mission"]["version"]) == ("Plan", 1, 2)
         items = doc["mission"]["items"]
         assert all(it["type"] == "SimpleItem" and len(it["params"]) == 7 for it in items)
         assert [it["doJumpId"] for it in items] == list(range(1, len(items) + 1))
-        result = _run([*gcs, "mission", "upload", str(plan)])
-        assert result.stdout.strip() == f"{len(items)} items uploaded", result.stderr
+        wire = read_plan(plan)
+        assert len(wire) == len(items)
+        assert client.upload_mission(wire) == mavlink.MAV_MISSION_ACCEPTED, plan.name
 
 
 BARE_PYTHON = re.compile(r"(?<![\w/.-])python3?(?= )(?! -m venv)")
