@@ -39,6 +39,8 @@ MARKER = re.compile(r"^<!-- (sequence|not a sequence|file): *(.*?) *-->$")
 EXPECT = re.compile(r"^(.*?)\s+# -> (.+)$")
 SCRIPT_TIMEOUT_S = 180.0
 """Wall-clock guard of one documented script or command (they wait in vehicle time)."""
+TYPING_S = 0.3
+"""Vehicle seconds between two console lines of a sequence."""
 MISSION_TIMEOUT_S = 240.0
 """Vehicle seconds for a plan file's mission to complete."""
 
@@ -139,6 +141,9 @@ def _mavproxy(launch, tmp_path: Path) -> None:
                 continue
             for step in steps:
                 assert step is not None
+                # A person types each line after reading the last answer: by then the 10 Hz
+                # telemetry that `status` prints shows what the acknowledged command did.
+                observer.sleep(TYPING_S)
                 console.seen.clear()  # what the command prints, not what came before it
                 console.send(step.group(1).strip())
                 console.expect(re.escape(step.group(2).strip()))
