@@ -45,9 +45,9 @@ from hgar_fc.firmware.types import (
     Transform,
     UploadPlan,
 )
+from hgar_fc.frames import euler_to_quat
 from hgar_fc.interfaces import Quad, Vec3
 from hgar_fc.params import ParamDef, ParamRegistry
-from hgar_fc.sim.state import euler_to_quat
 from hgar_fc.vehicle import (
     DEFAULT_ORIGIN,
     FIRMWARE_RATE_HZ,
@@ -322,7 +322,7 @@ class Simulation:
         v.state = dataclasses.replace(
             v.state,
             pos_ned_m=(0.0, 0.0, -altitude_m),
-            quat_wxyz=euler_to_quat(*euler_rad),
+            quat_wxyz=euler_to_quat(euler_rad),
             landed=False,
             rotor_omega_rad_s=hover,
         )

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from hgar_fc.firmware.geometry import wrap_pi
+from hgar_fc.frames import wrap_pi
 
 QUINTIC_PEAK_RATE = 15.0 / 8.0
 """max of ds/dtau = 1.875, at tau = 0.5."""

@@ -8,7 +8,7 @@ custom_mode words and MISSION_ITEM_INT fields, and back.
 Equations (MODEL.md 1.4, flat earth about the GeoOrigin (lat0, lon0, h0_AMSL), R_E = 6 378 137 m):
     lat = lat0 + deg(x / R_E),  lon = lon0 + deg(y / (R_E cos lat0))   [degE7 on the wire]
     alt = (h0 - z) * 1000 [mm AMSL],  relative_alt = -z * 1000 [mm],  vx, vy, vz in cm/s
-    hdg = round(100 deg(psi mod 2 pi)) mod 36000 [cdeg],  ATTITUDE yaw = wrap_pi(psi)
+    hdg = round(100 deg(psi mod 2 pi)) mod 36000 [cdeg],  ATTITUDE yaw = wrap_pi(psi) in (-pi, pi]
 "Relative" altitudes are relative to the NED origin, which is home (MODEL.md 1.1: origin at the
 take-off point). Rotor speeds are the model's rad/s (MODEL.md 3.4): ``rotor_rad_s_to_rpm`` is the
 plain unit change of that number, not a physical propeller rpm.
@@ -38,6 +38,7 @@ from hgar_fc.firmware.types import (
     MissionType,
     ModeId,
 )
+from hgar_fc.frames import wrap_2pi
 from hgar_fc.interfaces import QuadBool, Vec3
 from hgar_fc.mavlink.dialect import hgar as mav
 
@@ -83,18 +84,6 @@ def _sat(value: float, lo: int, hi: int, unknown: int) -> int:
 # Angles.
 
 
-def wrap_2pi(angle_rad: float) -> float:
-    """Angle in [0, 2 pi)."""
-    wrapped = angle_rad % _TAU
-    # a tiny negative angle rounds to exactly 2 pi in floating point
-    return 0.0 if wrapped >= _TAU else wrapped
-
-
-def wrap_pi(angle_rad: float) -> float:
-    """Angle in [-pi, pi) (ATTITUDE yaw)."""
-    return wrap_2pi(angle_rad + math.pi) - math.pi
-
-
 def rad_to_deg(angle_rad: float) -> float:
     return angle_rad * _DEG_PER_RAD
 
@@ -119,14 +108,14 @@ def heading_cdeg(psi_rad: float) -> int:
     """
     if not math.isfinite(psi_rad):
         return UINT16_MAX
-    return round(100.0 * _DEG_PER_RAD * (psi_rad % _TAU)) % 36000
+    return round(100.0 * _DEG_PER_RAD * wrap_2pi(psi_rad)) % 36000
 
 
 def heading_deg(psi_rad: float) -> int:
     """VFR_HUD heading: integer degrees 0..359 (NaN -> 0)."""
     if not math.isfinite(psi_rad):
         return 0
-    return round(_DEG_PER_RAD * (psi_rad % _TAU)) % 360
+    return round(_DEG_PER_RAD * wrap_2pi(psi_rad)) % 360
 
 
 # Position.

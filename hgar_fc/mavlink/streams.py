@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from hgar_fc.firmware.types import ModeId, Severity, TelemetrySnapshot
+from hgar_fc.frames import wrap_pi
 from hgar_fc.mavlink import convert, link_params
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.heartbeat import Identity, autopilot_version, heartbeat, protocol_version
@@ -125,7 +126,7 @@ def attitude(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tu
     p, q, r = s.omega_frd_rad_s
     return (
         hgar.MAVLink_attitude_message(
-            convert.time_boot_ms(t_us), roll, pitch, convert.wrap_pi(yaw), p, q, r
+            convert.time_boot_ms(t_us), roll, pitch, wrap_pi(yaw), p, q, r
         ),
     )
 

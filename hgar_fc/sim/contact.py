@@ -12,23 +12,8 @@ from __future__ import annotations
 
 import math
 
-from hgar_fc.interfaces import Quat
+from hgar_fc.frames import level_quat
 from hgar_fc.sim.rigid_body import Body
-
-
-def level_quat(yaw_rad: float) -> Quat:
-    """Level attitude with heading ``yaw_rad``: the quaternion of Rz(yaw)."""
-    return (math.cos(0.5 * yaw_rad), 0.0, 0.0, math.sin(0.5 * yaw_rad))
-
-
-def yaw_of_level_quat(q: Quat) -> float:
-    """Heading of a level quaternion (w, 0, 0, z), in (-pi, pi]."""
-    yaw = 2.0 * math.atan2(q[3], q[0])
-    if yaw > math.pi:
-        yaw -= 2.0 * math.pi
-    elif yaw <= -math.pi:
-        yaw += 2.0 * math.pi
-    return yaw
 
 
 def lifts_off(vertical_thrust_n: float, mass_kg: float, gravity_m_s2: float) -> bool:

@@ -23,16 +23,11 @@ import math
 from dataclasses import dataclass
 
 from hgar_fc.airframe import HGAR, Airframe, MassProperties, mass_properties
+from hgar_fc.frames import level_quat, yaw_of_level_quat
 from hgar_fc.interfaces import ActuatorCommand, Quad, Vec3
 from hgar_fc.sim.arms import ArmModel, step_arm
 from hgar_fc.sim.battery import BatteryModel
-from hgar_fc.sim.contact import (
-    level_quat,
-    lifts_off,
-    touchdown_body,
-    touches_down,
-    yaw_of_level_quat,
-)
+from hgar_fc.sim.contact import lifts_off, touchdown_body, touches_down
 from hgar_fc.sim.params import PlantConfig
 from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
 from hgar_fc.sim.rigid_body import Body, BodyDynamics, Wrench, body_dynamics

@@ -1,43 +1,18 @@
-"""The simulated plant's true state (``PlantState``) and the attitude conversions it needs.
+"""The simulated plant's true state (``PlantState``).
 
 Role: the frozen boundary type of ``Plant.step``. Inside the step everything is plain floats and
 tuples; this dataclass is built once per step. Frames and units (MODEL.md 1): position and
 velocity of the CG in NED [m, m/s], attitude as the unit quaternion (w, x, y, z) that maps FRD
 body components to NED, body rates in FRD [rad/s]. ``euler_rad`` gives the ZYX angles of
-MODEL.md 1.2, yaw wrapped to (-pi, pi].
+MODEL.md 1.2, yaw wrapped to (-pi, pi] (``hgar_fc.frames``).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from hgar_fc.frames import quat_to_euler
 from hgar_fc.interfaces import Quad, QuadBool, Quat, Vec3
-
-
-def quat_to_euler_rad(q: Quat) -> Vec3:
-    """ZYX Euler angles (roll, pitch, yaw) of a unit quaternion; yaw in (-pi, pi] (MODEL.md 1.2)."""
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    sin_pitch = 2.0 * (w * y - z * x)
-    pitch = math.asin(1.0 if sin_pitch > 1.0 else -1.0 if sin_pitch < -1.0 else sin_pitch)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    if yaw <= -math.pi:
-        yaw = math.pi
-    return (roll, pitch, yaw)
-
-
-def euler_to_quat(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Quat:
-    """Unit quaternion of R = Rz(yaw) Ry(pitch) Rx(roll) (MODEL.md 1.2), w-x-y-z."""
-    cr, sr = math.cos(0.5 * roll_rad), math.sin(0.5 * roll_rad)
-    cp, sp = math.cos(0.5 * pitch_rad), math.sin(0.5 * pitch_rad)
-    cy, sy = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,4 +69,4 @@ class PlantState:
     @property
     def euler_rad(self) -> Vec3:
         """(roll, pitch, yaw) [rad], ZYX order, yaw in (-pi, pi]."""
-        return quat_to_euler_rad(self.quat_wxyz)
+        return quat_to_euler(self.quat_wxyz)

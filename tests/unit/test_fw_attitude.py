@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from hgar_fc.airframe import DRAG, mass_properties
 from hgar_fc.firmware.control.attitude import attitude_torque
-from hgar_fc.firmware.geometry import wrap_pi
+from hgar_fc.frames import wrap_pi
 
 INERTIA = mass_properties(0.25).inertia_frd_kg_m2
 K_FA = DRAG.k_fa_n_m_s_rad

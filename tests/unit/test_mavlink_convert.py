@@ -95,17 +95,12 @@ def test_heading_cdeg() -> None:
 
 
 @given(st.floats(-1e4, 1e4))
-def test_wraps_keep_the_direction(angle: float) -> None:
-    w = cv.wrap_pi(angle)
-    assert -math.pi <= w < math.pi
-    assert math.cos(w) == pytest.approx(math.cos(angle), abs=1e-9)
-    assert math.sin(w) == pytest.approx(math.sin(angle), abs=1e-9)
-    assert 0.0 <= cv.wrap_2pi(angle) < 2 * math.pi
+def test_headings_are_in_range(angle: float) -> None:
     assert 0 <= cv.heading_cdeg(angle) < 36000
+    assert 0 <= cv.heading_deg(angle) < 360
 
 
 def test_angle_units() -> None:
-    assert cv.wrap_pi(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
     assert cv.rad_to_deg(math.pi) == pytest.approx(180.0)
     assert cv.deg_to_rad(90.0) == pytest.approx(math.pi / 2)
     assert cv.rad_to_cdeg(-math.pi) == -18000

@@ -8,9 +8,9 @@ import math
 import pytest
 
 from hgar_fc import airframe as af
+from hgar_fc.frames import euler_to_quat
 from hgar_fc.interfaces import ActuatorCommand
 from hgar_fc.sim import Plant, PlantConfig, PlantState
-from hgar_fc.sim.state import euler_to_quat
 
 G = af.GRAVITY_M_S2
 OMEGA_MAX = af.TABLE_I_ROTOR.omega_max_rad_s
@@ -95,7 +95,7 @@ def test_touchdown_zeroes_the_state_and_flags_hard_landings(height_m: float, har
         landed=False,
         pos_ned_m=(1.0, 2.0, -height_m),
         vel_ned_m_s=(0.3, 0.0, 0.0),
-        quat_wxyz=euler_to_quat(0.05, -0.03, 0.7),
+        quat_wxyz=euler_to_quat((0.05, -0.03, 0.7)),
         omega_frd_rad_s=(0.0, 0.0, 0.0),
     )
     steps = 0

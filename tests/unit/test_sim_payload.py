@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from hgar_fc import airframe as af
+from hgar_fc.frames import euler_to_quat, quat_to_euler
 from hgar_fc.interfaces import ActuatorCommand
 from hgar_fc.sim import Plant, PlantConfig, Sensors
 from hgar_fc.sim.payload import shifted_cg_position
-from hgar_fc.sim.state import euler_to_quat, quat_to_euler_rad
 
 CG_0 = np.array(af.mass_properties(0.0).cg_frd_m)
 CG_250 = np.array(af.mass_properties(0.25).cg_frd_m)
@@ -28,7 +28,7 @@ def _cmd(gripper_closed: bool, omega=(0.0,) * 4) -> ActuatorCommand:
 
 
 def _rotation(q) -> np.ndarray:
-    phi, theta, psi = quat_to_euler_rad(q)
+    phi, theta, psi = quat_to_euler(q)
     rx = np.array([[1, 0, 0], [0, np.cos(phi), -np.sin(phi)], [0, np.sin(phi), np.cos(phi)]])
     ry = np.array(
         [[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]]
@@ -38,19 +38,19 @@ def _rotation(q) -> np.ndarray:
 
 
 def test_shift_is_r_times_the_cg_change() -> None:
-    q = euler_to_quat(0.3, -0.2, 2.0)
+    q = euler_to_quat((0.3, -0.2, 2.0))
     pos = (1.0, 2.0, -3.0)
     out = shifted_cg_position(pos, q, tuple(CG_250), tuple(CG_0), landed=False)
     assert np.array(out) == pytest.approx(np.array(pos) + _rotation(q) @ (CG_0 - CG_250), abs=1e-15)
     landed = shifted_cg_position(
-        (1.0, 2.0, 0.0), euler_to_quat(0, 0, 2.0), (0, 0, 0), (0, 0, 1), True
+        (1.0, 2.0, 0.0), euler_to_quat((0, 0, 2.0)), (0, 0, 0), (0, 0, 1), True
     )
     assert landed[2] == 0.0
 
 
 def test_opening_the_gripper_in_flight_drops_the_object_and_moves_the_cg_state() -> None:
     plant = Plant(PlantConfig.from_params({"SIM_PAYLOAD_KG": 0.25}))
-    q = euler_to_quat(0.1, 0.2, -1.0)
+    q = euler_to_quat((0.1, 0.2, -1.0))
     s0 = dataclasses.replace(
         plant.initial_state("air"), landed=False, pos_ned_m=(0.0, 0.0, -10.0), quat_wxyz=q
     )

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from hgar_fc import airframe as af
+from hgar_fc.frames import euler_to_quat, quat_to_euler
 from hgar_fc.interfaces import ActuatorCommand
 from hgar_fc.sim import Plant, PlantConfig, PlantState
-from hgar_fc.sim.state import euler_to_quat, quat_to_euler_rad
 
 G = af.GRAVITY_M_S2
 NO_DRAG = PlantConfig.from_params({"SIM_DRAG_EN": 0})
@@ -40,7 +40,7 @@ def _run(plant: Plant, state: PlantState, cmd: ActuatorCommand, seconds: float, 
 
 def _rotation(q) -> np.ndarray:
     """Body-to-NED matrix of MODEL.md 1.2, built from the ZYX angles of the quaternion."""
-    phi, theta, psi = quat_to_euler_rad(q)
+    phi, theta, psi = quat_to_euler(q)
     cf, sf, ct, st, cp, sp = (
         math.cos(phi),
         math.sin(phi),
@@ -122,7 +122,7 @@ def test_torque_free_tumble_conserves_angular_momentum_and_energy() -> None:
     s0 = _flying(
         plant,
         -1000.0,
-        quat_wxyz=euler_to_quat(0.3, -0.2, 1.0),
+        quat_wxyz=euler_to_quat((0.3, -0.2, 1.0)),
         omega_frd_rad_s=(1.0, -2.0, 0.7),
     )
     inertia = np.array(af.mass_properties(0.0).inertia_frd_kg_m2)
@@ -195,7 +195,7 @@ def test_tilted_thrust_accelerates_as_model_4_1() -> None:
     plant = Plant(NO_DRAG)
     phi, theta, psi = 0.2, -0.15, 2.0
     speeds = af.hover_rotor_speeds(0.0)
-    s0 = _flying(plant, quat_wxyz=euler_to_quat(phi, theta, psi))
+    s0 = _flying(plant, quat_wxyz=euler_to_quat((phi, theta, psi)))
     dt = 1e-3
     s = plant.step(s0, _cmd(speeds), dt)
     m = af.mass_properties(0.0).mass_kg
@@ -213,7 +213,7 @@ def test_tilted_thrust_accelerates_as_model_4_1() -> None:
 
 def test_step_is_pure() -> None:
     plant = Plant(PlantConfig.from_params({"SIM_MOTOR_TAU_S": 0.03}))
-    s0 = _flying(plant, quat_wxyz=euler_to_quat(0.1, 0.2, -0.3), omega_frd_rad_s=(0.1, 0.2, 0.3))
+    s0 = _flying(plant, quat_wxyz=euler_to_quat((0.1, 0.2, -0.3)), omega_frd_rad_s=(0.1, 0.2, 0.3))
     copy = dataclasses.replace(s0)
     cmd = dataclasses.replace(_cmd((100.0, 90.0, 80.0, 70.0)), arm_lock_engaged=(False,) * 4)
     a = plant.step(s0, cmd)
@@ -223,21 +223,8 @@ def test_step_is_pure() -> None:
     assert a != s0
 
 
-def test_euler_angles_round_trip_and_yaw_range() -> None:
-    for angles in [(0.1, -0.2, 3.0), (-1.0, 0.5, -2.5), (0.0, 0.0, math.pi)]:
-        assert quat_to_euler_rad(euler_to_quat(*angles)) == pytest.approx(angles, abs=1e-12)
-    assert quat_to_euler_rad((0.0, 0.0, 0.0, 1.0))[2] == math.pi
-    assert quat_to_euler_rad((0.0, 0.0, 0.0, -1.0))[2] == math.pi
-    for yaw in np.linspace(-4 * math.pi, 4 * math.pi, 101):
-        psi = quat_to_euler_rad(euler_to_quat(0.0, 0.0, float(yaw)))[2]
-        assert -math.pi < psi <= math.pi
-        assert math.cos(psi) == pytest.approx(math.cos(yaw)) and math.sin(psi) == pytest.approx(
-            math.sin(yaw), abs=1e-12
-        )
-
-
 def test_quaternion_maps_body_to_ned_as_model_1_2() -> None:
-    q = euler_to_quat(0.3, -0.4, 1.2)
+    q = euler_to_quat((0.3, -0.4, 1.2))
     s = dataclasses.replace(Plant(NO_DRAG).initial_state("air"), quat_wxyz=q)
     assert s.euler_rad == pytest.approx((0.3, -0.4, 1.2), abs=1e-12)
     w, x, y, z = q

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from hgar_fc import airframe as af
+from hgar_fc.frames import euler_to_quat
 from hgar_fc.interfaces import ActuatorCommand
 from hgar_fc.sim import Plant, PlantConfig, Sensors
-from hgar_fc.sim.state import euler_to_quat
 
 G = af.GRAVITY_M_S2
 HOME = (47.397742, 8.545594, 488.0)
@@ -64,7 +64,7 @@ def test_imu_reads_minus_g_in_hover_and_zero_in_free_fall() -> None:
     assert sensors.sample(hover, 0).imu.specific_force_frd_m_s2 == pytest.approx(
         (0.0, 0.0, -G), abs=1e-12
     )
-    tilted = dataclasses.replace(s, quat_wxyz=euler_to_quat(0.4, -0.3, 1.0))
+    tilted = dataclasses.replace(s, quat_wxyz=euler_to_quat((0.4, -0.3, 1.0)))
     falling = plant.step(tilted, dataclasses.replace(_hover_cmd(), rotor_omega_rad_s=(0.0,) * 4))
     assert sensors.sample(falling, 0).imu.specific_force_frd_m_s2 == pytest.approx(
         (0.0, 0.0, 0.0), abs=1e-12

@@ -11,19 +11,22 @@ e'' + Kd e' + Kp e = 0. tau = (tau_x, tau_y, tau_z) [N*m] about the CG in FRD; e
 omega in rad/s (FRD), I in kg*m^2 (3x3 nested tuple, full symmetric tensor), h_r = I_r sum(s_i
 omega_i) [N*m*s] from the previous rotor command, K_fa in N*m*s/rad.
 
-The W, E and E_dot products of ``hgar_fc.firmware.geometry`` are written out inline here so the
-six sines and cosines are computed once per update (this runs at 500 Hz; see the module tests for
-the equivalence with the geometry helpers).
+W (MODEL.md 1.3: [[1, sphi tth, cphi tth], [0, cphi, -sphi], [0, sphi/cth, cphi/cth]]), E = W^-1
+and E_dot are written out inline so the six sines and cosines are computed once per update (this
+runs at 500 Hz). W has 1/cos(pitch): ``MIN_COS_PITCH`` keeps it finite at the singularity (flight
+never gets there, the tilt limit is 30 deg).
 """
 
 from __future__ import annotations
 
 import math
 
-from hgar_fc.firmware.geometry import MIN_COS_PITCH
+from hgar_fc.frames import wrap_pi
 
 _PI = math.pi
-_TWO_PI = 2.0 * math.pi
+
+MIN_COS_PITCH = 1e-6
+"""|cos(pitch)| floor of W: large but finite rates at pitch = +-90 deg, not a ZeroDivisionError."""
 
 
 def attitude_torque(
@@ -53,10 +56,8 @@ def attitude_torque(
 
     # U, with the yaw error wrapped to (-pi, pi]
     e_yaw = eta_d[2] - yaw
-    if e_yaw > _PI or e_yaw <= -_PI:
-        e_yaw = math.remainder(e_yaw, _TWO_PI) if math.isfinite(e_yaw) else 0.0
-        if e_yaw <= -_PI:
-            e_yaw += _TWO_PI
+    if e_yaw > _PI or e_yaw <= -_PI:  # the common in-range case costs no call
+        e_yaw = wrap_pi(e_yaw) if math.isfinite(e_yaw) else 0.0
     kp_r, kp_p, kp_y = kp
     kd_r, kd_p, kd_y = kd
     u_r = eta_d_ddot[0] + kp_r * (eta_d[0] - roll) + kd_r * (eta_d_dot[0] - phd)

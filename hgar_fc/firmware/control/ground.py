@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 from hgar_fc.airframe import GroundParams
-from hgar_fc.firmware.geometry import wrap_pi
+from hgar_fc.frames import wrap_pi
 
 
 def odometry(
