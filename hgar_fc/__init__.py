@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-__version__ = "0.1.0"
+from hgar_fc.version import __version__
+
 __all__ = ["CommandRefusedError", "Simulation", "__version__"]
 
 

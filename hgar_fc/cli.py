@@ -23,13 +23,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
-from hgar_fc import __version__
 from hgar_fc.airframe import PRESETS
 from hgar_fc.app import Emulator, EmulatorConfig, Home
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN
 from hgar_fc.mavlink.transport import MAX_INSTANCE, Address, TransportError, parse_address
 from hgar_fc.vehicle import CONFIGURATIONS
+from hgar_fc.version import __version__
 
 LOG = logging.getLogger("hgar-fc")
 LOG_LEVELS = ("debug", "info", "warning", "error")

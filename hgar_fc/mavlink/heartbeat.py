@@ -17,10 +17,10 @@ import hashlib
 from dataclasses import dataclass
 from typing import Any
 
-from hgar_fc import __version__
 from hgar_fc.firmware.types import TelemetrySnapshot
 from hgar_fc.mavlink import convert
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.version import __version__
 
 AUTOPILOTS: dict[str, int] = {
     "px4": hgar.MAV_AUTOPILOT_PX4,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -42,6 +43,7 @@ LEAF_MODULES = (
     "hgar_fc/params.py",
     "hgar_fc/airframe.py",
     "hgar_fc/frames.py",
+    "hgar_fc/version.py",
 )
 ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe", "hgar_fc.frames")
 
@@ -71,6 +73,8 @@ def test_module_respects_boundaries(path: Path) -> None:
     if rel.startswith("hgar_fc/mavlink/"):
         bad = {n for n in internal if _starts(n, "hgar_fc.sim")}
         assert not bad, f"{rel} (mavlink) imports the plant: {bad}"
+    if rel.startswith("hgar_fc/") and rel != "hgar_fc/__init__.py":
+        assert "hgar_fc" not in imports, f"{rel} imports the package face"
     uses_pymavlink = any(_starts(n, "pymavlink") for n in imports)
     if uses_pymavlink:
         assert rel.startswith(("hgar_fc/mavlink/", "ground_station/", "tools/")), (
@@ -86,3 +90,10 @@ def test_module_respects_boundaries(path: Path) -> None:
 def test_scan_sees_the_packages() -> None:
     rels = {_rel(p) for p in _modules()}
     assert "hgar_fc/airframe.py" in rels and "hgar_fc/params.py" in rels
+
+
+def test_the_version_leaf_matches_pyproject() -> None:
+    from hgar_fc.version import __version__
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["version"] == __version__
