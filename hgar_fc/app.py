@@ -28,9 +28,10 @@ a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock. Pa
 after the runner's wait (made before every tick) saw data: an idle tick costs no syscall.
 Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
 
-The telemetry log records every datagram received and what one dedicated endpoint link (``TLOG``,
-the default streams plus every event and broadcast) sends: one copy of the vehicle's telemetry,
-whatever the number of clients. Its timestamps are ``epoch_unix_us + t_us``.
+The telemetry log records every frame the endpoint accepted (so never one it rejected for its CRC
+or signature) and what one dedicated endpoint link (``TLOG``, the default streams plus every event
+and broadcast) sends: one copy of the vehicle's telemetry, whatever the number of clients. Its
+timestamps are ``epoch_unix_us + t_us``.
 
 Time: nothing here reads the wall clock; the caller passes the UNIX time of ``t_us = 0``
 (``EmulatorConfig.epoch_unix_us``) for SYSTEM_TIME, signing and the log. Units: SI; ``--home``
@@ -333,14 +334,14 @@ class Emulator:
             key = key_of.get(link)
             if key is None:
                 key = self._adopt(link, t_us)
-            receive(data, t_us, key)
-            if tlog is not None:
-                tlog.write(data, self._epoch_us + t_us)
+            accepted = receive(data, t_us, key)
+            if tlog is not None and accepted:
+                tlog.write_frames(accepted, self._epoch_us + t_us)
 
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
         if key is TLOG:
             assert self.tlog is not None
-            self.tlog.write(b"".join(frames), self._epoch_us + t_us)
+            self.tlog.write_frames(frames, self._epoch_us + t_us)
             return
         link = self._link_of[key]  # type: ignore[index]
         send = self.transport.send

@@ -7,11 +7,11 @@ unit is ``convert``'s. Several links (one per peer, as the transport defines the
 own pymavlink ``MAVLink`` object (sequence numbers, signing state), stream intervals, parameter
 list cursor and mission transfers; firmware events fan out to every link.
 
-Receiving: bytes are framed here, not by pymavlink's parser, so that garbage, truncated frames and
-bad CRCs cost at most the bad bytes: a candidate frame whose CRC (with the dialect's CRC extra)
-fails is skipped by one byte and the scan resumes, so the next good frame is never lost. Frames
-that pass are decoded by pymavlink (which checks signatures when signing is on) and dispatched
-through one table of handlers; nothing raises out of ``receive``.
+Receiving: bytes are framed by ``framing.split_frames`` (the one CRC-checked framer, the telemetry
+log's too), not by pymavlink's parser, so garbage, truncated frames and bad CRCs cost at most the
+bad bytes. Frames that pass are decoded by pymavlink (which checks signatures when signing is on)
+and dispatched through one table of handlers; ``receive`` returns the frames it accepted (what a
+log may record) and never raises.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
@@ -44,6 +44,7 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.mavlink.framing import payload, split_frames
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
@@ -52,13 +53,6 @@ from hgar_fc.params import ParamRegistry
 
 DEFAULT_LINK = "default"
 """Link key of the single-link calls ``receive(data, t_us)`` / ``pump(t_us)``."""
-
-_STX_V2 = 0xFD
-_STX_V1 = 0xFE
-_HEADER_V2 = 10
-_HEADER_V1 = 6
-_SIGNATURE_LEN = 13
-_IFLAG_SIGNED = 0x01
 
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
@@ -179,109 +173,6 @@ class _Link:
         self.signed = signed
 
 
-def _crc_extras() -> dict[int, int]:
-    return {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
-
-
-_CRC_EXTRAS = _crc_extras()
-
-
-_INCOMPLETE = -1
-_INVALID = 0
-
-
-def _candidate(buf: bytearray, pos: int) -> int:
-    """Length of the CRC-valid frame starting at ``buf[pos]`` (a start marker), or ``_INVALID``
-    (impossible header, unknown message id, bad CRC) or ``_INCOMPLETE`` (needs more bytes)."""
-    n = len(buf) - pos
-    if buf[pos] == _STX_V2:
-        if n < _HEADER_V2:
-            return _INCOMPLETE
-        plen = buf[pos + 1]
-        iflags = buf[pos + 2]
-        if iflags & ~_IFLAG_SIGNED:
-            return _INVALID
-        hdr = _HEADER_V2
-        total = hdr + plen + 2 + (_SIGNATURE_LEN if iflags & _IFLAG_SIGNED else 0)
-        msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
-    else:
-        if n < _HEADER_V1:
-            return _INCOMPLETE
-        plen = buf[pos + 1]
-        hdr = _HEADER_V1
-        total = hdr + plen + 2
-        msg_id = buf[pos + 5]
-    if n < total:
-        return _INCOMPLETE
-    extra = _CRC_EXTRAS.get(msg_id)
-    if extra is None:
-        return _INVALID
-    end = pos + hdr + plen
-    crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
-    crc.accumulate(bytes((extra,)))
-    return total if crc.crc == buf[end] | (buf[end + 1] << 8) else _INVALID
-
-
-def _later_frame(buf: bytearray, pos: int) -> int:
-    """Start of the first complete valid frame after ``pos``, or -1."""
-    q = _next_marker(buf, pos + 1)
-    while q < len(buf):
-        if _candidate(buf, q) > 0:
-            return q
-        q = _next_marker(buf, q + 1)
-    return -1
-
-
-def split_frames(buf: bytearray) -> tuple[list[bytes], int, int]:
-    """Cut CRC-valid MAVLink frames out of ``buf``.
-
-    Returns (frames, bytes consumed, bytes skipped). A candidate that cannot be a frame is skipped
-    by one byte so the scan finds the next real one. An incomplete candidate at the end waits for
-    more bytes -- unless a complete valid frame follows it, which proves it was garbage (a
-    truncated datagram, or noise that looks like a header), so it never stalls later frames.
-    """
-    frames: list[bytes] = []
-    n = len(buf)
-    pos = 0
-    skipped = 0
-    while pos < n:
-        b = buf[pos]
-        if b != _STX_V2 and b != _STX_V1:
-            nxt = _next_marker(buf, pos + 1)
-            skipped += nxt - pos
-            pos = nxt
-            continue
-        size = _candidate(buf, pos)
-        if size > 0:
-            frames.append(bytes(buf[pos : pos + size]))
-            pos += size
-        elif size == _INVALID:
-            pos += 1
-            skipped += 1
-        else:
-            later = _later_frame(buf, pos)
-            if later < 0:
-                break
-            skipped += later - pos
-            pos = later
-    return frames, pos, skipped
-
-
-def _next_marker(buf: bytearray, start: int) -> int:
-    a = buf.find(_STX_V2, start)
-    b = buf.find(_STX_V1, start)
-    if a < 0:
-        return b if b >= 0 else len(buf)
-    return a if b < 0 or a < b else b
-
-
-def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
-    """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
-    hdr = _HEADER_V2 if frame[0] == _STX_V2 else _HEADER_V1
-    body = bytes(frame[hdr : hdr + frame[1]])
-    return body + bytes(max(0, min_len - len(body)))
-
-
 class MavlinkEndpoint:
     """Sans-IO MAVLink endpoint of one vehicle: ``receive`` bytes, ``pump`` bytes, per link."""
 
@@ -379,10 +270,12 @@ class MavlinkEndpoint:
 
     # ------------------------------------------------------------------- receive
 
-    def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> None:
+    def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
         """Feed bytes that arrived on ``link`` at ``t_us``; replies wait for the next ``pump``.
 
-        Never raises: undecodable bytes are skipped and counted in ``stats``.
+        Returns the frames it accepted (CRC-valid and decoded, signature checked when signing is
+        on), which is exactly what a telemetry log of the traffic may hold. Never raises:
+        undecodable bytes are skipped and counted in ``stats``.
         """
         try:
             lk = self._link(link, t_us)
@@ -398,26 +291,25 @@ class MavlinkEndpoint:
             self.stats.bytes_skipped += skipped
         except Exception:
             self.stats.handler_errors += 1
-            return
-        for frame in frames:
-            self._dispatch(lk, frame, t_us)
+            return []
+        return [frame for frame in frames if self._dispatch(lk, frame, t_us)]
 
-    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> None:
+    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> bool:
+        """Decode and handle one frame; False when decoding refused it."""
         stats = self.stats
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
             stats.frames_rejected += 1
-            return
+            return False
         stats.frames_in += 1
         try:
-            if isinstance(msg, hgar.MAVLink_unknown):
-                return
             handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
                 handler(link, msg, t_us)
         except Exception:
             stats.handler_errors += 1
+        return True
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
@@ -623,7 +515,7 @@ class MavlinkEndpoint:
     def _on_param_set(self, link: _Link, msg: Any, t_us: int) -> None:
         if not self._for_us(msg.target_system, msg.target_component):
             return
-        raw4 = _payload(msg.get_msgbuf(), 4)[:4]
+        raw4 = payload(msg.get_msgbuf(), 4)[:4]
         outcome = self._params.set(msg.param_id, msg.param_type, raw4)
         if outcome.reply is not None:
             link.send(outcome.reply)

@@ -11,7 +11,7 @@ import pytest
 from hgar_fc.airframe import PAPER
 from hgar_fc.app import DATAGRAM_MAX_BYTES, Emulator, EmulatorConfig, Home
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.endpoint import split_frames
+from hgar_fc.mavlink.framing import split_frames
 from hgar_fc.mavlink.transport import MAX_LEARNED_LINKS, Address
 from tests.e2e.conftest import INSTANCES
 
@@ -132,3 +132,35 @@ def test_close_saves_parameters_once(tmp_path) -> None:
     path.unlink()
     assert emu.close() == []
     assert not path.exists()
+
+
+def test_tlog_holds_only_frames_the_endpoint_accepted(peer, tmp_path) -> None:
+    """A CRC-corrupted frame and an unsigned command (the vehicle signs) reach the socket but never
+    the log; the GCS heartbeat (accepted unsigned, MAVLink 2 signing rules) does."""
+    path = tmp_path / "signed.tlog"
+    key = bytes(range(32))
+    emu = _emulator(tlog=path, signing_key=key, epoch_unix_us=1_767_225_600_000_000)
+    with emu:
+        emu.scheduler.run_lockstep(ticks=10)
+        gcs = Address(*emu.transport.local_addresses()["gcs"])
+        mav = hgar.MAVLink(None, 255, 190)
+        arm = hgar.MAVLink_command_long_message(
+            emu.sysid, 1, hgar.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+        ).pack(mav)
+        corrupted = bytearray(arm)
+        corrupted[14] ^= 0x01
+        heartbeat = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3).pack(mav)
+        peer.sendto(bytes(arm) + bytes(corrupted) + heartbeat, gcs)
+        assert emu.transport.wait(1.0)
+        emu.scheduler.run_lockstep(ticks=5)
+        assert not emu.vehicle.firmware.armed
+    data = path.read_bytes()
+    from_gcs, i = [], 0
+    while i < len(data):
+        frame_start = i + 8
+        size = 12 + data[frame_start + 1] + (13 if data[frame_start + 2] & 0x01 else 0)
+        frame = data[frame_start : frame_start + size]
+        if frame[5] == 255:
+            from_gcs.append(frame)
+        i = frame_start + size
+    assert from_gcs == [heartbeat]

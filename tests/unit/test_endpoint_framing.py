@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from hgar_fc.firmware.types import Arm, OffboardSetpoint
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.endpoint import EndpointConfig, split_frames
+from hgar_fc.mavlink.endpoint import EndpointConfig
+from hgar_fc.mavlink.framing import split_frames
 from tests.unit.mavlink_helpers import Gcs, endpoint, exchange, of_type, quiet_streams
 
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM

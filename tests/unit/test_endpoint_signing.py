@@ -62,8 +62,8 @@ def test_signed_command_is_accepted():
 def test_unsigned_command_is_dropped_but_unsigned_heartbeat_passes():
     ep, fw, _ = _setup()
     plain = Gcs()
-    ep.receive(plain.command_long(ARM, 1), 1000)
-    ep.receive(plain.heartbeat(), 1000)
+    command, heartbeat = plain.command_long(ARM, 1), plain.heartbeat()
+    assert ep.receive(command + heartbeat, 1000) == [heartbeat], "what a log may record"
     acks = of_type(Gcs(key=KEY).decode(ep.pump(1000)), "COMMAND_ACK")
     assert acks == []
     assert fw.commands == [GcsHeartbeat()]

@@ -1,4 +1,4 @@
-"""Telemetry log: byte layout, frame splitting, and a round trip through pymavlink's tlog reader."""
+"""Telemetry log: byte layout, only CRC-valid frames, a round trip through pymavlink's reader."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 from pymavlink.dialects.v10 import common as mav1
 from pymavlink.dialects.v20 import common as mav2
 
-from hgar_fc.mavlink.tlog import TlogWriter, split_frames
+from hgar_fc.mavlink.tlog import TlogWriter
 
 EPOCH_US = 1_700_000_000_000_000
 
@@ -53,7 +53,21 @@ def mavutil_v20(monkeypatch: pytest.MonkeyPatch) -> Iterator[ModuleType]:
     mavutil.mavlink, mavutil.current_dialect = saved
 
 
-def test_split_frames_handles_v1_v2_signed_noise_and_truncation() -> None:
+def _logged(path: Path) -> list[tuple[int, bytes]]:
+    """(timestamp, frame) records of a log whose frames are known to be the given ones."""
+    data = path.read_bytes()
+    out, i = [], 0
+    while i < len(data):
+        stamp = struct.unpack(">Q", data[i : i + 8])[0]
+        size = (12 if data[i + 8] == 0xFD else 8) + data[i + 9]
+        if data[i + 8] == 0xFD and data[i + 10] & 0x01:
+            size += 13
+        out.append((stamp, data[i + 8 : i + 8 + size]))
+        i += 8 + size
+    return out
+
+
+def test_only_crc_valid_frames_are_logged_v1_v2_signed(tmp_path: Path) -> None:
     mav = _vehicle()
     hb, att, signed, v1 = (
         _heartbeat(mav),
@@ -62,13 +76,18 @@ def test_split_frames_handles_v1_v2_signed_noise_and_truncation() -> None:
         _v1_heartbeat(),
     )
     assert (len(hb), len(signed), len(v1)) == (12 + 9, 12 + 9 + 13, 8 + 9)
-    frames, dropped = split_frames(b"\x00\x01" + hb + att + b"\x55" + signed + v1 + att[:7])
-    assert frames == [hb, att, signed, v1]
-    assert dropped == 2 + 1 + 7
-    assert split_frames(b"") == ([], 0)
-    assert split_frames(b"\xfd") == ([], 1)
-    fake_start = b"\xfd\xff\x00"
-    assert split_frames(fake_start + hb) == ([hb], 3), "a bogus length does not swallow a frame"
+    corrupted = bytearray(_attitude(mav, 11))
+    corrupted[12] ^= 0x40  # a payload bit flipped: the CRC no longer matches
+    fake_start = b"\xfd\xff\x00"  # claims a 255-byte frame
+    data = b"\x00\x01" + hb + att + b"\x55" + bytes(corrupted) + signed + fake_start + v1 + att[:7]
+    path = tmp_path / "mixed.tlog"
+    with TlogWriter(path) as log:
+        assert log.write(data, EPOCH_US) == 4
+        assert log.write(b"", EPOCH_US) == 0
+        assert log.write(b"\xfd", EPOCH_US) == 0
+        assert log.frames_written == 4
+        assert log.bytes_dropped == 2 + 1 + len(corrupted) + len(fake_start) + 7 + 1
+    assert _logged(path) == [(EPOCH_US, f) for f in (hb, att, signed, v1)]
 
 
 def test_file_layout_is_timestamp_then_frame(tmp_path: Path) -> None:

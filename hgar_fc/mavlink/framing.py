@@ -1,0 +1,125 @@
+"""The one MAVLink framer: CRC-checked frames cut out of a byte stream (MAVLINK.md 1).
+
+Role: every place that turns bytes into frames uses ``split_frames`` -- the endpoint for what it
+receives, the telemetry log for whatever it is given -- so a frame the endpoint would reject for
+its checksum can never end up in a log. MAVLink 1 and 2 frames, signed or not, are recognised by
+their start marker and length fields and kept only when the X.25 CRC over header and payload,
+with the dialect's CRC_EXTRA of the message id, matches; an unknown message id has no CRC_EXTRA
+and is no frame. Garbage, truncated frames and bad CRCs cost at most the bad bytes: a candidate
+that fails is skipped by one byte and the scan resumes, so the next good frame is never lost.
+No units; no MODEL.md equation.
+"""
+
+from __future__ import annotations
+
+from hgar_fc.mavlink.dialect import hgar
+
+STX_V2 = 0xFD
+STX_V1 = 0xFE
+HEADER_V2 = 10
+HEADER_V1 = 6
+SIGNATURE_LEN = 13
+IFLAG_SIGNED = 0x01
+
+
+def _crc_extras() -> dict[int, int]:
+    return {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
+
+
+_CRC_EXTRAS = _crc_extras()
+
+
+_INCOMPLETE = -1
+_INVALID = 0
+
+
+def _candidate(buf: bytes | bytearray, pos: int) -> int:
+    """Length of the CRC-valid frame starting at ``buf[pos]`` (a start marker), or ``_INVALID``
+    (impossible header, unknown message id, bad CRC) or ``_INCOMPLETE`` (needs more bytes)."""
+    n = len(buf) - pos
+    if buf[pos] == STX_V2:
+        if n < HEADER_V2:
+            return _INCOMPLETE
+        plen = buf[pos + 1]
+        iflags = buf[pos + 2]
+        if iflags & ~IFLAG_SIGNED:
+            return _INVALID
+        hdr = HEADER_V2
+        total = hdr + plen + 2 + (SIGNATURE_LEN if iflags & IFLAG_SIGNED else 0)
+        msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
+    else:
+        if n < HEADER_V1:
+            return _INCOMPLETE
+        plen = buf[pos + 1]
+        hdr = HEADER_V1
+        total = hdr + plen + 2
+        msg_id = buf[pos + 5]
+    if n < total:
+        return _INCOMPLETE
+    extra = _CRC_EXTRAS.get(msg_id)
+    if extra is None:
+        return _INVALID
+    end = pos + hdr + plen
+    crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
+    crc.accumulate(bytes((extra,)))
+    return total if crc.crc == buf[end] | (buf[end + 1] << 8) else _INVALID
+
+
+def _later_frame(buf: bytes | bytearray, pos: int) -> int:
+    """Start of the first complete valid frame after ``pos``, or -1."""
+    q = _next_marker(buf, pos + 1)
+    while q < len(buf):
+        if _candidate(buf, q) > 0:
+            return q
+        q = _next_marker(buf, q + 1)
+    return -1
+
+
+def split_frames(buf: bytes | bytearray) -> tuple[list[bytes], int, int]:
+    """Cut CRC-valid MAVLink frames out of ``buf``.
+
+    Returns (frames, bytes consumed, bytes skipped). A candidate that cannot be a frame is skipped
+    by one byte so the scan finds the next real one. An incomplete candidate at the end waits for
+    more bytes -- unless a complete valid frame follows it, which proves it was garbage (a
+    truncated datagram, or noise that looks like a header), so it never stalls later frames.
+    """
+    frames: list[bytes] = []
+    n = len(buf)
+    pos = 0
+    skipped = 0
+    while pos < n:
+        b = buf[pos]
+        if b != STX_V2 and b != STX_V1:
+            nxt = _next_marker(buf, pos + 1)
+            skipped += nxt - pos
+            pos = nxt
+            continue
+        size = _candidate(buf, pos)
+        if size > 0:
+            frames.append(bytes(buf[pos : pos + size]))
+            pos += size
+        elif size == _INVALID:
+            pos += 1
+            skipped += 1
+        else:
+            later = _later_frame(buf, pos)
+            if later < 0:
+                break
+            skipped += later - pos
+            pos = later
+    return frames, pos, skipped
+
+
+def _next_marker(buf: bytes | bytearray, start: int) -> int:
+    a = buf.find(STX_V2, start)
+    b = buf.find(STX_V1, start)
+    if a < 0:
+        return b if b >= 0 else len(buf)
+    return a if b < 0 or a < b else b
+
+
+def payload(frame: bytes | bytearray, min_len: int) -> bytes:
+    """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
+    hdr = HEADER_V2 if frame[0] == STX_V2 else HEADER_V1
+    body = bytes(frame[hdr : hdr + frame[1]])
+    return body + bytes(max(0, min_len - len(body)))
