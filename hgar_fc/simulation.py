@@ -227,7 +227,8 @@ class Simulation:
     def _record(self, t_us: int) -> None:
         s = self.vehicle.state
         fw = self.firmware
-        flight = fw.flight
+        status = fw.status
+        refs = fw.references()
         self.log.append(
             (
                 t_us * 1e-6,
@@ -238,14 +239,14 @@ class Simulation:
                 s.rotor_omega_rad_s,
                 s.arm_angle_rad,
                 s.arm_rate_rad_s,
-                flight.ref_pos_ned_m,
-                flight.ref_euler_rad,
-                flight.thrust_n,
+                refs.ref_pos_ned_m,
+                refs.ref_euler_rad,
+                refs.thrust_n,
                 float(s.landed),
-                float(int(fw.configuration)),
-                float(fw.armed),
-                fw.sequencer.arm_ref_rad,
-                fw.sequencer.arm_tracking,
+                float(int(status.configuration)),
+                float(status.armed),
+                refs.arm_ref_rad,
+                refs.arm_tracking,
             )
         )
 
@@ -253,7 +254,7 @@ class Simulation:
     @property
     def state(self) -> SimState:
         s = self.vehicle.state
-        fw = self.firmware
+        status = self.firmware.status
         return SimState(
             t_s=self.t_s,
             pos_ned_m=s.pos_ned_m,
@@ -263,15 +264,15 @@ class Simulation:
             rotor_omega_rad_s=s.rotor_omega_rad_s,
             arm_angle_rad=s.arm_angle_rad,
             arm_rate_rad_s=s.arm_rate_rad_s,
-            configuration=CONFIGURATION_NAMES[fw.configuration],
-            armed=fw.armed,
-            mode=fw.modes[fw.mode_id].name,
+            configuration=CONFIGURATION_NAMES[status.configuration],
+            armed=status.armed,
+            mode=status.mode_name,
             landed=s.landed,
             hard_landing=s.hard_landing,
             payload_kg=s.payload_kg,
-            believed_payload_kg=fw.payload.state.payload_kg,
+            believed_payload_kg=status.payload.payload_kg,
             battery_soc=s.battery_soc,
-            transform_progress=fw.sequencer.progress,
+            transform_progress=status.transform.progress,
         )
 
     # ------------------------------------------------------------------ commands

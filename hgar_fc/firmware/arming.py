@@ -1,10 +1,10 @@
 """Arming and disarming checks as a pure function over a table (MAVLINK.md 7, MODEL.md 6.4).
 
 Role: decide whether ARM or DISARM may happen and say why not. Each check is one row of
-``ARMING_CHECKS``: a name and a function of the frozen ``ArmingContext`` that returns the reason
-it fails, or None. The first failing row wins, so the order is the order of importance. Forcing
-(MAV_CMD_COMPONENT_ARM_DISARM param2 = 21196) skips every row except those marked ``always``:
-nothing may arm a vehicle whose arms are moving.
+``ARMING_CHECKS``: a name, the ``RefusalCode`` it gives, and functions of the frozen
+``ArmingContext`` that tell whether it fails and in which words. The first failing row wins,
+so the order is the order of importance. Forcing (MAV_CMD_COMPONENT_ARM_DISARM param2 = 21196)
+skips every row except those marked ``always``: nothing may arm a vehicle whose arms are moving.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from hgar_fc.firmware.results import Refusal, RefusalCode
 from hgar_fc.firmware.types import Configuration
 
 
@@ -34,8 +35,12 @@ class ArmingContext:
 
 @dataclass(frozen=True, slots=True)
 class Check:
+    """One row: the refusal code and text when ``fails(ctx)``."""
+
     name: str
-    reason: Callable[[ArmingContext], str | None]
+    code: RefusalCode
+    fails: Callable[[ArmingContext], bool]
+    text: Callable[[ArmingContext], str]
     always: bool = False
     """Checked even when forced."""
 
@@ -43,47 +48,66 @@ class Check:
 ARMING_CHECKS: tuple[Check, ...] = (
     Check(
         "transform_running",
-        lambda c: "transformation in progress" if c.transform_active else None,
+        RefusalCode.ARMS_MOVING,
+        lambda c: c.transform_active,
+        lambda c: "transformation in progress",
         always=True,
     ),
     Check(
         "transform_fault",
-        lambda c: f"transformation fault ({c.transform_fault})" if c.transform_fault else None,
+        RefusalCode.TRANSFORM_FAULT,
+        lambda c: c.transform_fault is not None,
+        lambda c: f"transformation fault ({c.transform_fault})",
     ),
     Check(
         "arms_locked",
-        lambda c: None if c.arms_locked_full else "arms not locked in a full configuration",
+        RefusalCode.ARMS_NOT_LOCKED,
+        lambda c: not c.arms_locked_full,
+        lambda c: "arms not locked in a full configuration",
     ),
-    Check("battery", lambda c: "battery critical" if c.battery_critical else None),
+    Check(
+        "battery",
+        RefusalCode.BATTERY_CRITICAL,
+        lambda c: c.battery_critical,
+        lambda c: "battery critical",
+    ),
     Check(
         "mode",
-        lambda c: None if c.mode_allows_arming else f"arming not allowed in {c.mode_name} mode",
+        RefusalCode.MODE_FORBIDS_ARMING,
+        lambda c: not c.mode_allows_arming,
+        lambda c: f"arming not allowed in {c.mode_name} mode",
     ),
-    Check("estimate", lambda c: None if c.estimate_valid else "no attitude/position estimate"),
+    Check(
+        "estimate",
+        RefusalCode.NO_ESTIMATE,
+        lambda c: not c.estimate_valid,
+        lambda c: "no attitude/position estimate",
+    ),
     Check(
         "gps",
-        lambda c: None if c.gps_ok or c.configuration is not Configuration.AIR else "no GPS 3D fix",
+        RefusalCode.NO_GPS,
+        lambda c: not c.gps_ok and c.configuration is Configuration.AIR,
+        lambda c: "no GPS 3D fix",
     ),
 )
 
 
-def arming_denial(ctx: ArmingContext, force: bool = False) -> str | None:
+def arming_denial(ctx: ArmingContext, force: bool = False) -> Refusal | None:
     """Why arming is refused ("Arming denied: ..."), or None when it may arm."""
     for check in ARMING_CHECKS:
         if force and not check.always:
             continue
-        reason = check.reason(ctx)
-        if reason is not None:
-            return f"Arming denied: {reason}"
+        if check.fails(ctx):
+            return Refusal(check.code, f"Arming denied: {check.text(ctx)}")
     return None
 
 
-def disarm_denial(ctx: ArmingContext, force: bool = False) -> str | None:
+def disarm_denial(ctx: ArmingContext, force: bool = False) -> Refusal | None:
     """Why disarming is refused, or None. Forcing disarms anywhere (it is the kill switch)."""
     if force:
         return None
     if ctx.flying:
-        return "Disarm denied: vehicle is flying"
+        return Refusal(RefusalCode.FLYING, "Disarm denied: vehicle is flying")
     if ctx.transform_active:
-        return "Disarm denied: transformation in progress"
+        return Refusal(RefusalCode.ARMS_MOVING, "Disarm denied: transformation in progress")
     return None

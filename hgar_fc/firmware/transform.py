@@ -26,19 +26,21 @@ completed stages are undone in reverse order) and the run ends CANCELLED. Plans 
 the arms' actual state, so after a fault (the unpowered arms fall back onto their stops) a new
 ``start`` completes whatever is left; arms resting on a stop unlocked get a lock check first.
 
-Events (``drain_events``) are ``TransformEvent(kind, text)`` with kind "phase" for progress
-messages and "done", "cancelled" or "fault" for the outcome. Units: rad, rad/s, N, rad/s for
-rotor speeds, seconds.
+Events (``drain_events``) are ``TransformEvent(kind, text)`` with ``TransformEventKind.PHASE`` for
+progress messages and DONE, CANCELLED or FAULT for the outcome; ``status()`` is the sequencer's
+part of the firmware's ``VehicleStatus``. Refusals of ``start`` and ``cancel`` are typed
+``Refusal``s. Units: rad, rad/s, N, rad/s for rotor speeds, seconds.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import IntEnum
+from enum import Enum, IntEnum
 from typing import NamedTuple
 
 from hgar_fc.airframe import ARM, ArmMechanism, RotorConstants
+from hgar_fc.firmware.results import Refusal, RefusalCode
 from hgar_fc.firmware.trajectory import (
     QUINTIC_PEAK_ACCEL,
     QUINTIC_PEAK_RATE,
@@ -96,18 +98,35 @@ _QUICK_PHASE_WEIGHT_S = 0.1
 the move and blade phases weigh their nominal durations, so progress tracks time."""
 
 
-class EventKind:
+class TransformEventKind(Enum):
     PHASE = "phase"
+    """Progress message; the run goes on."""
     DONE = "done"
     CANCELLED = "cancelled"
     FAULT = "fault"
 
 
 class TransformEvent(NamedTuple):
-    """A status message of the sequencer: ``kind`` is an ``EventKind`` value."""
+    """A status message of the sequencer."""
 
-    kind: str
+    kind: TransformEventKind
     text: str
+
+
+class TransformStatus(NamedTuple):
+    """What the sequencer reports into the firmware's ``VehicleStatus`` (rebuilt on change)."""
+
+    active: bool
+    target: Configuration | None
+    heading: Configuration | None
+    phase: TransformPhase
+    progress: int
+    fault: str | None
+    cancelling: bool
+
+    @property
+    def phase_name(self) -> str:
+        return PHASE_NAMES[self.phase]
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,25 +141,41 @@ REST_OUTPUT = TransformOutput((0.0, 0.0, 0.0, 0.0), (True, True, True, True))
 """Rotors stopped, every lock engaged: the output when idle, done or faulted."""
 
 
-def arm_thrust(
-    beta_d: float,
-    beta_d_dot: float,
-    beta_d_ddot: float,
-    beta: float,
-    beta_rate: float,
-    arm: ArmMechanism,
-    kp: float,
-    kd: float,
-    thrust_max_n: float,
-) -> float:
-    """Eq. 47 (with L1): rotor thrust [N] that makes the arm track the reference, in [0, T_max].
+@dataclass(frozen=True, slots=True)
+class ArmThrustLaw:
+    """Eq. 47 (with L1) with the arm's constants bound once (``ArmMechanism`` computes them)."""
 
-    A NaN demand gives 0 (no thrust) rather than propagating."""
-    u = beta_d_ddot + kp * (beta_d - beta) + kd * (beta_d_dot - beta_rate)
-    t = (arm.inertia_kg_m2 * u + arm.gravity_moment_n_m * math.sin(_HALF_PI - beta)) / arm.l1_m
-    if not t > 0.0:
-        return 0.0
-    return thrust_max_n if t > thrust_max_n else t
+    inertia_kg_m2: float
+    gravity_moment_n_m: float
+    l1_m: float
+    thrust_max_n: float
+
+    @staticmethod
+    def of(arm: ArmMechanism, thrust_max_n: float) -> ArmThrustLaw:
+        return ArmThrustLaw(arm.inertia_kg_m2, arm.gravity_moment_n_m, arm.l1_m, thrust_max_n)
+
+    def thrust(
+        self,
+        beta_d: float,
+        beta_d_dot: float,
+        beta_d_ddot: float,
+        beta: float,
+        beta_rate: float,
+        kp: float,
+        kd: float,
+    ) -> float:
+        """Rotor thrust [N] that makes the arm track the reference, clamped to [0, T_max].
+
+        T = (J_arm U + M_g cos(beta)) / L1, U = beta_d'' + Kp (beta_d - beta) + Kd (beta_d' -
+        beta'); on the reference at rest it is the hold thrust M_g cos(beta) / L1. A NaN demand
+        gives 0 (no thrust) rather than propagating."""
+        u = beta_d_ddot + kp * (beta_d - beta) + kd * (beta_d_dot - beta_rate)
+        t = (
+            self.inertia_kg_m2 * u + self.gravity_moment_n_m * math.sin(_HALF_PI - beta)
+        ) / self.l1_m
+        if not t > 0.0:
+            return 0.0
+        return self.thrust_max_n if t > self.thrust_max_n else t
 
 
 _TOWARDS: dict[Configuration, Configuration] = {
@@ -204,11 +239,7 @@ class TransformSequencer:
         self._rotor = rotor
         self._kp = kp
         self._kd = kd
-        # Constants of the law, bound once (ArmMechanism computes them as properties).
-        self._j = arm.inertia_kg_m2
-        self._mg = arm.gravity_moment_n_m
-        self._l1 = arm.l1_m
-        self._t_max = rotor.thrust_max_n
+        self._law = ArmThrustLaw.of(arm, rotor.thrust_max_n)
         self._kt = rotor.k_t_n_s2
         lock = arm.beta_lock_rad
         duration = arm.reference_duration_s
@@ -250,6 +281,8 @@ class TransformSequencer:
         angle for arms resting on a stop), for logs and telemetry [rad]."""
         self.arm_tracking: QuadBool = (False, False, False, False)
         """Per arm, whether the last update drove it with the eq. 47 law."""
+        self._status: TransformStatus | None = None
+        """Cached ``status()``; None whenever something it reports changed."""
 
     # ------------------------------------------------------------------ public API
 
@@ -258,9 +291,20 @@ class TransformSequencer:
         self._kp = kp
         self._kd = kd
 
-    @property
-    def phase_name(self) -> str:
-        return PHASE_NAMES[self.phase]
+    def status(self) -> TransformStatus:
+        """The sequencer's state as the firmware's ``VehicleStatus`` reports it (cached)."""
+        st = self._status
+        if st is None:
+            st = self._status = TransformStatus(
+                self.active,
+                self.target,
+                self.heading,
+                self.phase,
+                self.progress,
+                self.fault,
+                self.cancelling or self._cancel_pending,
+            )
+        return st
 
     @property
     def configuration(self) -> Configuration:
@@ -281,28 +325,30 @@ class TransformSequencer:
         heading = self.heading if self.phase is TransformPhase.FAULT else None
         return configuration_from_arms(arms, self._arm, heading)
 
-    @property
-    def output(self) -> TransformOutput:
-        """The last command ``update`` returned."""
-        return self._output
-
     def drain_events(self) -> list[TransformEvent]:
-        events, self._events = self._events, []
+        """Events since the last call (an empty list, not a new one, when there are none)."""
+        events = self._events
+        if events:
+            self._events = []
         return events
 
-    def start(self, target: Configuration, t_s: float, arms: ArmSample) -> str | None:
+    def start(self, target: Configuration, t_s: float, arms: ArmSample) -> Refusal | None:
         """Begin folding (target GROUND) or unfolding (AIR); returns why not, or None."""
         if self.active:
-            return "a transformation is already running"
+            return Refusal(RefusalCode.TRANSFORM_RUNNING, "a transformation is already running")
         if target not in (Configuration.GROUND, Configuration.AIR):
             name = CONFIGURATION_NAMES.get(target, str(target))
-            return f"target must be the ground or air configuration, not {name}"
+            return Refusal(
+                RefusalCode.INVALID_TARGET,
+                f"target must be the ground or air configuration, not {name}",
+            )
         bad = _invalid_reading(arms)
         if bad is not None:
-            return bad
+            return Refusal(RefusalCode.ENCODER_INVALID, bad)
         plan = self._build_plan(target, arms)
-        if isinstance(plan, str):
+        if isinstance(plan, Refusal):
             return plan
+        self._status = None
         self._last_arms = arms
         self.target = self.heading = target
         self.fault = None
@@ -317,7 +363,7 @@ class TransformSequencer:
         self._expect_locked = list(arms.locked)
         name = CONFIGURATION_NAMES[target]
         verb = "folding" if target is Configuration.GROUND else "unfolding"
-        self._emit(EventKind.PHASE, f"Transform: {verb} for the {name} configuration")
+        self._emit(TransformEventKind.PHASE, f"Transform: {verb} for the {name} configuration")
         if not plan:
             self._finish()
             return None
@@ -325,16 +371,20 @@ class TransformSequencer:
         self._enter_stage(0, t_s)
         return None
 
-    def cancel(self, t_s: float) -> str | None:
+    def cancel(self, t_s: float) -> Refusal | None:
         """Return every arm to where the run started; the run then ends CANCELLED."""
         if not self.active:
-            return "no transformation running"
+            return Refusal(RefusalCode.NOT_TRANSFORMING, "no transformation running")
         if self.cancelling or self._cancel_pending:
-            return "already cancelling"
+            return Refusal(RefusalCode.ALREADY_CANCELLING, "already cancelling")
+        self._status = None
         origin = Configuration.AIR if self.target is Configuration.GROUND else Configuration.GROUND
         self.heading = origin
         self._progress_base = float(self.progress)
-        self._emit(EventKind.PHASE, f"Transform: cancelling, back to {CONFIGURATION_NAMES[origin]}")
+        self._emit(
+            TransformEventKind.PHASE,
+            f"Transform: cancelling, back to {CONFIGURATION_NAMES[origin]}",
+        )
         stage = self._plan[self._stage_i]
         phase = self.phase
         if not stage.moves or phase in (_P.LOCK, _P.STOP, _P.PARK):
@@ -394,7 +444,7 @@ class TransformSequencer:
 
     # ------------------------------------------------------------------ planning
 
-    def _build_plan(self, target: Configuration, arms: ArmSample) -> list[_Stage] | str:
+    def _build_plan(self, target: Configuration, arms: ArmSample) -> list[_Stage] | Refusal:
         arm = self._arm
         lock, tol, rate_tol = arm.beta_lock_rad, arm.seat_tolerance_rad, arm.seat_rate_rad_s
         fold = target is Configuration.GROUND
@@ -404,7 +454,10 @@ class TransformSequencer:
             beta, rate = arms.angle_rad[i], arms.rate_rad_s[i]
             near_goal, near_origin = abs(beta - goal) <= tol, abs(beta - origin) <= tol
             if not (near_goal or near_origin) or abs(rate) > rate_tol:
-                return f"arm {i + 1} is not resting on a stop ({math.degrees(beta):.1f} deg)"
+                return Refusal(
+                    RefusalCode.ARM_NOT_ON_A_STOP,
+                    f"arm {i + 1} is not resting on a stop ({math.degrees(beta):.1f} deg)",
+                )
             at_goal.append(near_goal)
         plan: list[_Stage] = []
         unlocked = tuple(i for i in range(NUM_ARMS) if not arms.locked[i])
@@ -415,7 +468,10 @@ class TransformSequencer:
         for letter, pair in zip(STAGE_LETTERS, stages, strict=True):
             flags = {at_goal[i] for i in pair}
             if len(flags) > 1:
-                return f"{_arm_list(pair)} are on different stops; they move as a pair"
+                return Refusal(
+                    RefusalCode.ARM_PAIR_SPLIT,
+                    f"{_arm_list(pair)} are on different stops; they move as a pair",
+                )
             if flags == {False}:  # a pair already at the goal keeps its letter but is skipped
                 plan.append(_Stage(f"stage {letter}", pair, origin, goal, phases))
         return plan
@@ -459,6 +515,7 @@ class TransformSequencer:
         stage = self._plan[self._stage_i]
         phase = stage.phases[self._phase_i]
         self.phase = phase
+        self._status = None
         self._t_phase = t_s
         self._ticks = 0
         if phase is _P.UNLOCK:
@@ -472,7 +529,7 @@ class TransformSequencer:
             a, b = stage.beta_from_rad, stage.beta_to_rad
             rate, accel = self._move_limits
             self._ref = Quintic(a, b, t_s, quintic_duration(b - a, rate, accel))
-        self._emit(EventKind.PHASE, f"Transform: {stage.label} {PHASE_NAMES[phase]}")
+        self._emit(TransformEventKind.PHASE, f"Transform: {stage.label} {PHASE_NAMES[phase]}")
 
     def _advance(self, t_s: float) -> None:
         stage = self._plan[self._stage_i]
@@ -530,24 +587,20 @@ class TransformSequencer:
         ref = list(arms.angle_rad)
         tracked = [False] * NUM_ARMS
         if stage.powered and phase in (_P.SPIN_UP, _P.UNLOCK, _P.MOVE, _P.SEAT, _P.LOCK):
-            kt = self._kt
+            law, kt, kp, kd = self._law, self._kt, self._kp, self._kd
             if phase is _P.SPIN_UP:
-                hold = self._mg * math.sin(_HALF_PI - stage.beta_from_rad) / self._l1
-                w = math.sqrt(min(max(hold, 0.0), self._t_max) / kt)
+                # Still locked: the hold thrust of the start angle (the law on its reference at
+                # rest), so the pins carry no load when they retract.
+                b = stage.beta_from_rad
+                w = math.sqrt(law.thrust(b, 0.0, 0.0, b, 0.0, kp, kd) / kt)
                 for i in stage.arms:
                     omega[i] = w
             else:
                 ref_q, ref_rate, ref_accel = self._reference(stage, t_s)
-                kp, kd, j, mg = self._kp, self._kd, self._j, self._mg
-                l1, t_max = self._l1, self._t_max
                 for i in stage.arms:
-                    beta = arms.angle_rad[i]
-                    u = ref_accel + kp * (ref_q - beta) + kd * (ref_rate - arms.rate_rad_s[i])
-                    thrust = (j * u + mg * math.sin(_HALF_PI - beta)) / l1
-                    if not thrust > 0.0:
-                        thrust = 0.0
-                    elif thrust > t_max:
-                        thrust = t_max
+                    thrust = law.thrust(
+                        ref_q, ref_rate, ref_accel, arms.angle_rad[i], arms.rate_rad_s[i], kp, kd
+                    )
                     omega[i] = math.sqrt(thrust / kt)
                     tracked[i] = True
                     ref[i] = ref_q
@@ -577,6 +630,7 @@ class TransformSequencer:
     # ------------------------------------------------------------------ endings
 
     def _fail(self, reason: str) -> TransformOutput:
+        self._status = None
         self.active = False
         self.cancelling = False
         self._cancel_pending = False
@@ -585,10 +639,11 @@ class TransformSequencer:
         self.arm_tracking = (False, False, False, False)
         self._locks = [True] * NUM_ARMS
         self._output = REST_OUTPUT
-        self._emit(EventKind.FAULT, f"Transform failed: {reason}")
+        self._emit(TransformEventKind.FAULT, f"Transform failed: {reason}")
         return REST_OUTPUT
 
     def _finish(self) -> None:
+        self._status = None
         self.active = False
         self.arm_tracking = (False, False, False, False)
         self._locks = [True] * NUM_ARMS
@@ -602,12 +657,12 @@ class TransformSequencer:
         if self.cancelling:
             self.cancelling = False
             self.phase = TransformPhase.IDLE
-            self._emit(EventKind.CANCELLED, f"Transform cancelled: back in {where}")
+            self._emit(TransformEventKind.CANCELLED, f"Transform cancelled: back in {where}")
         else:
             self.phase = TransformPhase.DONE
-            self._emit(EventKind.DONE, f"Transform done: {where}")
+            self._emit(TransformEventKind.DONE, f"Transform done: {where}")
 
-    def _emit(self, kind: str, text: str) -> None:
+    def _emit(self, kind: TransformEventKind, text: str) -> None:
         self._events.append(TransformEvent(kind, text))
 
     # ------------------------------------------------------------------ progress
@@ -639,7 +694,10 @@ class TransformSequencer:
         done += current[self._phase_i] * min(max(frac, 0.0), 1.0)
         base = self._progress_base
         value = int(base + (100.0 - base) * done / total) if total > 0.0 else 0
-        self.progress = max(self.progress, min(value, 99))
+        value = min(value, 99)
+        if value > self.progress:
+            self.progress = value
+            self._status = None
 
 
 def _invalid_reading(arms: ArmSample) -> str | None:

@@ -7,29 +7,24 @@ where one exists (MAV_RESULT, MAV_LANDED_STATE, HGAR_CONFIGURATION) so that the 
 them without tables of its own, but the wire layer still owns every conversion.
 
 Commands are small frozen dataclasses, one per intent; ``Firmware.handle_command`` dispatches on
-the type through a table.
+the type through the table of ``hgar_fc.firmware.commands``. Outcomes (``Result``, ``Refusal``,
+``CommandResult``) are defined in ``hgar_fc.firmware.results`` and re-exported here.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import IntEnum
+from enum import Enum, IntEnum
 
+from hgar_fc.firmware.results import ACCEPTED as ACCEPTED
+from hgar_fc.firmware.results import RESULT_OF as RESULT_OF
+from hgar_fc.firmware.results import CommandResult as CommandResult
+from hgar_fc.firmware.results import Refusal as Refusal
+from hgar_fc.firmware.results import RefusalCode as RefusalCode
+from hgar_fc.firmware.results import Result as Result
 from hgar_fc.interfaces import Quad, QuadBool, Vec3
 
 # --------------------------------------------------------------------------- enums
-
-
-class Result(IntEnum):
-    """Outcome of a command; values equal MAV_RESULT."""
-
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
-    CANCELLED = 6
 
 
 class Configuration(IntEnum):
@@ -282,21 +277,6 @@ Command = (
 )
 
 
-@dataclass(frozen=True)
-class CommandResult:
-    result: Result
-    reason: str | None = None
-    progress: int | None = None
-    """0..100 for IN_PROGRESS."""
-
-    @property
-    def ok(self) -> bool:
-        return self.result in (Result.ACCEPTED, Result.IN_PROGRESS)
-
-
-ACCEPTED = CommandResult(Result.ACCEPTED)
-
-
 # --------------------------------------------------------------------------- missions
 
 
@@ -432,12 +412,20 @@ class StatusEvent:
     text: str
 
 
+class LongCommand(Enum):
+    """Commands that answer IN_PROGRESS and finish later with a ``LongCommandFinished``."""
+
+    TRANSFORM = "transform"
+
+
 @dataclass(frozen=True)
 class LongCommandFinished:
-    """A command answered IN_PROGRESS has ended (the final COMMAND_ACK on the wire)."""
+    """A command answered IN_PROGRESS has ended (the final COMMAND_ACK on the wire).
 
-    command: str
-    """"transform" for the transformation."""
+    It is emitted in the firmware tick whose ``VehicleStatus`` already shows what the command
+    promised (docs/architecture.md "The status contract")."""
+
+    command: LongCommand
     result: Result
     reason: str | None = None
 

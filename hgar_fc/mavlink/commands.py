@@ -33,6 +33,7 @@ from hgar_fc.firmware.types import (
     Disarm,
     Gripper,
     Land,
+    LongCommand,
     ManualControl,
     OffboardSetpoint,
     Reposition,
@@ -335,7 +336,7 @@ FACADE_COMMANDS: dict[int, Mapper] = {
 }
 """Every MAV_CMD the firmware executes, and how its parameters become a facade Command."""
 
-LONG_COMMANDS: dict[int, str] = {hgar.MAV_CMD_HGAR_TRANSFORM: "transform"}
+LONG_COMMANDS: dict[int, LongCommand] = {hgar.MAV_CMD_HGAR_TRANSFORM: LongCommand.TRANSFORM}
 """Commands that may answer IN_PROGRESS, by the ``LongCommandFinished.command`` that ends them."""
 
 
@@ -416,12 +417,12 @@ class CommandDeduper:
 
 
 @dataclass
-class LongCommand:
+class PendingLongCommand:
     """A command answered IN_PROGRESS whose final ACK is still owed (mutable)."""
 
     link: object
     command: int
-    name: str
+    name: LongCommand
     sender_system: int
     sender_component: int
     key: bytes

@@ -33,6 +33,7 @@ from hgar_fc.firmware.types import (
     CommandResult,
     Event,
     GcsHeartbeat,
+    LongCommand,
     LongCommandFinished,
     MissionCurrentChanged,
     MissionItemReached,
@@ -191,7 +192,7 @@ class MavlinkEndpoint:
             self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
         )
         self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
-        self._long: dict[str, cmds.LongCommand] = {}
+        self._long: dict[LongCommand, cmds.PendingLongCommand] = {}
         self._links: dict[Hashable, _Link] = {}
         self._link_counter = 0
         self._snap: TelemetrySnapshot | None = None
@@ -565,7 +566,7 @@ class MavlinkEndpoint:
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
             if name is not None:
-                self._long[name] = cmds.LongCommand(
+                self._long[name] = cmds.PendingLongCommand(
                     link.key,
                     args.command,
                     name,

@@ -61,7 +61,7 @@ def test_command_is_handled_and_acked_in_the_tick_it_arrives(peer) -> None:
         assert [(a.command, a.result) for a in acks] == [
             (hgar.MAV_CMD_COMPONENT_ARM_DISARM, hgar.MAV_RESULT_ACCEPTED)
         ]
-        assert emu.vehicle.firmware.armed
+        assert emu.vehicle.firmware.status.armed
 
 
 def test_frames_are_packed_into_bounded_datagrams(peer) -> None:
@@ -153,7 +153,7 @@ def test_tlog_holds_only_frames_the_endpoint_accepted(peer, tmp_path) -> None:
         peer.sendto(bytes(arm) + bytes(corrupted) + heartbeat, gcs)
         assert emu.transport.wait(1.0)
         emu.scheduler.run_lockstep(ticks=5)
-        assert not emu.vehicle.firmware.armed
+        assert not emu.vehicle.firmware.status.armed
     data = path.read_bytes()
     from_gcs, i = [], 0
     while i < len(data):

@@ -62,9 +62,9 @@ def test_mode_entry_in_each_configuration(mode, config, armed, result, reason) -
     answer = sim.firmware.handle_command(SetMode(mode))
     assert answer.result is result
     if reason is None:
-        assert sim.firmware.mode_id is mode
+        assert sim.firmware.status.mode is mode
     else:
-        assert reason in answer.reason and sim.firmware.mode_id is ModeId.HOLD
+        assert reason in answer.reason and sim.firmware.status.mode is ModeId.HOLD
 
 
 @pytest.mark.parametrize("mode", [m for m in ModeId if m is not ModeId.HOLD])
@@ -116,7 +116,7 @@ def test_transform_refused_while_moving_then_accepted_at_rest() -> None:
     sim.run_for(1.5)
     answer = sim.firmware.handle_command(Transform(Configuration.AIR))
     assert answer.result is Result.TEMPORARILY_REJECTED and "moving" in answer.reason
-    sim.run_until(lambda s: sim.firmware.driver.reached, timeout_s=10.0)
+    sim.run_until(lambda s: sim.firmware.status.drive_reached_target is not None, timeout_s=10.0)
     sim.run_for(1.0)
     assert sim.firmware.handle_command(Transform(Configuration.AIR)).result is Result.IN_PROGRESS
 
@@ -203,7 +203,7 @@ def test_gripper_grab_measures_the_payload_on_the_ground_only() -> None:
     state = sim.state
     assert state.payload_kg == pytest.approx(0.12, abs=1e-6)
     assert state.believed_payload_kg == pytest.approx(0.12, abs=1e-3)
-    assert sim.firmware.payload.state.source is PayloadSource.GRIPPER
+    assert sim.firmware.status.payload.source is PayloadSource.GRIPPER
     air = Simulation()
     air.arm()
     air.takeoff(2.0)

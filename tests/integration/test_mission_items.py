@@ -7,7 +7,8 @@ import math
 import pytest
 
 from hgar_fc import CommandRefusedError, Simulation
-from hgar_fc.firmware.mission import MissionStore
+from hgar_fc.firmware.plans import MissionStore
+from hgar_fc.firmware.results import RefusalCode
 from hgar_fc.firmware.types import (
     MissionItem,
     MissionItemKind,
@@ -40,7 +41,9 @@ def test_invalid_plans_are_refused_and_the_old_plan_stays(mission_type, items, r
     )
     if good:
         assert store.replace(mission_type, good) is None
-    assert reason in store.replace(mission_type, items)
+    refusal = store.replace(mission_type, items)
+    assert refusal is not None and refusal.code is RefusalCode.INVALID_PLAN
+    assert reason in refusal.text
     assert store.get(mission_type) == good
 
 
@@ -89,8 +92,8 @@ def test_ground_mission_with_delay_speed_payload_and_gripper_items() -> None:
     assert sim.state.pos_ned_m[0] == pytest.approx(1.5, abs=0.06)
     assert sim.t_s - t0 >= 2.0 + 1.0 + 1.5 / 0.3  # delay + loiter + the slow drive
     # the last payload word is the SET_PAYLOAD item's; the grab before it measured 0.1 kg
-    assert sim.firmware.payload.state.payload_kg == pytest.approx(0.2)
-    assert sim.firmware.payload.state.source is PayloadSource.COMMANDED
+    assert sim.firmware.status.payload.payload_kg == pytest.approx(0.2)
+    assert sim.firmware.status.payload.source is PayloadSource.COMMANDED
     texts = [e.text for e in events if isinstance(e, StatusEvent)]
     assert any("payload 0.100 kg from force sensor" in t for t in texts)
 

@@ -167,7 +167,11 @@ def test_ground_waypoints_reached_at_the_tabulated_times() -> None:
     for north, east in ((2.0, 0.0), (2.0, 2.0), (0.0, 2.0)):
         sim.drive_to(north, east)
         sim.run_for(0.01)
-        sim.run_until(lambda s: sim.firmware.driver.reached, timeout_s=10.0, check_every_s=0.01)
+        sim.run_until(
+            lambda s: sim.firmware.status.drive_reached_target is not None,
+            timeout_s=10.0,
+            check_every_s=0.01,
+        )
         reached.append(sim.t_s)
     assert reached == pytest.approx([4.5, 9.5, 14.4], rel=0.10)
     speed = np.hypot(sim.log.vel_ned_m_s[:, 0], sim.log.vel_ned_m_s[:, 1])

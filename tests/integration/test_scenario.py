@@ -34,7 +34,7 @@ def test_scenario_as_direct_commands() -> None:
     sim = Simulation(configuration="ground", log_rate_hz=20)
     sim.arm()
     sim.drive_to(5.0, 0.0)
-    sim.run_until(lambda s: sim.firmware.driver.reached, timeout_s=15.0)
+    sim.run_until(lambda s: sim.firmware.status.drive_reached_target is not None, timeout_s=15.0)
     assert sim.state.pos_ned_m[0] == pytest.approx(5.0, abs=0.06)
     assert sim.state.configuration == "ground" and sim.state.landed
     sim.run_for(0.5)
@@ -55,7 +55,7 @@ def test_scenario_as_direct_commands() -> None:
     sim.run_for(0.5)
     sim.drive_to(0.0, 0.0)
     sim.run_until(
-        lambda s: sim.firmware.driver.target == (0.0, 0.0) and sim.firmware.driver.reached,
+        lambda s: sim.firmware.status.drive_reached_target == (0.0, 0.0),
         timeout_s=40.0,
     )
     final = sim.state
@@ -94,5 +94,5 @@ def test_scenario_as_one_mission() -> None:
     final = sim.state
     assert final.configuration == "ground" and final.landed and final.armed
     assert final.pos_ned_m[:2] == pytest.approx((0.0, 0.0), abs=0.06)
-    assert sim.firmware.mode_id is ModeId.HOLD
+    assert sim.firmware.status.mode is ModeId.HOLD
     assert not any(isinstance(e, StatusEvent) and "failed" in e.text for e in events)

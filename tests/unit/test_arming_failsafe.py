@@ -13,7 +13,7 @@ from hgar_fc.firmware.failsafe import (
     FailsafeInput,
     decide,
 )
-from hgar_fc.firmware.types import Configuration, Health
+from hgar_fc.firmware.types import Configuration, Health, Refusal, RefusalCode, Result
 
 READY = ArmingContext(
     configuration=Configuration.AIR,
@@ -28,15 +28,31 @@ READY = ArmingContext(
     flying=False,
 )
 
-# (change to the ready context, expected reason fragment, still refused when forced)
+C = RefusalCode
+# (change to the ready context, expected code and reason, still refused when forced)
 DENIALS = [
-    ({"transform_active": True}, "transformation in progress", True),
-    ({"transform_fault": "stage A timeout"}, "transformation fault (stage A timeout)", False),
-    ({"arms_locked_full": False}, "arms not locked in a full configuration", False),
-    ({"battery_critical": True}, "battery critical", False),
-    ({"mode_allows_arming": False, "mode_name": "Land"}, "arming not allowed in Land mode", False),
-    ({"estimate_valid": False}, "no attitude/position estimate", False),
-    ({"gps_ok": False}, "no GPS 3D fix", False),
+    ({"transform_active": True}, C.ARMS_MOVING, "transformation in progress", True),
+    (
+        {"transform_fault": "stage A timeout"},
+        C.TRANSFORM_FAULT,
+        "transformation fault (stage A timeout)",
+        False,
+    ),
+    (
+        {"arms_locked_full": False},
+        C.ARMS_NOT_LOCKED,
+        "arms not locked in a full configuration",
+        False,
+    ),
+    ({"battery_critical": True}, C.BATTERY_CRITICAL, "battery critical", False),
+    (
+        {"mode_allows_arming": False, "mode_name": "Land"},
+        C.MODE_FORBIDS_ARMING,
+        "arming not allowed in Land mode",
+        False,
+    ),
+    ({"estimate_valid": False}, C.NO_ESTIMATE, "no attitude/position estimate", False),
+    ({"gps_ok": False}, C.NO_GPS, "no GPS 3D fix", False),
 ]
 
 
@@ -44,10 +60,13 @@ def test_ready_vehicle_arms() -> None:
     assert arming_denial(READY) is None
 
 
-@pytest.mark.parametrize(("change", "reason", "forced_too"), DENIALS, ids=[d[1] for d in DENIALS])
-def test_every_arming_check_denies_with_its_reason(change, reason, forced_too) -> None:
+@pytest.mark.parametrize(
+    ("change", "code", "reason", "forced_too"), DENIALS, ids=[d[2] for d in DENIALS]
+)
+def test_every_arming_check_denies_with_its_code_and_reason(change, code, reason, forced_too):
     ctx = dataclasses.replace(READY, **change)
-    assert arming_denial(ctx) == f"Arming denied: {reason}"
+    assert arming_denial(ctx) == Refusal(code, f"Arming denied: {reason}")
+    assert arming_denial(ctx).result is Result.DENIED
     forced = arming_denial(ctx, force=True)
     assert (forced is not None) is forced_too
 
@@ -63,14 +82,17 @@ def test_gps_is_not_needed_for_driving() -> None:
 
 def test_first_failing_check_wins() -> None:
     ctx = dataclasses.replace(READY, arms_locked_full=False, battery_critical=True)
-    assert "arms not locked" in arming_denial(ctx)
+    assert arming_denial(ctx).code is RefusalCode.ARMS_NOT_LOCKED
 
 
 def test_disarm_refused_in_flight_unless_forced() -> None:
     flying = dataclasses.replace(READY, flying=True)
-    assert disarm_denial(flying) == "Disarm denied: vehicle is flying"
+    assert disarm_denial(flying) == Refusal(RefusalCode.FLYING, "Disarm denied: vehicle is flying")
     assert disarm_denial(flying, force=True) is None
     assert disarm_denial(READY) is None
+    moving = dataclasses.replace(READY, transform_active=True)
+    assert disarm_denial(moving).code is RefusalCode.ARMS_MOVING
+    assert disarm_denial(moving).result is Result.DENIED  # as the arming check: a safety rule
 
 
 CFG = FailsafeConfig(link_loss_action=2, manual_loss_action=3, low_battery_action=3)

@@ -20,6 +20,7 @@ from hgar_fc.firmware.types import (
     GcsHeartbeat,
     Gripper,
     Land,
+    LongCommand,
     LongCommandFinished,
     ManualControl,
     ModeId,
@@ -283,7 +284,7 @@ def test_fold_is_in_progress_at_two_hz_then_accepted():
     assert len(seen) == 4  # 0.5, 1.0, 1.5, 2.0 s
     assert all(r == hgar.MAV_RESULT_IN_PROGRESS for _, r, _ in seen)
     assert [p for _, _, p in seen] == [t // 25_000 for t in times]
-    fw.events.append(LongCommandFinished("transform", Result.ACCEPTED))
+    fw.events.append(LongCommandFinished(LongCommand.TRANSFORM, Result.ACCEPTED))
     final = _progress_acks(gcs.decode(ep.pump(2_010_000)))
     assert final == [(hgar.MAV_RESULT_ACCEPTED, 0)]
     assert _progress_acks(gcs.decode(ep.pump(3_000_000))) == []  # no progress after the end
@@ -298,7 +299,9 @@ def test_resend_during_a_long_command_is_not_executed_again():
     again = _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 2, confirmation=1), 300_000)
     assert _progress_acks(again) == [(hgar.MAV_RESULT_IN_PROGRESS, 30)]
     assert len(fw.of_type(Transform)) == 1
-    fw.events.append(LongCommandFinished("transform", Result.FAILED, "Transform failed: lock"))
+    fw.events.append(
+        LongCommandFinished(LongCommand.TRANSFORM, Result.FAILED, "Transform failed: lock")
+    )
     final = gcs.decode(ep.pump(400_000))
     assert _progress_acks(final) == [(hgar.MAV_RESULT_FAILED, 0)]
     assert [m.text for m in of_type(final, "STATUSTEXT")] == ["Transform failed: lock"]
@@ -315,7 +318,7 @@ def test_cancel_then_cancelled():
     replies = _send(ep, gcs, gcs.command_cancel(C.MAV_CMD_HGAR_TRANSFORM), 100_000)
     assert fw.of_type(CancelTransform) == [CancelTransform()]
     assert of_type(replies, "COMMAND_ACK") == []  # COMMAND_CANCEL itself is not ACKed
-    fw.events.append(LongCommandFinished("transform", Result.CANCELLED))
+    fw.events.append(LongCommandFinished(LongCommand.TRANSFORM, Result.CANCELLED))
     final = _progress_acks(gcs.decode(ep.pump(200_000)))
     assert final == [(MAV_RESULT_CANCELLED, 0)]
 

@@ -13,13 +13,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hgar_fc.airframe import ARM, DEFAULT, PAPER, TABLE_I_ROTOR
+from hgar_fc.firmware.results import Refusal, RefusalCode
 from hgar_fc.firmware.trajectory import Quintic
 from hgar_fc.firmware.transform import (
     REST_OUTPUT,
-    EventKind,
+    ArmThrustLaw,
+    TransformEventKind,
     TransformPhase,
     TransformSequencer,
-    arm_thrust,
     configuration_from_arms,
 )
 from hgar_fc.firmware.types import Configuration
@@ -136,12 +137,12 @@ def test_fold_ends_in_ground_configuration_with_every_lock(fold: Run) -> None:
     assert all(abs(b - LOCK) < TOL for b in sample.angle_rad)
     assert configuration_from_arms(sample) is Configuration.GROUND
     assert seq.configuration is Configuration.GROUND
-    assert fold.events[-1].kind == EventKind.DONE
+    assert fold.events[-1].kind == TransformEventKind.DONE
     assert fold.log[-1][4] == REST_OUTPUT
 
 
 def test_fold_phase_order(fold: Run) -> None:
-    texts = [e.text for e in fold.events if e.kind == EventKind.PHASE]
+    texts = [e.text for e in fold.events if e.kind == TransformEventKind.PHASE]
     expected = [f"Transform: stage {s} {p}" for s in "AB" for p in (*STAGE, "park blades")]
     assert texts[1:] == expected
     phases = [k for k, _ in itertools.groupby(entry[1] for entry in fold.log)]
@@ -152,13 +153,13 @@ FOLD_ORDER = [P.SPIN_UP, P.UNLOCK, P.MOVE, P.SEAT, P.LOCK, P.STOP, P.PARK]
 
 
 def test_unfold_phase_order_and_result(unfold: Run) -> None:
-    texts = [e.text for e in unfold.events if e.kind == EventKind.PHASE]
+    texts = [e.text for e in unfold.events if e.kind == TransformEventKind.PHASE]
     expected = [f"Transform: stage {s} {p}" for s in "AB" for p in ("unpark blades", *STAGE)]
     assert texts[1:] == expected
     sample = unfold.arms.sample()
     assert all(sample.locked) and all(abs(b) < TOL for b in sample.angle_rad)
     assert configuration_from_arms(sample) is Configuration.AIR
-    assert unfold.events[-1].kind == EventKind.DONE
+    assert unfold.events[-1].kind == TransformEventKind.DONE
 
 
 def test_fold_stages_move_arms_1_3_then_2_4_with_the_others_stopped(fold: Run) -> None:
@@ -217,7 +218,7 @@ def test_spin_up_uses_the_hold_thrust() -> None:
     assert out.rotor_omega_rad_s[1] == 0.0 and all(out.arm_lock_engaged)
     run = _start(Configuration.AIR, LOCK)
     run.until_idle(limit_s=ARM.blade_park_s + 2 * DT)
-    out = run.seq.output
+    out = run.log[-1][4]
     assert KT * out.rotor_omega_rad_s[1] ** 2 == pytest.approx(hold * math.cos(LOCK))  # 0.17 N
 
 
@@ -226,7 +227,7 @@ def _assert_fault(run: Run, words: str) -> None:
     assert seq.phase is P.FAULT and not seq.active
     assert seq.fault is not None and words in seq.fault
     assert run.log[-1][4] == REST_OUTPUT  # rotors stopped, every lock engaged
-    assert run.events[-1].kind == EventKind.FAULT and words in run.events[-1].text
+    assert run.events[-1].kind == TransformEventKind.FAULT and words in run.events[-1].text
 
 
 def test_unlock_that_never_confirms_times_out() -> None:
@@ -275,7 +276,7 @@ def test_cancel_mid_fold_returns_to_air(cancel_at: float) -> None:
     run = _start(Configuration.GROUND, 0.0).until_idle(limit_s=20.0, cancel_at=cancel_at)
     seq = run.seq
     assert not seq.active and seq.fault is None
-    assert run.events[-1].kind == EventKind.CANCELLED
+    assert run.events[-1].kind == TransformEventKind.CANCELLED
     sample = run.arms.sample()
     assert all(sample.locked) and all(abs(b) < TOL for b in sample.angle_rad)
     assert seq.configuration is Configuration.AIR
@@ -286,7 +287,7 @@ def test_cancel_mid_fold_returns_to_air(cancel_at: float) -> None:
 
 def test_cancel_mid_unfold_returns_to_ground() -> None:
     run = _start(Configuration.AIR, LOCK).until_idle(limit_s=20.0, cancel_at=3.8)
-    assert run.events[-1].kind == EventKind.CANCELLED
+    assert run.events[-1].kind == TransformEventKind.CANCELLED
     sample = run.arms.sample()
     assert all(sample.locked) and all(abs(b - LOCK) < TOL for b in sample.angle_rad)
     assert "Transform: undo stage A park blades" in [e.text for e in run.events]
@@ -294,10 +295,10 @@ def test_cancel_mid_unfold_returns_to_ground() -> None:
 
 def test_cancel_refusals() -> None:
     seq = TransformSequencer(ARM, TABLE_I_ROTOR, 100.0, 20.0)
-    assert seq.cancel(0.0) == "no transformation running"
+    assert seq.cancel(0.0) == Refusal(RefusalCode.NOT_TRANSFORMING, "no transformation running")
     run = _start(Configuration.GROUND, 0.0).until_idle(limit_s=1.0)
     assert run.seq.cancel(run.t_s) is None
-    assert run.seq.cancel(run.t_s) == "already cancelling"
+    assert run.seq.cancel(run.t_s) == Refusal(RefusalCode.ALREADY_CANCELLING, "already cancelling")
 
 
 def test_restart_after_a_fault_finishes_what_is_left() -> None:
@@ -332,27 +333,40 @@ def test_abort_is_a_fault_with_the_reason() -> None:
 def test_start_refusals_carry_reasons() -> None:
     seq = TransformSequencer(ARM, TABLE_I_ROTOR, 100.0, 20.0)
     resting = TinyArms([0.0] * 4).sample()
-    assert "ground or air" in (seq.start(Configuration.TO_AIR, 0.0, resting) or "")
+
+    def refusal(target: Configuration, sample: ArmSample) -> tuple[RefusalCode, str]:
+        r = seq.start(target, 0.0, sample)
+        assert r is not None
+        return r.code, r.text
+
+    code, text = refusal(Configuration.TO_AIR, resting)
+    assert code is RefusalCode.INVALID_TARGET and "ground or air" in text
     between = TinyArms([0.0, 0.5, 0.0, 0.0]).sample()
-    assert "arm 2 is not resting on a stop (28.6 deg)" == seq.start(
-        Configuration.GROUND, 0.0, between
+    assert refusal(Configuration.GROUND, between) == (
+        RefusalCode.ARM_NOT_ON_A_STOP,
+        "arm 2 is not resting on a stop (28.6 deg)",
     )
     split = TinyArms([0.0, 0.0, LOCK, 0.0]).sample()
-    assert "arms 1 and 3 are on different stops" in (
-        seq.start(Configuration.GROUND, 0.0, split) or ""
-    )
+    code, text = refusal(Configuration.GROUND, split)
+    assert code is RefusalCode.ARM_PAIR_SPLIT and "arms 1 and 3 are on different stops" in text
     nan = ArmSample((math.nan, 0.0, 0.0, 0.0), (0.0,) * 4, (True,) * 4)
-    assert seq.start(Configuration.GROUND, 0.0, nan) == "arm 1 encoder reading invalid"
+    assert refusal(Configuration.GROUND, nan) == (
+        RefusalCode.ENCODER_INVALID,
+        "arm 1 encoder reading invalid",
+    )
     assert not seq.active
     assert seq.start(Configuration.GROUND, 0.0, resting) is None
-    assert seq.start(Configuration.GROUND, 0.0, resting) == "a transformation is already running"
+    assert refusal(Configuration.GROUND, resting) == (
+        RefusalCode.TRANSFORM_RUNNING,
+        "a transformation is already running",
+    )
 
 
 def test_start_in_the_target_configuration_is_done_at_once() -> None:
     seq = TransformSequencer(ARM, TABLE_I_ROTOR, 100.0, 20.0)
     assert seq.start(Configuration.AIR, 0.0, TinyArms([0.0] * 4).sample()) is None
     assert not seq.active and seq.phase is P.DONE and seq.progress == 100
-    assert seq.drain_events()[-1].kind == EventKind.DONE
+    assert seq.drain_events()[-1].kind == TransformEventKind.DONE
 
 
 def test_unlocked_resting_arms_get_a_lock_check_first() -> None:
@@ -388,6 +402,7 @@ def test_configuration_from_arms_follows_a_known_heading() -> None:
 
 
 T_MAX = TABLE_I_ROTOR.thrust_max_n
+LAW = ArmThrustLaw.of(ARM, T_MAX)
 
 
 @given(
@@ -400,15 +415,15 @@ T_MAX = TABLE_I_ROTOR.thrust_max_n
     st.floats(0, 100),
 )
 def test_arm_thrust_is_within_zero_and_t_max(b_d, b_d_dot, b_d_ddot, beta, rate, kp, kd) -> None:
-    t = arm_thrust(b_d, b_d_dot, b_d_ddot, beta, rate, ARM, kp, kd, T_MAX)
+    t = LAW.thrust(b_d, b_d_dot, b_d_ddot, beta, rate, kp, kd)
     assert 0.0 <= t <= T_MAX
 
 
 @given(st.floats(0.0, math.radians(85.0)))
 def test_arm_thrust_on_the_reference_at_rest_is_the_hold_thrust(beta: float) -> None:
-    t = arm_thrust(beta, 0.0, 0.0, beta, 0.0, ARM, 100.0, 20.0, T_MAX)
+    t = LAW.thrust(beta, 0.0, 0.0, beta, 0.0, 100.0, 20.0)
     assert t == pytest.approx(ARM.hold_thrust_n(beta), abs=1e-12)
-    assert arm_thrust(math.nan, 0.0, 0.0, beta, 0.0, ARM, 100.0, 20.0, T_MAX) == 0.0
+    assert LAW.thrust(math.nan, 0.0, 0.0, beta, 0.0, 100.0, 20.0) == 0.0
 
 
 @settings(max_examples=25)
@@ -423,7 +438,7 @@ def test_from_90_deg_the_arm_never_comes_down(duration, target, preset) -> None:
     t = 0.0
     while t < duration + 0.5:
         b_d, b_d_dot, b_d_ddot = ref.sample(t)
-        thrust = arm_thrust(b_d, b_d_dot, b_d_ddot, beta, rate, ARM, kp, kd, T_MAX)
+        thrust = LAW.thrust(b_d, b_d_dot, b_d_ddot, beta, rate, kp, kd)
         assert thrust == 0.0
         for _ in range(SUBSTEPS):
             rate += DT / SUBSTEPS * (thrust * l1 - mg * math.sin(math.pi / 2 - beta)) / j

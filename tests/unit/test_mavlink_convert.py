@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hgar_fc.firmware.mission import ALLOWED_KINDS
+from hgar_fc.firmware.plans import ALLOWED_KINDS
 from hgar_fc.firmware.types import (
     Configuration,
     GeoOrigin,

@@ -7,12 +7,13 @@ import inspect
 import pkgutil
 
 import hgar_fc.firmware.modes as modes_pkg
-from hgar_fc.firmware.mission import MissionExecutor, MissionStore
 from hgar_fc.firmware.modes.base import Mode
+from hgar_fc.firmware.modes.mission import MissionExecutor
 from hgar_fc.firmware.modes.registry import build_modes
+from hgar_fc.firmware.plans import MissionStore
 from hgar_fc.firmware.types import Configuration, ModeId
 
-NOT_MODE_FILES = {"base", "registry"}
+NOT_MODE_FILES = {"base", "registry", "manager", "mission_items"}
 
 
 def _mode_classes() -> dict[str, list[type[Mode]]]:

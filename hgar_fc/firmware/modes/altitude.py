@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from hgar_fc.firmware.modes.base import AIR_ONLY, Mode, ModeContext, hold_setpoint
+from hgar_fc.firmware.modes.base import AIR_ONLY, Mode, ModeActions, ModeInputs, hold_setpoint
 from hgar_fc.firmware.modes.position import stick_axes
 from hgar_fc.firmware.setpoints import FlyAttitude, Setpoint
 from hgar_fc.firmware.types import ModeId
@@ -20,11 +20,11 @@ class AltitudeMode(Mode):
     name = "Altitude"
     configurations = AIR_ONLY
 
-    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
-        p = ctx.params
-        x, y, z, r = stick_axes(ctx)
-        if not ctx.flying and z <= 0.0:
-            return hold_setpoint(ctx, ctx.here())
+    def run(self, inp: ModeInputs, act: ModeActions, dt_s: float) -> Setpoint:
+        p = inp.params
+        x, y, z, r = stick_axes(inp)
+        if not inp.flying and z <= 0.0:
+            return hold_setpoint(inp, inp.here())
         tilt = math.radians(p["HGAR_TILT_MAX"])
         climb = z * (p["MPC_Z_VEL_MAX_UP"] if z > 0 else p["MPC_Z_VEL_MAX_DN"])
         return FlyAttitude(y * tilt, -x * tilt, r * math.sqrt(p["HGAR_YAW_ACC_MAX"]), climb)

@@ -1,26 +1,38 @@
-"""The Mode contract and the context a mode may read (ARCHITECTURE.md "Mode").
+"""The Mode contract: what a mode reads, what it may be asked, and what it may ask for.
 
 Role: a mode turns the situation into a ``Setpoint``; it never touches the mixer, the sequencer or
-MAVLink. Its class attributes say where it may be entered (configurations), whether the vehicle may
-arm in it, and its name; ``can_enter`` adds situation-dependent refusals with a reason. The
-``ModeContext`` is the whole of what a mode sees: explicit fields, refreshed by the firmware before
-every ``run``, plus three requests: change mode, say something, and issue a firmware command
-(the mission uses it for its transform, payload and gripper items, so they obey the same checks).
+MAVLink (docs/architecture.md "Adding a mode"). Its class attributes say where it may be entered
+(configurations), whether the vehicle may arm in it, and its name; ``can_enter`` adds
+situation-dependent refusals (typed ``Refusal``s).
+
+What flows in and out, explicitly:
+
+* ``ModeInputs`` -- an immutable view of the vehicle built once per firmware tick (after the
+  sequencer ran and the configuration was classified), or from the published ``VehicleStatus``
+  when a command enters a mode. Modes read it; nobody writes it.
+* a ``ModeRequest`` -- what a command asks of the mode it enters (``HoldRequest``: go to a
+  point or fly an attitude profile; ``TakeoffRequest``: the altitude), handed to ``enter`` or,
+  while the mode already runs, to ``request``.
+* ``ModeActions`` -- the only requests a running mode may make of the firmware: switch to another
+  mode (applied after ``run`` returns), say something, post a mission event, and issue a firmware
+  command (executed after the tick's status is published, so it is judged like any ground
+  station's command; its result comes back through ``on_command_result``).
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple, Protocol
 
 from hgar_fc.firmware.estimate import Estimate
+from hgar_fc.firmware.pilot import PilotInputs
+from hgar_fc.firmware.results import Refusal, RefusalCode
 from hgar_fc.firmware.setpoints import IDLE, AttitudeTo, DriveTo, HoverAt, Setpoint
 from hgar_fc.firmware.types import (
     Command,
     CommandResult,
     Configuration,
+    Event,
     ManualControl,
     ModeId,
     OffboardSetpoint,
@@ -31,9 +43,10 @@ from hgar_fc.params import ParamRegistry
 
 AIR_ONLY = frozenset({Configuration.AIR})
 BOTH = frozenset({Configuration.AIR, Configuration.GROUND})
+_TRANSFORMING = frozenset({Configuration.TO_AIR, Configuration.TO_GROUND})
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Target:
     """A position (NED) and heading to hold or reach; ``min_duration_s`` stretches the quintic.
 
@@ -47,67 +60,78 @@ class Target:
     drive: bool = True
 
 
-class ModeContext:
-    """What modes read, refreshed by the firmware each update, and what they may request."""
+class ModeInputs(NamedTuple):
+    """What every mode may read, for one tick (or one command). Units SI, NED, radians."""
 
-    def __init__(
-        self,
-        params: ParamRegistry,
-        request_mode: Callable[[ModeId, str], None],
-        emit: Callable[[Severity, str], None],
-        command: Callable[[Command], CommandResult],
-    ) -> None:
-        self.params = params
-        self.request_mode = request_mode
-        self.emit = emit
-        self.command = command
-        self.t_s = 0.0
-        self.est: Estimate | None = None
-        self.configuration = Configuration.GROUND
-        self.armed = False
-        self.flying = False
-        self.home_ned_m: Vec3 = (0.0, 0.0, 0.0)
-        self.home_yaw_rad = 0.0
-        self.manual: ManualControl | None = None
-        self.manual_t_s = -math.inf
-        self.offboard: OffboardSetpoint | None = None
-        self.offboard_t_s = -math.inf
-        self.speed_override_m_s: float | None = None
-        self.takeoff_altitude_m: float | None = None
-        self.flight_reference_done = True
-        self.drive_reached_target: tuple[float, float] | None = None
-        """The ground waypoint (north, east) the driver has reached, latched until a new one."""
-        self.transform_active = False
-        self.gripper_busy = False
-        self.reposition: Target | None = None
-        self.attitude_target: AttitudeTo | None = None
-
-    # -- helpers shared by several modes
-    @property
-    def estimate(self) -> Estimate:
-        assert self.est is not None, "modes run only after the first sensor frame"
-        return self.est
+    t_s: float
+    est: Estimate
+    configuration: Configuration
+    armed: bool
+    flying: bool
+    home_ned_m: Vec3
+    flight_reference_done: bool
+    """The flight references reached their target and rest."""
+    drive_reached_target: tuple[float, float] | None
+    """The ground waypoint (north, east) the driver has reached, latched until a new one."""
+    transform_active: bool
+    gripper_busy: bool
+    params: ParamRegistry
+    pilot: PilotInputs
 
     def here(self) -> Target:
-        est = self.estimate
+        est = self.est
         return Target(est.pos_ned_m, est.yaw_rad, drive=False)
 
-    def manual_fresh(self) -> bool:
-        return (
-            self.manual is not None and self.t_s - self.manual_t_s <= self.params["COM_RC_LOSS_T"]
-        )
+    def sticks(self) -> ManualControl | None:
+        """Fresh MANUAL_CONTROL sticks (within COM_RC_LOSS_T), else None."""
+        return self.pilot.fresh_manual(self.t_s, self.params["COM_RC_LOSS_T"])
 
-    def offboard_fresh(self) -> bool:
-        return (
-            self.offboard is not None
-            and self.t_s - self.offboard_t_s <= self.params["COM_OF_LOSS_T"]
-        )
+    def offboard(self) -> OffboardSetpoint | None:
+        """A fresh Offboard setpoint (within COM_OF_LOSS_T), else None."""
+        return self.pilot.fresh_offboard(self.t_s, self.params["COM_OF_LOSS_T"])
+
+    @property
+    def speed_override_m_s(self) -> float | None:
+        return self.pilot.speed_override_m_s
 
     def horizontal_speed_limit(self) -> float:
         limit = self.params["MPC_XY_VEL_MAX"]
-        if self.speed_override_m_s is not None:
-            limit = min(limit, self.speed_override_m_s)
+        override = self.pilot.speed_override_m_s
+        if override is not None:
+            limit = min(limit, override)
         return limit
+
+
+@dataclass(frozen=True, slots=True)
+class HoldRequest:
+    """Hold a new point (``target``) or fly an attitude profile (``attitude``, reference mode b).
+
+    Entering Hold with neither captures the point where the vehicle is."""
+
+    target: Target | None = None
+    attitude: AttitudeTo | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class TakeoffRequest:
+    """Climb to ``altitude_m`` above home (None: MIS_TAKEOFF_ALT)."""
+
+    altitude_m: float | None = None
+
+
+ModeRequest = HoldRequest | TakeoffRequest
+
+
+class ModeActions(Protocol):
+    """What a running mode may ask of the firmware (see the module docstring)."""
+
+    def switch(self, mode: ModeId, reason: str, request: ModeRequest | None = None) -> None: ...
+
+    def notify(self, severity: Severity, text: str) -> None: ...
+
+    def post(self, event: Event) -> None: ...
+
+    def command(self, cmd: Command) -> None: ...
 
 
 class Mode:
@@ -117,42 +141,63 @@ class Mode:
     name: ClassVar[str]
     configurations: ClassVar[frozenset[Configuration]] = BOTH
     arming_allowed: ClassVar[bool] = True
+    reselect_restarts: ClassVar[bool] = False
+    """Selecting the mode while it runs starts it over (Hold: capture the point where it is)."""
 
-    def can_enter(self, ctx: ModeContext) -> str | None:
+    def can_enter(self, inp: ModeInputs) -> Refusal | None:
         """Why the mode cannot be entered now, or None. The configuration check is generic."""
-        if ctx.configuration in (Configuration.TO_AIR, Configuration.TO_GROUND):
-            return "transformation in progress"
-        if ctx.configuration not in self.configurations:
+        configuration = inp.configuration
+        if configuration in _TRANSFORMING:
+            return Refusal(RefusalCode.TRANSFORM_RUNNING, "transformation in progress")
+        if configuration not in self.configurations:
             where = (
                 "ground configuration"
-                if ctx.configuration is Configuration.GROUND
-                else ("flight configuration")
+                if configuration is Configuration.GROUND
+                else "flight configuration"
             )
-            return f"{self.name} mode is not available in {where}"
-        return self.extra_refusal(ctx)
+            return Refusal(
+                RefusalCode.MODE_NOT_AVAILABLE, f"{self.name} mode is not available in {where}"
+            )
+        return self.extra_refusal(inp)
 
-    def extra_refusal(self, ctx: ModeContext) -> str | None:
+    def extra_refusal(self, inp: ModeInputs) -> Refusal | None:
         return None
 
-    def enter(self, ctx: ModeContext) -> None:
+    def enter(self, inp: ModeInputs, request: ModeRequest | None) -> None:
         return None
 
-    def exit(self, ctx: ModeContext) -> None:
+    def request(self, inp: ModeInputs, request: ModeRequest | None) -> None:
+        """A command's request while this mode already runs; by default the mode starts over."""
+        self.enter(inp, request)
+
+    def exit(self, inp: ModeInputs) -> None:
         return None
 
-    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
+    def run(self, inp: ModeInputs, act: ModeActions, dt_s: float) -> Setpoint:
         raise NotImplementedError
 
+    def on_command_result(self, cmd: Command, result: CommandResult) -> None:
+        """The answer to a command this mode issued through ``ModeActions.command``."""
+        return None
 
-def hold_setpoint(ctx: ModeContext, target: Target) -> Setpoint:
+    def landing(self) -> bool:
+        """True while the mode is bringing the vehicle down (MAV_LANDED_STATE_LANDING)."""
+        return False
+
+    def position_target(self) -> Vec3 | None:
+        """The point the mode holds, reported as the position target; None for none."""
+        return None
+
+
+def hold_setpoint(inp: ModeInputs, target: Target) -> Setpoint:
     """Hold ``target``: hover there in AIR configuration, stay (or drive there) on the ground."""
-    if ctx.configuration is Configuration.AIR:
-        if not ctx.flying and target.pos_ned_m[2] > -0.05:
+    if inp.configuration is Configuration.AIR:
+        if not inp.flying and target.pos_ned_m[2] > -0.05:
             return IDLE
         return HoverAt(
-            target.pos_ned_m, target.yaw_rad, ctx.horizontal_speed_limit(), target.min_duration_s
+            target.pos_ned_m, target.yaw_rad, inp.horizontal_speed_limit(), target.min_duration_s
         )
     n, e, _ = target.pos_ned_m
-    if not target.drive or ctx.drive_reached_target == (n, e):
+    if not target.drive or inp.drive_reached_target == (n, e):
         return IDLE
-    return DriveTo(n, e, ctx.speed_override_m_s)
+    return DriveTo(n, e, inp.pilot.speed_override_m_s)

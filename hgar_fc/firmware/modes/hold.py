@@ -1,46 +1,59 @@
 """Hold (PX4 AUTO.LOITER): hover at a point in the air; stop and hold heading on the ground.
 
-A Reposition / DriveTo / ChangeAltitude command sets ``ctx.reposition`` and enters this mode, so the
-vehicle goes to the new point (quintic in the air, waypoint loop on the ground) and holds it. An
-AttitudeTarget (research, reference mode b) sets ``ctx.attitude_target`` instead: Hold then flies
-that attitude profile until a new position target arrives.
+A Reposition / DriveTo / ChangeAltitude command enters this mode with a ``HoldRequest`` carrying
+the new point, so the vehicle goes there (quintic in the air, waypoint loop on the ground) and
+holds it. An AttitudeTarget (research, reference mode b) requests an attitude profile instead:
+Hold then flies it until a new position target arrives. Entered with no request, Hold captures
+the point where the vehicle is.
 """
 
 from __future__ import annotations
 
-from hgar_fc.firmware.modes.base import Mode, ModeContext, Target, hold_setpoint
+from hgar_fc.firmware.modes.base import (
+    HoldRequest,
+    Mode,
+    ModeActions,
+    ModeInputs,
+    ModeRequest,
+    Target,
+    hold_setpoint,
+)
 from hgar_fc.firmware.setpoints import AttitudeTo, Setpoint
 from hgar_fc.firmware.types import ModeId
+from hgar_fc.interfaces import Vec3
 
 
 class HoldMode(Mode):
     mode_id = ModeId.HOLD
     name = "Hold"
+    reselect_restarts = True
 
     def __init__(self) -> None:
         self.target: Target | None = None
         self.attitude: AttitudeTo | None = None
 
-    def enter(self, ctx: ModeContext) -> None:
-        self.target = ctx.reposition or ctx.here()
-        self.attitude = None
-        ctx.reposition = None
-        self.retarget(ctx)
+    def enter(self, inp: ModeInputs, request: ModeRequest | None) -> None:
+        req = request if isinstance(request, HoldRequest) else HoldRequest()
+        self.target = req.target or inp.here()
+        self.attitude = req.attitude
 
-    def retarget(self, ctx: ModeContext) -> None:
-        """A new reposition (or attitude target) arrived while already holding."""
-        if ctx.reposition is not None:
-            self.target = ctx.reposition
+    def request(self, inp: ModeInputs, request: ModeRequest | None) -> None:
+        """A new point replaces an attitude profile; a new attitude profile keeps the point."""
+        if not isinstance(request, HoldRequest):
+            self.enter(inp, request)
+            return
+        if request.target is not None:
+            self.target = request.target
             self.attitude = None
-            ctx.reposition = None
-        if ctx.attitude_target is not None:
-            self.attitude = ctx.attitude_target
-            ctx.attitude_target = None
+        if request.attitude is not None:
+            self.attitude = request.attitude
 
-    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
-        self.retarget(ctx)
-        if self.attitude is not None and ctx.flying:
+    def run(self, inp: ModeInputs, act: ModeActions, dt_s: float) -> Setpoint:
+        if self.attitude is not None and inp.flying:
             return self.attitude
         if self.target is None:
-            self.target = ctx.here()
-        return hold_setpoint(ctx, self.target)
+            self.target = inp.here()
+        return hold_setpoint(inp, self.target)
+
+    def position_target(self) -> Vec3 | None:
+        return None if self.target is None else self.target.pos_ned_m

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import math
 
-from hgar_fc.firmware.modes.base import Mode, ModeContext, Target, hold_setpoint
+from hgar_fc.firmware.modes.base import (
+    Mode,
+    ModeActions,
+    ModeInputs,
+    ModeRequest,
+    Target,
+    hold_setpoint,
+)
 from hgar_fc.firmware.setpoints import Drive, FlyVelocity, Setpoint
 from hgar_fc.firmware.types import Configuration, ModeId
 
@@ -21,10 +28,10 @@ def _dead(value: float) -> float:
     return 0.0 if abs(value) < STICK_DEADBAND else value
 
 
-def stick_axes(ctx: ModeContext) -> tuple[float, float, float, float]:
+def stick_axes(inp: ModeInputs) -> tuple[float, float, float, float]:
     """(x, y, z, r) of fresh MANUAL_CONTROL sticks with the deadband applied, z as -1..1 around
     the throttle centre; all zero when there are no sticks (or they went stale)."""
-    sticks = ctx.manual if ctx.manual_fresh() else None
+    sticks = inp.sticks()
     if sticks is None:
         return 0.0, 0.0, 0.0, 0.0
     return _dead(sticks.x), _dead(sticks.y), _dead(2.0 * (sticks.z - 0.5)), _dead(sticks.r)
@@ -37,24 +44,24 @@ class PositionMode(Mode):
     def __init__(self) -> None:
         self.hold: Target | None = None
 
-    def enter(self, ctx: ModeContext) -> None:
-        self.hold = ctx.here()
+    def enter(self, inp: ModeInputs, request: ModeRequest | None) -> None:
+        self.hold = inp.here()
 
-    def run(self, ctx: ModeContext, dt_s: float) -> Setpoint:
-        p = ctx.params
-        x, y, z, r = stick_axes(ctx)
-        if ctx.configuration is Configuration.GROUND:
+    def run(self, inp: ModeInputs, act: ModeActions, dt_s: float) -> Setpoint:
+        p = inp.params
+        x, y, z, r = stick_axes(inp)
+        if inp.configuration is Configuration.GROUND:
             return Drive(x * p["HGAR_GND_VMAX"], r * p["HGAR_GND_RMAX"])
-        if not ctx.flying and z <= 0.0:
-            self.hold = ctx.here()
-            return hold_setpoint(ctx, self.hold)
+        if not inp.flying and z <= 0.0:
+            self.hold = inp.here()
+            return hold_setpoint(inp, self.hold)
         if x == 0.0 and y == 0.0 and z == 0.0 and r == 0.0:
             if self.hold is None:
-                self.hold = ctx.here()
-            return hold_setpoint(ctx, self.hold)
+                self.hold = inp.here()
+            return hold_setpoint(inp, self.hold)
         self.hold = None
-        yaw = ctx.estimate.yaw_rad
-        v_max = ctx.horizontal_speed_limit()
+        yaw = inp.est.yaw_rad
+        v_max = inp.horizontal_speed_limit()
         vn = v_max * (x * math.cos(yaw) - y * math.sin(yaw))
         ve = v_max * (x * math.sin(yaw) + y * math.cos(yaw))
         vd = -z * (p["MPC_Z_VEL_MAX_UP"] if z > 0 else p["MPC_Z_VEL_MAX_DN"])

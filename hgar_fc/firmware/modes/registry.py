@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from hgar_fc.firmware.mission import MissionExecutor
 from hgar_fc.firmware.modes.altitude import AltitudeMode
 from hgar_fc.firmware.modes.base import Mode
 from hgar_fc.firmware.modes.hold import HoldMode
 from hgar_fc.firmware.modes.land import LandMode
-from hgar_fc.firmware.modes.mission import MissionMode
+from hgar_fc.firmware.modes.mission import MissionExecutor, MissionMode
 from hgar_fc.firmware.modes.offboard import OffboardMode
 from hgar_fc.firmware.modes.position import PositionMode
 from hgar_fc.firmware.modes.rtl import ReturnMode
