@@ -330,7 +330,7 @@ def hgar_vehicle(
 @pytest.fixture
 def hgar_sim(request: pytest.FixtureRequest) -> Any:
     """An in-process ``hgar_fc.Simulation`` built with the ``hgar_sim`` marker's keywords."""
-    from hgar_fc import Simulation
+    from hgar_fc.simulation import Simulation
 
     kw: dict[str, Any] = {}
     for mark in request.node.iter_markers(SIM_MARKER):
