@@ -41,6 +41,7 @@ initial heading (radians).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from pathlib import Path
@@ -179,6 +180,8 @@ class RunSummary:
     frames_out: int
     datagrams_in: int
     datagrams_out: int
+    signing: str | None = None
+    """Signing drops per reason (None: signing off)."""
 
     def line(self) -> str:
         jitter = (
@@ -191,7 +194,12 @@ class RunSummary:
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
             f"frames in {self.frames_in} out {self.frames_out}"
+            + ("" if self.signing is None else f", {self.signing}")
         )
+
+
+def _unix_clock_us() -> int:
+    return time.time_ns() // 1000
 
 
 def _gain_param_names() -> tuple[str, ...]:
@@ -214,6 +222,9 @@ class Emulator:
             autopilot=AUTOPILOTS[cfg.autopilot],
             epoch_unix_us=cfg.epoch_unix_us,
             signing=signing,
+            # Signing time is UNIX time, as the clients' (docs/mavlink.md 3.8): on vehicle time it
+            # would run ahead of every client in lockstep and --speedup runs.
+            unix_clock_us=_unix_clock_us if signing is not None else None,
         )
         self.warnings.extend(endpoint_config.warnings())
         self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
@@ -432,6 +443,7 @@ class Emulator:
     def summary(self) -> RunSummary:
         s = self.scheduler.stats()
         counters = self.transport.counters()
+        guard = self.endpoint.signing
         return RunSummary(
             sim_time_s=s.sim_time_s,
             wall_time_s=s.wall_time_s,
@@ -447,6 +459,7 @@ class Emulator:
             frames_out=self.endpoint.stats.frames_out,
             datagrams_in=counters.datagrams_in,
             datagrams_out=counters.datagrams_out,
+            signing=None if guard is None else guard.counters.line(),
         )
 
     def save_params(self) -> Path | None:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from hgar_fc.firmware.types import (
@@ -47,7 +47,7 @@ from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
-from hgar_fc.mavlink.signing import SigningConfig, advance_clock, enable_signing
+from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
 
 DEFAULT_LINK = "default"
@@ -91,6 +91,8 @@ class EndpointConfig:
     epoch_unix_us: int | None = None
     """UNIX time [us] at t_us = 0: SYSTEM_TIME and the signing clock. None: unknown."""
     signing: SigningConfig | None = None
+    unix_clock_us: Callable[[], int] | None = field(default=None, compare=False)
+    """UNIX clock [us] of the signing time (docs/mavlink.md 3.8); None: epoch_unix_us + t_us."""
     mission_timeout_us: int = 1_500_000
     mission_retries: int = 5
     mission_max_items: int = 1000
@@ -308,6 +310,11 @@ class MavlinkEndpoint:
         self._polled_t: int | None = None
         self._rates_dirty = False
         self._chunk_id = 0
+        self.signing: SigningGuard | None = None
+        """Signing clock, replay table and drop counters (None: signing off)."""
+        if cfg.signing is not None:
+            self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
+        self._signing_announced: set[Verdict] = set()
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -330,6 +337,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             hgar.MAVLINK_MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
+            hgar.MAVLINK_MSG_ID_SETUP_SIGNING: self._on_setup_signing,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -361,9 +369,9 @@ class MavlinkEndpoint:
         cfg = self.config
         outbox = _Outbox(cfg.outbox_max)
         mav = hgar.MAVLink(outbox, cfg.sysid, cfg.compid)
-        signed = cfg.signing is not None
-        if cfg.signing is not None:
-            enable_signing(mav, cfg.signing, self._link_counter)
+        signed = self.signing is not None
+        if self.signing is not None:
+            self.signing.attach(mav, self._link_counter)
         self._link_counter += 1
         link = _Link(key, mav, outbox, streams.StreamSchedule(self._registry, t_us), signed)
         self._links[key] = link
@@ -374,8 +382,8 @@ class MavlinkEndpoint:
         return link if link is not None else self._new_link(key, t_us)
 
     def _clock(self, link: _Link, t_us: int) -> None:
-        if link.signed:
-            advance_clock(link.mav, t_us, self.config.epoch_unix_us or 0)
+        if self.signing is not None:
+            self.signing.stamp(link.mav, t_us)
 
     # ------------------------------------------------------------------- receive
 
@@ -404,6 +412,12 @@ class MavlinkEndpoint:
 
     def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> None:
         stats = self.stats
+        if self.signing is not None:
+            verdict = self.signing.check(frame, t_us)
+            if not verdict.accepted:
+                stats.frames_rejected += 1
+                self._announce_signing_drop(verdict, frame, t_us)
+                return
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
@@ -418,6 +432,38 @@ class MavlinkEndpoint:
                 handler(link, msg, t_us)
         except Exception:
             stats.handler_errors += 1
+
+    def _announce_signing_drop(self, verdict: Verdict, frame: bytes, t_us: int) -> None:
+        """The first drop of each reason is announced on every link (docs/mavlink.md 3.8)."""
+        if verdict in self._signing_announced:
+            return
+        self._signing_announced.add(verdict)
+        v2 = frame[0] == _STX_V2
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if v2 else frame[5]
+        cls = hgar.mavlink_map.get(msg_id)
+        name = cls.msgname if cls is not None else str(msg_id)
+        sender = f"{frame[5]}/{frame[6]}" if v2 else f"{frame[3]}/{frame[4]}"
+        text = f"Signing: dropped {verdict.value} {name} from {sender}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.WARNING, text)
+
+    def _on_setup_signing(self, link: _Link, msg: Any, t_us: int) -> None:
+        """SETUP_SIGNING (256): a new key from a key holder; never enables signing (3.8)."""
+        if not self._for_us(msg.target_system, msg.target_component):
+            return
+        guard = self.signing
+        if guard is None:
+            self._notify(link, Severity.WARNING, "SETUP_SIGNING ignored: start with --signing-key")
+            return
+        refusal = guard.setup(bytes(msg.secret_key), msg.initial_timestamp)
+        if refusal is not None:
+            self._notify(link, Severity.WARNING, refusal)
+            return
+        sender = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.NOTICE, f"Signing key changed by {sender}")
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config

@@ -16,8 +16,8 @@ from hgar_fc.firmware.types import (
     Transform,
 )
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.signing import SigningConfig
-from tests.unit.mavlink_helpers import Gcs, endpoint, of_type
+from hgar_fc.mavlink.signing import DROP_REASONS, SigningConfig, Verdict
+from tests.unit.mavlink_helpers import Gcs, endpoint, of_type, texts
 
 KEY = hashlib.sha256(b"hgar secret").digest()
 EPOCH_UNIX_US = 1_767_225_600_000_000  # 2026-01-01 00:00:00 UTC
@@ -94,3 +94,157 @@ def test_command_cancel_is_signature_checked_too():
     assert fw.of_type(CancelTransform) == []
     ep.receive(gcs.command_cancel(hgar.MAV_CMD_HGAR_TRANSFORM), 3000)
     assert fw.of_type(CancelTransform) == [CancelTransform()]
+
+
+# --------------------------------------------------------------- replay state per signing stream
+
+
+def _armed(fw) -> int:
+    return len(fw.of_type(Arm))
+
+
+def test_signed_arm_replayed_from_another_port_is_dropped_as_replayed():
+    ep, fw, gcs = _setup()
+    captured = gcs.command_long(ARM, 1)
+    ep.receive(captured, 1000, link=("127.0.0.1", 14550))
+    assert _armed(fw) == 1
+    ep.receive(captured, 2000, link=("127.0.0.1", 40001))  # the attacker's own source port
+    ep.receive(captured, 3000, link=("10.0.0.9", 14550))  # another transport link altogether
+    assert _armed(fw) == 1
+    assert ep.signing.counters.dropped(Verdict.REPLAYED) == 2
+
+
+def test_replay_is_refused_after_the_transport_link_is_forgotten():
+    ep, fw, gcs = _setup()
+    captured = gcs.command_long(ARM, 1)
+    ep.receive(captured, 1000, link="gcs")
+    ep.remove_link("gcs")
+    ep.receive(captured, 2000, link="gcs")  # the same peer, re-learned
+    ep.receive(captured, 2000, link="other")
+    assert _armed(fw) == 1
+    assert ep.signing.counters.dropped(Verdict.REPLAYED) == 2
+
+
+def test_replay_state_is_per_stream_link_id_sysid_compid():
+    ep, fw, gcs = _setup()
+    other = Gcs(sysid=246, compid=190, key=KEY, sign=True)
+    other.mav.signing.timestamp = gcs.mav.signing.timestamp - 100  # older clock, its own stream
+    ep.receive(gcs.command_long(ARM, 1), 1000)
+    ep.receive(other.command_long(ARM, 1), 1000)
+    gcs.mav.signing.link_id = 7  # same GCS, another signing link: a stream of its own
+    gcs.mav.signing.timestamp -= 50
+    ep.receive(gcs.command_long(ARM, 1), 5_000_000)  # after the command de-duplication window
+    assert _armed(fw) == 3
+    assert set(ep.signing.streams) == {(0, 255, 190), (0, 246, 190), (7, 255, 190)}
+
+
+def test_new_stream_may_lag_the_vehicle_clock_by_one_minute_not_more():
+    ep, fw, _ = _setup()
+    now_ticks = (EPOCH_UNIX_US - UNIX_2015_US) // 10
+    fresh = Gcs(sysid=250, key=KEY, sign=True)
+    fresh.mav.signing.timestamp = now_ticks - 5_900_000  # 59 s behind: accepted
+    stale = Gcs(sysid=251, key=KEY, sign=True)
+    stale.mav.signing.timestamp = now_ticks - 6_100_000  # 61 s behind: stale
+    ep.receive(fresh.command_long(ARM, 1), 0)
+    ep.receive(stale.command_long(ARM, 1), 0)
+    assert _armed(fw) == 1
+    assert ep.signing.counters.dropped(Verdict.STALE) == 1
+    assert (0, 251, 190) not in ep.signing.streams  # a stale frame creates no stream
+
+
+def test_mavlink1_and_unsigned_frames_are_dropped_as_unsigned():
+    ep, fw, _ = _setup()
+    arm = hgar.MAVLink_command_long_message(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    frame = arm.pack(Gcs().mav, force_mavlink1=True)
+    assert frame[0] == 0xFE
+    ep.receive(frame, 1000)
+    ep.receive(Gcs().command_long(ARM, 1), 1000)
+    assert _armed(fw) == 0
+    assert ep.signing.counters.dropped(Verdict.UNSIGNED) == 2
+
+
+def test_each_drop_reason_is_counted_and_announced_once():
+    ep, _fw, gcs = _setup()
+    listener = Gcs(key=KEY)
+    ep.pump(0)
+    intruder = Gcs(key=hashlib.sha256(b"guess").digest(), sign=True)
+    intruder.mav.signing.timestamp = gcs.mav.signing.timestamp
+    captured = gcs.command_long(ARM, 1)
+    ep.receive(captured, 1000)
+    for _ in range(3):
+        ep.receive(Gcs().command_long(ARM, 1), 1000)
+        ep.receive(intruder.command_long(ARM, 1), 1000)
+        ep.receive(captured, 1000)
+    said = [t for t in texts(listener.decode(ep.pump(1000))) if t.startswith("Signing")]
+    assert said == [
+        "Signing: dropped unsigned COMMAND_LONG from 255/190",
+        "Signing: dropped bad signature COMMAND_LONG from 255/190",
+        "Signing: dropped replayed COMMAND_LONG from 255/190",
+    ]
+    c = ep.signing.counters
+    assert [c.dropped(r) for r in DROP_REASONS] == [3, 3, 3, 0]
+    assert c.line() == "signing drops: unsigned 3, bad signature 3, replayed 3, stale 0"
+
+
+# --------------------------------------------------------------- the signing clock
+
+
+def test_with_a_unix_clock_stamps_follow_it_not_the_vehicle_time():
+    """Lockstep / --speedup: vehicle time runs ahead of the wall clock the clients stamp from."""
+    wall_us = [EPOCH_UNIX_US + 5_000_000]
+    ep, fw = endpoint(
+        signing=SigningConfig(KEY), epoch_unix_us=EPOCH_UNIX_US, unix_clock_us=lambda: wall_us[0]
+    )
+    one_hour_us = 3_600_000_000
+    frames = ep.pump(one_hour_us)  # an hour of vehicle time in five wall seconds
+    wall_ticks = (wall_us[0] - UNIX_2015_US) // 10
+    assert frames and all(wall_ticks <= _stamp(f) < wall_ticks + len(frames) for f in frames)
+    # A client joining now stamps from the same wall clock: a new stream, not stale.
+    late = Gcs(sysid=250, key=KEY, sign=True)
+    late.mav.signing.timestamp = wall_ticks
+    ep.receive(late.command_long(ARM, 1), one_hour_us)
+    assert _armed(fw) == 1
+    wall_us[0] -= 1_000_000  # the wall clock steps back: outgoing stamps never do
+    last = _stamp(frames[-1])
+    assert all(_stamp(f) > last for f in ep.pump(one_hour_us + 1_000_000))
+
+
+# --------------------------------------------------------------- SETUP_SIGNING
+
+
+def _setup_signing(gcs: Gcs, key: bytes, initial: int, target=(1, 1)) -> bytes:
+    return gcs.pack(hgar.MAVLink_setup_signing_message(target[0], target[1], key, initial))
+
+
+def test_setup_signing_signed_with_the_current_key_installs_the_new_key():
+    ep, fw, gcs = _setup()
+    new_key = hashlib.sha256(b"new secret").digest()
+    ep.receive(_setup_signing(gcs, new_key, 0), 1000)
+    said = texts(Gcs(key=new_key).decode(ep.pump(1000)))  # raises unless signed with new_key
+    assert "Signing key changed by 255/190" in said
+    ep.receive(gcs.command_long(ARM, 1), 2000)  # still the old key: refused
+    assert _armed(fw) == 0
+    assert ep.signing.counters.dropped(Verdict.BAD_SIGNATURE) == 1
+    gcs.mav.signing.secret_key = new_key
+    ep.receive(gcs.command_long(ARM, 1), 3000)
+    assert _armed(fw) == 1
+
+
+def test_setup_signing_unsigned_is_dropped_and_all_zero_key_refused():
+    ep, _fw, gcs = _setup()
+    ep.receive(_setup_signing(Gcs(), bytes(range(32)), 0), 1000)  # unsigned: dropped
+    assert ep.signing.secret_key == KEY
+    ep.receive(_setup_signing(gcs, bytes(32), 0), 1000)
+    said = texts(Gcs(key=KEY).decode(ep.pump(1000)))
+    assert "SETUP_SIGNING refused: signing cannot be switched off over the link" in said
+    assert ep.signing.secret_key == KEY
+
+
+def test_setup_signing_on_an_unsigned_vehicle_is_ignored():
+    ep, fw = endpoint()
+    gcs = Gcs()
+    ep.receive(_setup_signing(gcs, bytes(range(32)), 0), 1000)
+    assert "SETUP_SIGNING ignored: start with --signing-key" in texts(gcs.decode(ep.pump(1000)))
+    assert ep.signing is None
+    ep.receive(gcs.command_long(ARM, 1), 2000)
+    assert _armed(fw) == 1
