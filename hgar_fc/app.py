@@ -40,6 +40,7 @@ initial heading (radians).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Hashable
@@ -48,7 +49,7 @@ from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
-from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.firmware.types import GeoOrigin, MissionType, UploadPlan
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
@@ -56,6 +57,7 @@ from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
 from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
 from hgar_fc.params import ParamRegistry
+from hgar_fc.persist import Persister, atomic_write, check_input_path, check_output_path, plans_path
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
 from hgar_fc.vehicle import (
     CONFIGURATIONS,
@@ -67,6 +69,9 @@ from hgar_fc.vehicle import (
 )
 
 TLOG = "tlog"
+PERSIST_RATE_HZ = 10
+"""Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
+LOG = logging.getLogger("hgar_fc")
 """Endpoint link key whose frames go to the telemetry log instead of a socket."""
 
 DATAGRAM_MAX_BYTES = 1472
@@ -214,6 +219,7 @@ class Emulator:
         self.warnings: list[str] = []
         plan = PortPlan.for_instance(cfg.instance, out=cfg.out, listen=cfg.listen)
         self.sysid = plan.sysid if cfg.sysid is None else cfg.sysid
+        self._check_paths()
         self.registry = self._build_registry()
         self.vehicle = self._build_vehicle()
         signing = None if cfg.signing_key is None else SigningConfig(cfg.signing_key)
@@ -250,10 +256,37 @@ class Emulator:
         self._forgotten = 0
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
+        self.persister = Persister(
+            self.registry, self.params_save_path, cfg.home.origin, self._plans, LOG.warning
+        )
+        plans_file = cfg.params_file or self.params_save_path
+        if plans_file is not None:
+            self.persister.restore_plans(plans_path(plans_file), self._upload_plan)
         self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
         self._closed = False
 
     # ------------------------------------------------------------------ construction
+
+    def _check_paths(self) -> None:
+        """Refuse unusable --params / --params-save / --tlog paths now, not at exit."""
+        cfg = self.config
+        if cfg.params_file is not None:
+            check_input_path("--params", cfg.params_file)
+        save = self.params_save_path
+        if save is not None:
+            check_output_path("--params-save" if cfg.params_save else "--params", save)
+        if cfg.tlog is not None:
+            check_output_path("--tlog", Path(cfg.tlog))
+
+    def _plans(self) -> dict[MissionType, tuple] | None:
+        try:
+            return self.vehicle.firmware.snapshot().plans
+        except Exception:  # no state before the firmware's first update
+            return None
+
+    def _upload_plan(self, mission_type: MissionType, items: tuple) -> str | None:
+        result = self.vehicle.firmware.handle_command(UploadPlan(mission_type, items))
+        return None if result.ok else (result.reason or result.result.name)
 
     def _build_registry(self) -> ParamRegistry:
         cfg = self.config
@@ -299,6 +332,7 @@ class Emulator:
             Task("physics", PHYSICS_RATE_HZ, self.vehicle.physics_tick),
             Task("mavlink", BASE_RATE_HZ, self._io, runs_on_io=True),
             Task("links", SLOW_TASK_RATE_HZ, self._reconcile_links),
+            Task("persist", PERSIST_RATE_HZ, self.persister.tick),
         ]
         if self.tlog is not None:
             tasks.append(Task("tlog", SLOW_TASK_RATE_HZ, self._flush_tlog))
@@ -467,9 +501,7 @@ class Emulator:
         path = self.params_save_path
         if path is None:
             return None
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.registry.dump_text())
-        tmp.replace(path)
+        atomic_write(path, self.registry.dump_text())
         return path
 
     def close(self) -> list[str]:
@@ -478,6 +510,7 @@ class Emulator:
             return []
         self._closed = True
         problems: list[str] = []
+        self.persister.flush()
         try:
             self.save_params()
         except OSError as exc:

@@ -29,6 +29,7 @@ from hgar_fc.app import Emulator, EmulatorConfig, Home
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN
 from hgar_fc.mavlink.transport import MAX_INSTANCE, Address, TransportError, parse_address
+from hgar_fc.persist import StorageError
 from hgar_fc.vehicle import CONFIGURATIONS
 
 LOG = logging.getLogger("hgar-fc")
@@ -282,6 +283,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         config = config_from_args(args, epoch_unix_us)
         emulator = Emulator(config)
+    except StorageError as exc:  # one line, no usage text: the options were well-formed
+        print(f"hgar-fc: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except ValueError as exc:
         parser.error(str(exc))
     except (TransportError, OSError) as exc:
