@@ -187,6 +187,8 @@ class RunSummary:
     datagrams_out: int
     signing: str | None = None
     """Signing drops per reason (None: signing off)."""
+    faults: dict[str, int] | None = None
+    """Exceptions contained at the endpoint, by kind (None or empty: none)."""
 
     def line(self) -> str:
         jitter = (
@@ -200,6 +202,11 @@ class RunSummary:
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
             f"frames in {self.frames_in} out {self.frames_out}"
             + ("" if self.signing is None else f", {self.signing}")
+            + (
+                ""
+                if not self.faults
+                else ", faults contained: " + ", ".join(f"{k} {n}" for k, n in self.faults.items())
+            )
         )
 
 
@@ -494,6 +501,7 @@ class Emulator:
             datagrams_in=counters.datagrams_in,
             datagrams_out=counters.datagrams_out,
             signing=None if guard is None else guard.counters.line(),
+            faults=dict(self.endpoint.stats.faults),
         )
 
     def save_params(self) -> Path | None:

@@ -22,6 +22,7 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 
 from __future__ import annotations
 
+import logging
 from collections import deque
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -49,6 +50,8 @@ from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
 from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
+
+LOG = logging.getLogger(__name__)
 
 DEFAULT_LINK = "default"
 """Link key of the single-link calls ``receive(data, t_us)`` / ``pump(t_us)``."""
@@ -136,6 +139,9 @@ class EndpointStats:
     frames_rejected: int = 0
     """CRC-valid frames refused by decode: bad or missing signature, undecodable payload."""
     handler_errors: int = 0
+    """Exceptions contained at the endpoint (all kinds; ``faults`` has them by kind)."""
+    faults: dict[str, int] = field(default_factory=dict)
+    """Contained exceptions by kind ("<where>: <ExceptionType>")."""
     encode_errors: int = 0
     snapshot_errors: int = 0
     """``snapshot()`` calls that raised (the firmware had no state yet)."""
@@ -404,8 +410,8 @@ class MavlinkEndpoint:
             frames, consumed, skipped = split_frames(rx)
             del rx[:consumed]
             self.stats.bytes_skipped += skipped
-        except Exception:
-            self.stats.handler_errors += 1
+        except Exception as exc:
+            self._fault("receive", exc, t_us)
             return
         for frame in frames:
             self._dispatch(lk, frame, t_us)
@@ -430,8 +436,8 @@ class MavlinkEndpoint:
             handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
                 handler(link, msg, t_us)
-        except Exception:
-            stats.handler_errors += 1
+        except Exception as exc:
+            self._fault(f"{msg.get_type()} handler", exc, t_us)
 
     def _announce_signing_drop(self, verdict: Verdict, frame: bytes, t_us: int) -> None:
         """The first drop of each reason is announced on every link (docs/mavlink.md 3.8)."""
@@ -465,6 +471,21 @@ class MavlinkEndpoint:
             self._clock(lk, t_us)
             self._notify(lk, Severity.NOTICE, f"Signing key changed by {sender}")
 
+    def _fault(self, where: str, exc: Exception, t_us: int) -> None:
+        """Contain an exception raised in ``where``: count it by kind, log its traceback at
+        debug level, and announce the first of each kind on every link; the vehicle goes on."""
+        self.stats.handler_errors += 1
+        kind = f"{where}: {type(exc).__name__}"
+        faults = self.stats.faults
+        n = faults.get(kind, 0)
+        faults[kind] = n + 1
+        LOG.debug("contained fault in %s (t_us %d)", where, t_us, exc_info=exc)
+        if n == 0:
+            text = f"Internal error in {kind}; contained, vehicle continues"
+            for lk in self._links.values():
+                self._clock(lk, t_us)
+                self._notify(lk, Severity.ERROR, text)
+
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
         return target_system in (0, cfg.sysid) and target_component in (0, cfg.compid)
@@ -476,7 +497,7 @@ class MavlinkEndpoint:
         try:
             return self._fw.handle_command(cmd)
         except Exception as exc:
-            self.stats.handler_errors += 1
+            self._fault(f"firmware {type(cmd).__name__}", exc, self._polled_t or 0)
             return CommandResult(Result.FAILED, f"internal error: {type(exc).__name__}: {exc}")
 
     def _snapshot(self, t_us: int) -> TelemetrySnapshot | None:
@@ -519,13 +540,16 @@ class MavlinkEndpoint:
             self._poll(t_us)
         self._clock(lk, t_us)
         send = lk.send
-        if lk.missions.upload is not None:
-            self._missions.poll(
-                lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
-            )
-        if lk.param_cursor.next_index >= 0:
-            for m in self._params.pump(lk.param_cursor, t_us):
-                send(m)
+        try:
+            if lk.missions.upload is not None:
+                self._missions.poll(
+                    lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
+                )
+            if lk.param_cursor.next_index >= 0:
+                for m in self._params.pump(lk.param_cursor, t_us):
+                    send(m)
+        except Exception as exc:
+            self._fault("transfer timers", exc, t_us)
         sched = lk.streams
         if t_us >= sched.earliest_us:
             snap = self._snapshot(t_us)
@@ -558,8 +582,9 @@ class MavlinkEndpoint:
             try:
                 for m in table[i].build(ident, snap, t_us, 0) or ():
                     send(m)
-            except Exception:
+            except Exception as exc:
                 self.stats.encode_errors += 1
+                self._fault(f"{table[i].name} stream", exc, t_us)
         landed = int(snap.landed_state)
         if landed != link.last_landed:
             ess = hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
@@ -577,14 +602,14 @@ class MavlinkEndpoint:
                 lk.streams.refresh_defaults(self._registry, t_us)
         try:
             events = self._fw.drain_events()
-        except Exception:
-            self.stats.handler_errors += 1
+        except Exception as exc:
+            self._fault("firmware events", exc, t_us)
             events = []
         for ev in events:
             try:
                 self._on_event(ev, t_us)
-            except Exception:
-                self.stats.handler_errors += 1
+            except Exception as exc:
+                self._fault(f"{type(ev).__name__} event", exc, t_us)
         interval = self.config.progress_interval_us
         for lc in self._long.values():
             if t_us - lc.last_progress_us >= interval:
