@@ -69,6 +69,12 @@ from hgar_fc.vehicle import (
 )
 
 TLOG = "tlog"
+SPEEDUP_MIN = 0.001
+"""Slowest pacing: one 1 ms tick per wall second."""
+SPEEDUP_MAX = 1000.0
+"""Fastest pacing; beyond it every tick is late anyway (use --lockstep)."""
+STOP_LATENCY_S = 0.05
+"""Longest single wait of the paced runner, so a SIGTERM ends any run within about 50 ms."""
 PERSIST_RATE_HZ = 10
 """Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
 LOG = logging.getLogger("hgar_fc")
@@ -148,8 +154,11 @@ class EmulatorConfig:
     def __post_init__(self) -> None:
         if self.sysid is not None and not 1 <= self.sysid <= 255:
             raise ValueError(f"sysid {self.sysid} outside 1..255")
-        if not (math.isfinite(self.speedup) and self.speedup > 0.0):
-            raise ValueError(f"speedup must be a positive number, got {self.speedup}")
+        if not (math.isfinite(self.speedup) and SPEEDUP_MIN <= self.speedup <= SPEEDUP_MAX):
+            raise ValueError(
+                f"speedup must be a positive number from {SPEEDUP_MIN:g} to {SPEEDUP_MAX:g} "
+                f"(--lockstep runs as fast as possible), got {self.speedup:g}"
+            )
         if self.duration_s is not None and not (
             math.isfinite(self.duration_s) and self.duration_s >= 0.0
         ):
@@ -358,7 +367,7 @@ class Emulator:
 
     def _wait(self, timeout_s: float) -> bool:
         """The paced runner's wait: the transport's, remembering that data is there."""
-        if self.transport.wait(timeout_s):
+        if self.transport.wait(min(timeout_s, STOP_LATENCY_S)):
             self._rx_pending = True
             return True
         return False

@@ -46,7 +46,7 @@ from hgar_fc.firmware.types import (
     TelemetrySnapshot,
     Transform,
 )
-from hgar_fc.mavlink import convert
+from hgar_fc.mavlink import convert, ranges
 from hgar_fc.mavlink.dialect import hgar
 
 ARM_FORCE_MAGIC = 21196
@@ -254,13 +254,24 @@ def _reposition(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     yaw_deg = optional(p[3], "yaw")
     ne = _horizontal_ned_m(a, s)
     alt = optional(p[6], "altitude")
+    height = None if alt is None else _height_above_home_m(alt, a.frame, s)
+    # The range rules of waypoints (docs/mavlink-additions-issue10.md 3.4).
+    if ne is not None:
+        _refuse(ranges.distance_refusal(ne[0], ne[1], state(s).home_ned_m, "Reposition target"))
+    if height is not None:
+        _refuse(ranges.height_refusal(height, -ranges.BELOW_HOME_TOLERANCE_M, "Reposition"))
     return Reposition(
         north_m=None if ne is None else ne[0],
         east_m=None if ne is None else ne[1],
-        altitude_m=None if alt is None else _height_above_home_m(alt, a.frame, s),
+        altitude_m=height,
         yaw_rad=None if yaw_deg is None else convert.deg_to_rad(yaw_deg),
         speed_m_s=speed,
     )
+
+
+def _refuse(reason: str | None) -> None:
+    if reason is not None:
+        raise CommandRefusedError(reason)
 
 
 def _change_altitude(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:

@@ -63,6 +63,11 @@ _HEADER_V1 = 6
 _SIGNATURE_LEN = 13
 _IFLAG_SIGNED = 0x01
 
+_MESSAGE_ID_MAX = 0xFFFFFF
+"""MAVLink 2 message ids are 24 bits."""
+_MESSAGE_INTERVAL_ID_MAX = 0xFFFF
+"""MESSAGE_INTERVAL.message_id is a uint16."""
+
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
@@ -791,7 +796,7 @@ class MavlinkEndpoint:
 
     def _message_id(self, value: float) -> int:
         msg_id = cmds.required(value, "message id (param1)")
-        if msg_id != int(msg_id) or msg_id < 0:
+        if msg_id != int(msg_id) or not 0 <= msg_id <= _MESSAGE_ID_MAX:
             raise cmds.CommandRefusedError(f"message id {msg_id!r} invalid")
         return int(msg_id)
 
@@ -823,6 +828,13 @@ class MavlinkEndpoint:
 
     def _cmd_get_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         msg_id = self._message_id(a.params[0])
+        if msg_id > _MESSAGE_INTERVAL_ID_MAX:
+            # MESSAGE_INTERVAL.message_id is 16 bits: refused before any ACK, never ACCEPTED
+            # and then lost in the encoder.
+            raise cmds.CommandRefusedError(
+                f"message {msg_id} cannot be reported: MESSAGE_INTERVAL carries ids up to "
+                f"{_MESSAGE_INTERVAL_ID_MAX}"
+            )
         reply = hgar.MAVLink_message_interval_message(msg_id, link.streams.interval_us(msg_id))
         return _ACCEPTED, (reply,)
 

@@ -11,8 +11,11 @@ handed to the firmware (one ``UploadPlan``) only when the last item is in; until
 any failure or timeout, the old plan stays. A missing item is re-requested every
 ``timeout_us`` (1500 ms, the mavlink.io default) up to ``retries`` times, then the transfer ends
 with MISSION_ACK OPERATION_CANCELLED. A resent item is answered again (the next request, or the
-final ACK when it was the last one). The wire items of an accepted upload are kept so a download
-returns exactly what was uploaded. No MODEL.md equation; positions via ``convert`` (MODEL.md 1.4).
+final ACK when it was the last one, for as long as no new transfer started: a client whose
+final MISSION_ACK was lost resends its last item until it hears it). Converted items are checked
+against the range rules of the commands they mirror (``ranges``). The wire items of an accepted
+upload are kept so a download returns exactly what was uploaded. No MODEL.md equation; positions
+via ``convert`` (MODEL.md 1.4).
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from hgar_fc.firmware.types import (
     TelemetrySnapshot,
     UploadPlan,
 )
-from hgar_fc.mavlink import convert
+from hgar_fc.mavlink import convert, ranges
 from hgar_fc.mavlink.dialect import hgar
 
 SERVED_TYPES = frozenset(int(t) for t in MissionType)
@@ -44,6 +47,12 @@ _RESULT_TO_ACK: dict[Result, int] = {
     Result.UNSUPPORTED: hgar.MAV_MISSION_UNSUPPORTED,
 }
 """MISSION_ACK type of the firmware's answer to an UploadPlan (anything else: ERROR)."""
+
+_RANGE_RESULT = {
+    "xy": convert.MissionResult.INVALID_PARAM5_X,
+    "z": convert.MissionResult.INVALID_PARAM7,
+}
+"""MISSION_ACK type of an item out of range, by the field at fault (``ranges``)."""
 
 Emit = Callable[[Any], None]
 Notify = Callable[[Severity, str], None]
@@ -69,7 +78,6 @@ class _Completed:
     peer: tuple[int, int]
     last_seq: int
     ack_type: int
-    until_us: int
 
 
 @dataclass
@@ -104,6 +112,7 @@ class MissionService:
     ) -> None:
         mtype, count = msg.mission_type, msg.count
         st.upload = None
+        st.completed = None  # a new transfer: the last one's ACK is no longer repeated
         if mtype not in SERVED_TYPES:
             emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
             notify(Severity.WARNING, f"Mission type {mtype} not supported")
@@ -137,7 +146,6 @@ class MissionService:
                 and done.peer == peer
                 and done.mission_type == mtype
                 and done.last_seq == seq
-                and t_us <= done.until_us
             ):
                 emit(_ack(peer, done.ack_type, mtype))
             return
@@ -176,6 +184,12 @@ class MissionService:
             autocontinue=wire.autocontinue,
             mission_type=mtype,
         )
+        if not isinstance(item, convert.MissionRefusal):
+            out_of_range = ranges.mission_item_refusal(item, snap.home_ned_m)
+            if out_of_range is not None:
+                which, why = out_of_range
+                result = _RANGE_RESULT[which]
+                item = convert.MissionRefusal(result, why)
         if isinstance(item, convert.MissionRefusal):
             st.upload = None
             emit(_ack(peer, int(item.result), mtype))
@@ -210,7 +224,7 @@ class MissionService:
         elif result.reason:
             notify(Severity.WARNING, f"Plan refused: {result.reason}")
         emit(_ack(peer, ack_type, mtype))
-        st.completed = _Completed(mtype, peer, last_seq, ack_type, t_us + self._timeout_us)
+        st.completed = _Completed(mtype, peer, last_seq, ack_type)
 
     def poll(self, st: MissionLinkState, t_us: int, emit: Emit, notify: Notify) -> None:
         """Timeouts: re-request the missing item, or give up after ``retries``."""
