@@ -36,6 +36,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from hgar_fc.mavlink.framing import IFLAG_SIGNED, SIGNATURE_LEN, STX_V2
+
 UNIX_US_AT_SIGNING_EPOCH = 1_420_070_400_000_000
 """UNIX time of 2015-01-01 00:00:00 UTC [us], the origin of MAVLink signing timestamps."""
 
@@ -46,12 +48,9 @@ NEW_STREAM_TOLERANCE_TICKS = 6_000_000
 """A stream seen for the first time may lag the vehicle's signing time by at most one minute."""
 
 SECRET_KEY_LEN = 32
-SIGNATURE_BLOCK_LEN = 13
+SIGNATURE_BLOCK_LEN = SIGNATURE_LEN
 MSG_ID_HEARTBEAT = 0
 MSG_ID_RADIO_STATUS = 109
-
-_STX_V2 = 0xFD
-_IFLAG_SIGNED = 0x01
 
 StreamId = tuple[int, int, int]
 """A signing stream: (link id, system id, component id) of the sender."""
@@ -136,7 +135,7 @@ def signing_timestamp(unix_us: int) -> int:
 
 def frame_stream(frame: bytes) -> StreamId | None:
     """The signing stream of a signed MAVLink 2 frame, None for any other frame."""
-    if frame[0] != _STX_V2 or not frame[2] & _IFLAG_SIGNED or len(frame) < 12 + SIGNATURE_BLOCK_LEN:
+    if frame[0] != STX_V2 or not frame[2] & IFLAG_SIGNED or len(frame) < 12 + SIGNATURE_BLOCK_LEN:
         return None
     return frame[-SIGNATURE_BLOCK_LEN], frame[5], frame[6]
 
@@ -147,7 +146,7 @@ def frame_stamp(frame: bytes) -> int:
 
 
 def _msg_id(frame: bytes) -> int:
-    if frame[0] == _STX_V2:
+    if frame[0] == STX_V2:
         return frame[7] | (frame[8] << 8) | (frame[9] << 16)
     return frame[5]
 
