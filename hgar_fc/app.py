@@ -197,6 +197,8 @@ class RunSummary:
     datagrams_out: int
     signing: str | None = None
     """Signing drops per reason (None: signing off)."""
+    kernel_drops: int | None = None
+    """Datagrams the kernel dropped for a full receive buffer (None: unknown)."""
     faults: dict[str, int] | None = None
     """Exceptions contained at the endpoint, by kind (None or empty: none)."""
 
@@ -211,6 +213,7 @@ class RunSummary:
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
             f"frames in {self.frames_in} out {self.frames_out}"
+            + ("" if self.kernel_drops is None else f", kernel drops {self.kernel_drops}")
             + ("" if self.signing is None else f", {self.signing}")
             + (
                 ""
@@ -512,6 +515,7 @@ class Emulator:
             datagrams_out=counters.datagrams_out,
             signing=None if guard is None else guard.counters.line(),
             faults=dict(self.endpoint.stats.faults),
+            kernel_drops=self.transport.kernel_drops(),
         )
 
     def save_params(self) -> Path | None:

@@ -63,6 +63,11 @@ MAX_INSTANCE = 254
 
 MAX_LEARNED_LINKS = 32
 """Peers that wrote to us and are remembered; beyond it the least recently heard is dropped."""
+RX_BUFFER_BYTES = 4 << 20
+"""Socket receive buffer asked for (the kernel caps it at net.core.rmem_max): a burst of
+thousands of commands per second waits there for the next tick instead of being dropped."""
+PROC_NET_UDP = "/proc/net/udp"
+"""Linux: per-socket counters, the last column being datagrams the kernel dropped."""
 MAX_DATAGRAMS_PER_SOCKET = 512
 """Per socket and ``receive()`` call, so that a flooding peer cannot starve the loop."""
 _RECV_BUFFER_BYTES = 65535
@@ -268,6 +273,7 @@ class UdpTransport:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.setblocking(False)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RX_BUFFER_BYTES)
             sock.bind(bind)
         except OSError as exc:
             sock.close()
@@ -378,6 +384,31 @@ class UdpTransport:
             return False
         return bool(self._selector.select(timeout_s if timeout_s > 0.0 else 0.0))
 
+    def receive_buffer_bytes(self) -> int:
+        """The smallest receive buffer the kernel granted an endpoint socket [bytes]."""
+        return min(
+            (ep.sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) for ep in self._endpoints),
+            default=0,
+        )
+
+    def kernel_drops(self) -> int | None:
+        """Datagrams the kernel dropped on our sockets (receive buffer full), from
+        /proc/net/udp; None where that is not available. Read at exit, not in the hot loop."""
+        if self._closed:
+            return getattr(self, "_final_drops", None)
+        ports = {ep.local.port for ep in self._endpoints}
+        try:
+            with open(PROC_NET_UDP) as f:
+                lines = f.read().splitlines()[1:]
+        except OSError:
+            return None
+        drops = 0
+        for line in lines:
+            cols = line.split()
+            if len(cols) >= 13 and int(cols[1].rsplit(":", 1)[1], 16) in ports:
+                drops += int(cols[-1])
+        return drops
+
     def counters(self) -> TransportCounters:
         return TransportCounters(
             datagrams_in=self._datagrams_in,
@@ -394,6 +425,7 @@ class UdpTransport:
         """Close every socket; later calls to any method are harmless no-ops."""
         if self._closed:
             return
+        self._final_drops = self.kernel_drops()  # the sockets' counters vanish with them
         self._closed = True
         selector = getattr(self, "_selector", None)
         if selector is not None:
