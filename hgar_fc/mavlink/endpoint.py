@@ -22,9 +22,10 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 
 from __future__ import annotations
 
+import logging
 from collections import deque
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from hgar_fc.firmware.types import (
@@ -45,15 +46,22 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.framing import payload, split_frames
+from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
-from hgar_fc.mavlink.signing import SigningConfig, advance_clock, enable_signing
+from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
+
+LOG = logging.getLogger(__name__)
 
 DEFAULT_LINK = "default"
 """Link key of the single-link calls ``receive(data, t_us)`` / ``pump(t_us)``."""
+
+_MESSAGE_ID_MAX = 0xFFFFFF
+"""MAVLink 2 message ids are 24 bits."""
+_MESSAGE_INTERVAL_ID_MAX = 0xFFFF
+"""MESSAGE_INTERVAL.message_id is a uint16."""
 
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
@@ -86,6 +94,8 @@ class EndpointConfig:
     epoch_unix_us: int | None = None
     """UNIX time [us] at t_us = 0: SYSTEM_TIME and the signing clock. None: unknown."""
     signing: SigningConfig | None = None
+    unix_clock_us: Callable[[], int] | None = field(default=None, compare=False)
+    """UNIX clock [us] of the signing time (docs/mavlink.md 3.8); None: epoch_unix_us + t_us."""
     mission_timeout_us: int = 1_500_000
     mission_retries: int = 5
     mission_max_items: int = 1000
@@ -129,6 +139,9 @@ class EndpointStats:
     frames_rejected: int = 0
     """CRC-valid frames refused by decode: bad or missing signature, undecodable payload."""
     handler_errors: int = 0
+    """Exceptions contained at the endpoint (all kinds; ``faults`` has them by kind)."""
+    faults: dict[str, int] = field(default_factory=dict)
+    """Contained exceptions by kind ("<where>: <ExceptionType>")."""
     encode_errors: int = 0
     snapshot_errors: int = 0
     """``snapshot()`` calls that raised (the firmware had no state yet)."""
@@ -200,6 +213,11 @@ class MavlinkEndpoint:
         self._polled_t: int | None = None
         self._rates_dirty = False
         self._chunk_id = 0
+        self.signing: SigningGuard | None = None
+        """Signing clock, replay table and drop counters (None: signing off)."""
+        if cfg.signing is not None:
+            self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
+        self._signing_announced: set[Verdict] = set()
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -222,6 +240,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             hgar.MAVLINK_MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
+            hgar.MAVLINK_MSG_ID_SETUP_SIGNING: self._on_setup_signing,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -253,9 +272,9 @@ class MavlinkEndpoint:
         cfg = self.config
         outbox = _Outbox(cfg.outbox_max)
         mav = hgar.MAVLink(outbox, cfg.sysid, cfg.compid)
-        signed = cfg.signing is not None
-        if cfg.signing is not None:
-            enable_signing(mav, cfg.signing, self._link_counter)
+        signed = self.signing is not None
+        if self.signing is not None:
+            self.signing.attach(mav, self._link_counter)
         self._link_counter += 1
         link = _Link(key, mav, outbox, streams.StreamSchedule(self._registry, t_us), signed)
         self._links[key] = link
@@ -266,8 +285,8 @@ class MavlinkEndpoint:
         return link if link is not None else self._new_link(key, t_us)
 
     def _clock(self, link: _Link, t_us: int) -> None:
-        if link.signed:
-            advance_clock(link.mav, t_us, self.config.epoch_unix_us or 0)
+        if self.signing is not None:
+            self.signing.stamp(link.mav, t_us)
 
     # ------------------------------------------------------------------- receive
 
@@ -290,14 +309,20 @@ class MavlinkEndpoint:
             frames, consumed, skipped = split_frames(rx)
             del rx[:consumed]
             self.stats.bytes_skipped += skipped
-        except Exception:
-            self.stats.handler_errors += 1
+        except Exception as exc:
+            self._fault("receive", exc, t_us)
             return []
         return [frame for frame in frames if self._dispatch(lk, frame, t_us)]
 
     def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> bool:
         """Decode and handle one frame; False when decoding refused it."""
         stats = self.stats
+        if self.signing is not None:
+            verdict = self.signing.check(frame, t_us)
+            if not verdict.accepted:
+                stats.frames_rejected += 1
+                self._announce_signing_drop(verdict, frame, t_us)
+                return False
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
@@ -308,9 +333,56 @@ class MavlinkEndpoint:
             handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
                 handler(link, msg, t_us)
-        except Exception:
-            stats.handler_errors += 1
+        except Exception as exc:
+            self._fault(f"{msg.get_type()} handler", exc, t_us)
         return True
+
+    def _announce_signing_drop(self, verdict: Verdict, frame: bytes, t_us: int) -> None:
+        """The first drop of each reason is announced on every link (docs/mavlink.md 3.8)."""
+        if verdict in self._signing_announced:
+            return
+        self._signing_announced.add(verdict)
+        v2 = frame[0] == STX_V2
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if v2 else frame[5]
+        cls = hgar.mavlink_map.get(msg_id)
+        name = cls.msgname if cls is not None else str(msg_id)
+        sender = f"{frame[5]}/{frame[6]}" if v2 else f"{frame[3]}/{frame[4]}"
+        text = f"Signing: dropped {verdict.value} {name} from {sender}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.WARNING, text)
+
+    def _on_setup_signing(self, link: _Link, msg: Any, t_us: int) -> None:
+        """SETUP_SIGNING (256): a new key from a key holder; never enables signing (3.8)."""
+        if not self._for_us(msg.target_system, msg.target_component):
+            return
+        guard = self.signing
+        if guard is None:
+            self._notify(link, Severity.WARNING, "SETUP_SIGNING ignored: start with --signing-key")
+            return
+        refusal = guard.setup(bytes(msg.secret_key), msg.initial_timestamp)
+        if refusal is not None:
+            self._notify(link, Severity.WARNING, refusal)
+            return
+        sender = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.NOTICE, f"Signing key changed by {sender}")
+
+    def _fault(self, where: str, exc: Exception, t_us: int) -> None:
+        """Contain an exception raised in ``where``: count it by kind, log its traceback at
+        debug level, and announce the first of each kind on every link; the vehicle goes on."""
+        self.stats.handler_errors += 1
+        kind = f"{where}: {type(exc).__name__}"
+        faults = self.stats.faults
+        n = faults.get(kind, 0)
+        faults[kind] = n + 1
+        LOG.debug("contained fault in %s (t_us %d)", where, t_us, exc_info=exc)
+        if n == 0:
+            text = f"Internal error in {kind}; contained, vehicle continues"
+            for lk in self._links.values():
+                self._clock(lk, t_us)
+                self._notify(lk, Severity.ERROR, text)
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
@@ -323,7 +395,7 @@ class MavlinkEndpoint:
         try:
             return self._fw.handle_command(cmd)
         except Exception as exc:
-            self.stats.handler_errors += 1
+            self._fault(f"firmware {type(cmd).__name__}", exc, self._polled_t or 0)
             return CommandResult(Result.FAILED, f"internal error: {type(exc).__name__}: {exc}")
 
     def _snapshot(self, t_us: int) -> TelemetrySnapshot | None:
@@ -366,13 +438,16 @@ class MavlinkEndpoint:
             self._poll(t_us)
         self._clock(lk, t_us)
         send = lk.send
-        if lk.missions.upload is not None:
-            self._missions.poll(
-                lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
-            )
-        if lk.param_cursor.next_index >= 0:
-            for m in self._params.pump(lk.param_cursor, t_us):
-                send(m)
+        try:
+            if lk.missions.upload is not None:
+                self._missions.poll(
+                    lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
+                )
+            if lk.param_cursor.next_index >= 0:
+                for m in self._params.pump(lk.param_cursor, t_us):
+                    send(m)
+        except Exception as exc:
+            self._fault("transfer timers", exc, t_us)
         sched = lk.streams
         if t_us >= sched.earliest_us:
             snap = self._snapshot(t_us)
@@ -405,8 +480,9 @@ class MavlinkEndpoint:
             try:
                 for m in table[i].build(ident, snap, t_us, 0) or ():
                     send(m)
-            except Exception:
+            except Exception as exc:
                 self.stats.encode_errors += 1
+                self._fault(f"{table[i].name} stream", exc, t_us)
         landed = int(snap.landed_state)
         if landed != link.last_landed:
             ess = hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
@@ -424,14 +500,14 @@ class MavlinkEndpoint:
                 lk.streams.refresh_defaults(self._registry, t_us)
         try:
             events = self._fw.drain_events()
-        except Exception:
-            self.stats.handler_errors += 1
+        except Exception as exc:
+            self._fault("firmware events", exc, t_us)
             events = []
         for ev in events:
             try:
                 self._on_event(ev, t_us)
-            except Exception:
-                self.stats.handler_errors += 1
+            except Exception as exc:
+                self._fault(f"{type(ev).__name__} event", exc, t_us)
         interval = self.config.progress_interval_us
         for lc in self._long.values():
             if t_us - lc.last_progress_us >= interval:
@@ -613,7 +689,7 @@ class MavlinkEndpoint:
 
     def _message_id(self, value: float) -> int:
         msg_id = cmds.required(value, "message id (param1)")
-        if msg_id != int(msg_id) or msg_id < 0:
+        if msg_id != int(msg_id) or not 0 <= msg_id <= _MESSAGE_ID_MAX:
             raise cmds.CommandRefusedError(f"message id {msg_id!r} invalid")
         return int(msg_id)
 
@@ -645,6 +721,13 @@ class MavlinkEndpoint:
 
     def _cmd_get_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         msg_id = self._message_id(a.params[0])
+        if msg_id > _MESSAGE_INTERVAL_ID_MAX:
+            # MESSAGE_INTERVAL.message_id is 16 bits: refused before any ACK, never ACCEPTED
+            # and then lost in the encoder.
+            raise cmds.CommandRefusedError(
+                f"message {msg_id} cannot be reported: MESSAGE_INTERVAL carries ids up to "
+                f"{_MESSAGE_INTERVAL_ID_MAX}"
+            )
         reply = hgar.MAVLink_message_interval_message(msg_id, link.streams.interval_us(msg_id))
         return _ACCEPTED, (reply,)
 
