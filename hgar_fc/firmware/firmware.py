@@ -888,6 +888,7 @@ class Firmware:
             mission_current_seq=self.executor.current_seq,
             mission_count=len(self.store.get(MissionType.MISSION)),
             mission_active=self.executor.active,
+            mission_finished=self.executor.finished,
             target_pos_ned_m=target,
             failsafe_active=self._failsafe_reason,
             plans=self.store.plans(),

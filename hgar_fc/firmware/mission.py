@@ -241,6 +241,8 @@ class MissionExecutor:
         self._emit = emit_event
         self.current_seq = 0
         self.active = False
+        self.finished = False
+        """The last item is done; ``current_seq`` stays on it (as PX4 reports it)."""
         self._run: ItemRun | None = None
 
     def has_plan(self) -> bool:
@@ -255,6 +257,7 @@ class MissionExecutor:
         if not 0 <= seq < max(count, 1):
             return f"mission item {seq} does not exist (plan has {count} items)"
         self.current_seq = seq
+        self.finished = False
         self._run = None
         self._emit(MissionCurrentChanged(seq))
         return None
@@ -263,10 +266,12 @@ class MissionExecutor:
         self.current_seq = 0
         self._run = None
         self.active = False
+        self.finished = False
 
     def begin(self, ctx: ModeContext) -> None:
-        if self.current_seq >= len(self.store.get(MissionType.MISSION)):
+        if self.finished or self.current_seq >= len(self.store.get(MissionType.MISSION)):
             self.current_seq = 0
+        self.finished = False
         self.active = True
         self._run = None
         self._emit(MissionCurrentChanged(self.current_seq))
@@ -303,5 +308,7 @@ class MissionExecutor:
             self._emit(MissionCurrentChanged(self.current_seq))
             return
         self.active = False
+        self.finished = True
+        self._emit(MissionCurrentChanged(self.current_seq))  # announces mission_state COMPLETE
         ctx.emit(Severity.INFO, "Mission complete")
         ctx.request_mode(ModeId.HOLD, "Mission complete, holding")

@@ -416,6 +416,9 @@ class TelemetrySnapshot:
     mission_current_seq: int
     mission_count: int
     mission_active: bool
+    mission_finished: bool
+    """Every item of the plan has been executed (cleared by a restart, a new current item or a
+    new plan): MISSION_CURRENT mission_state COMPLETE."""
     target_pos_ned_m: Vec3 | None
     failsafe_active: str | None
     plans: dict[MissionType, tuple[MissionItem, ...]] = field(default_factory=dict)

@@ -345,12 +345,15 @@ def named_values(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -
 def mission_current(
     ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
 ) -> tuple[Any, ...]:
+    """MISSION_CURRENT: seq, total and mission_state (NO_MISSION, NOT_STARTED, ACTIVE, COMPLETE;
+    MAVSDK's ``is_mission_finished`` is true only on COMPLETE); after the last item seq stays on
+    it, as PX4 reports it."""
     count = s.mission_count
     if count == 0:
         state = hgar.MISSION_STATE_NO_MISSION
     elif s.mission_active:
         state = hgar.MISSION_STATE_ACTIVE
-    elif s.mission_current_seq >= count:
+    elif s.mission_finished:
         state = hgar.MISSION_STATE_COMPLETE
     else:
         state = hgar.MISSION_STATE_NOT_STARTED

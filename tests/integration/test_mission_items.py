@@ -9,6 +9,7 @@ import pytest
 from hgar_fc import CommandRefusedError, Simulation
 from hgar_fc.firmware.mission import MissionStore
 from hgar_fc.firmware.types import (
+    MissionCurrentChanged,
     MissionItem,
     MissionItemKind,
     MissionItemReached,
@@ -112,3 +113,22 @@ def test_start_mission_without_a_plan_is_refused() -> None:
     sim = Simulation()
     with pytest.raises(CommandRefusedError, match="no mission uploaded"):
         sim.start_mission()
+
+
+def test_a_finished_mission_reports_finished_until_restarted() -> None:
+    """MISSION_CURRENT COMPLETE needs the firmware to tell 'done' from 'not started' (issue 9)."""
+    sim = Simulation(configuration="ground")
+    plan = (MissionItem(0, K.DELAY, value=0.5), MissionItem(1, K.DELAY, value=0.5))
+    sim.upload_mission(plan)
+    assert not sim.firmware.snapshot().mission_finished
+    sim.arm()
+    sim.start_mission()
+    events = _run_to_completion(sim, 10.0)
+    snap = sim.firmware.snapshot()
+    assert (snap.mission_finished, snap.mission_active, snap.mission_current_seq) == (True, False, 1)
+    # the finish is announced as a current-item event, so the endpoint sends MISSION_CURRENT at once
+    done = next(i for i, e in enumerate(events) if getattr(e, "text", "") == "Mission complete")
+    assert MissionCurrentChanged(1) in events[:done]
+    sim.start_mission()  # a restart runs the plan from its first item again
+    snap = sim.firmware.snapshot()
+    assert (snap.mission_finished, snap.mission_current_seq) == (False, 0)

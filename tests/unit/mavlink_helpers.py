@@ -105,6 +105,7 @@ def make_snapshot(**overrides: Any) -> TelemetrySnapshot:
         mission_current_seq=0,
         mission_count=0,
         mission_active=False,
+        mission_finished=False,
         target_pos_ned_m=None,
         failsafe_active=None,
         plans={},

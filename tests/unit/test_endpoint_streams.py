@@ -353,3 +353,27 @@ def test_pump_at_1khz_is_cheap_and_snapshots_only_when_due():
     # 20 distinct due instants per second with the default table (all rates divide 20 Hz).
     assert fw.snapshot_calls <= 10 * 20 + 1
     assert per_call_us < 50.0  # measured ~3 us; loose bound for slow CI machines
+
+
+@pytest.mark.parametrize(
+    ("count", "active", "finished", "state"),
+    [
+        (0, False, False, hgar.MISSION_STATE_NO_MISSION),
+        (4, False, False, hgar.MISSION_STATE_NOT_STARTED),
+        (4, True, False, hgar.MISSION_STATE_ACTIVE),
+        (4, False, True, hgar.MISSION_STATE_COMPLETE),
+    ],
+)
+def test_mission_current_state(count, active, finished, state):
+    """MAVSDK's is_mission_finished is true only on COMPLETE (issue 9 item 1)."""
+    ep, fw = endpoint()
+    fw.snap = dataclasses.replace(
+        fw.snap,
+        mission_count=count,
+        mission_current_seq=3 if count else 0,
+        mission_active=active,
+        mission_finished=finished,
+    )
+    mc = _first(Gcs().decode(ep.pump(0)), "MISSION_CURRENT")
+    assert mc.mission_state == state
+    assert mc.total == (count if count else 65535)
