@@ -125,7 +125,8 @@ def test_a_finished_mission_reports_finished_until_restarted() -> None:
     sim.start_mission()
     events = _run_to_completion(sim, 10.0)
     snap = sim.firmware.snapshot()
-    assert (snap.mission_finished, snap.mission_active, snap.mission_current_seq) == (True, False, 1)
+    assert (snap.mission_finished, snap.mission_active) == (True, False)
+    assert snap.mission_current_seq == 1
     # the finish is announced as a current-item event, so the endpoint sends MISSION_CURRENT at once
     done = next(i for i, e in enumerate(events) if getattr(e, "text", "") == "Mission complete")
     assert MissionCurrentChanged(1) in events[:done]
