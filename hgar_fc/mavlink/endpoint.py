@@ -22,6 +22,7 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -744,9 +745,16 @@ class MavlinkEndpoint:
     def _cmd_set_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         msg_id = self._message_id(a.params[0])
         interval = cmds.required(a.params[1], "interval (param2, us)")
-        if interval < -1 or interval != int(interval):
-            raise cmds.CommandRefusedError(f"interval {interval!r} us invalid (-1 off, 0 default)")
-        if not link.streams.set_interval(msg_id, int(interval), t_us):
+        if interval < 0.0 and interval != -1.0:
+            raise cmds.CommandRefusedError(f"interval {interval:g} us invalid (-1 off, 0 default)")
+        # A float parameter carries rates as 1e6 / Hz (MAVSDK: 3 Hz -> 333333.34 us): round to
+        # the nearest microsecond as PX4 does; a positive fraction is at least 1 us, never 0
+        # ("default").
+        if interval > 0.0:
+            us = max(1, math.floor(interval + 0.5))
+        else:
+            us = -1 if interval < 0.0 else 0
+        if not link.streams.set_interval(msg_id, us, t_us):
             raise cmds.CommandRefusedError(f"message {msg_id} cannot be streamed")
         return _ACCEPTED, ()
 

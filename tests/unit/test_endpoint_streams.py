@@ -95,10 +95,26 @@ def test_set_interval_refusals():
     ep, _ = endpoint()
     gcs = Gcs()
     quiet_streams(ep, gcs)
-    for frame in (_interval(gcs, 9999, 100_000), _interval(gcs, 30, -5), _interval(gcs, 30, 0.5)):
+    for frame in (_interval(gcs, 9999, 100_000), _interval(gcs, 30, -5), _interval(gcs, 30, -0.5)):
         ep.receive(frame, 1000)
     acks = of_type(gcs.decode(ep.pump(1000)), "COMMAND_ACK")
     assert [a.result for a in acks] == [hgar.MAV_RESULT_DENIED] * 3
+
+
+@pytest.mark.parametrize(
+    ("sent_us", "held_us"),
+    [(1e6 / 3.0, 333_333), (1e6 / 7.0, 142_857), (2.5e5 + 0.5, 250_001), (0.4, 1), (-1.0, -1)],
+)
+def test_set_interval_rounds_a_non_integer_interval(sent_us, held_us):
+    """MAVSDK's set_rate_position(3.0) sends 333333.34 us (float32): accepted and rounded to
+    the nearest microsecond, as PX4 does (issue 9 item 2)."""
+    ep, _ = endpoint()
+    gcs = Gcs()
+    pos = hgar.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    ep.receive(_interval(gcs, pos, sent_us), 1000)
+    (ack,) = of_type(gcs.decode(ep.pump(1000)), "COMMAND_ACK")
+    assert ack.result == hgar.MAV_RESULT_ACCEPTED
+    assert _get_interval(ep, gcs, pos, 2000) == held_us
 
 
 def test_any_producible_message_can_be_streamed():
