@@ -47,7 +47,7 @@ from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
-from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
+from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
 from hgar_fc.mavlink.signing import SigningConfig, advance_clock, enable_signing
 from hgar_fc.params import ParamRegistry
 
@@ -616,8 +616,8 @@ class MavlinkEndpoint:
         if not self._for_us(msg.target_system, msg.target_component):
             return
         reply = self._params.read(msg.param_id, msg.param_index)
-        if isinstance(reply, str):
-            self._notify(link, Severity.INFO, reply)
+        if isinstance(reply, ParamRefusal):
+            self._param_refused(link, msg, reply, Severity.INFO)
         else:
             link.send(reply)
 
@@ -634,7 +634,14 @@ class MavlinkEndpoint:
                         self._clock(other, t_us)
                         other.send(outcome.reply)
         if outcome.refusal is not None:
-            self._notify(link, Severity.WARNING, outcome.refusal)
+            self._param_refused(link, msg, outcome.refusal, Severity.WARNING)
+
+    def _param_refused(
+        self, link: _Link, msg: Any, refusal: ParamRefusal, severity: Severity
+    ) -> None:
+        """PARAM_ERROR to the requester (after the PARAM_VALUE echo, if any), then the reason."""
+        link.send(refusal.message(*self._peer(msg)))
+        self._notify(link, severity, refusal.reason)
 
     # ------------------------------------------------------------------- commands
 

@@ -9,10 +9,12 @@ payload for the same reason.
 
 What PX4 does, and we do (src/modules/mavlink/mavlink_parameters.cpp): a full list is paced over
 successive calls rather than sent in one burst; PARAM_SET of a known name is always answered by a
-PARAM_VALUE carrying the value now held, so a refused set echoes the unchanged value (plus, here,
-a STATUSTEXT with the registry's reason); an unknown name or index gets no PARAM_VALUE at all
-(there is no value to echo and QGC ignores PARAM_ERROR), but a STATUSTEXT, as PX4 1.x did.
-No MODEL.md equation applies; units are the parameters' own.
+PARAM_VALUE carrying the value now held, so a refused set echoes the unchanged value. A refusal is
+also answered as the parameter protocol's PARAM_ERROR (development.xml) says -- VALUE_OUT_OF_RANGE
+for a value the registry refuses, DOES_NOT_EXIST for an unknown name or index -- so a client that
+knows PARAM_ERROR (MAVSDK) fails at once instead of retrying to a timeout, and by a STATUSTEXT
+with the registry's reason for the operator. An unknown name or index gets no PARAM_VALUE (there
+is no value to echo). No MODEL.md equation applies; units are the parameters' own.
 """
 
 from __future__ import annotations
@@ -34,6 +36,11 @@ _VALUE_FORMATS: dict[int, str] = {
     hgar.MAV_PARAM_TYPE_REAL32: "<f",
 }
 """Byte-wise decoding of the 4-byte value field, by the MAV_PARAM_TYPE the sender declared."""
+
+_NO_PARAM = hgar.MAV_PARAM_ERROR_DOES_NOT_EXIST
+_OUT_OF_RANGE = hgar.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+"""PARAM_ERROR codes: the dialect has no TYPE_MISMATCH, so a value of an unsupported param_type
+is out of range too (the STATUSTEXT says which)."""
 
 _PARAM_VALUE_TAIL = struct.Struct("<HH16sB")
 """PARAM_VALUE wire order after the 4-byte value: param_count, param_index, param_id, type."""
@@ -80,12 +87,34 @@ class ParamListCursor:
 
 
 @dataclass(frozen=True)
+class ParamRefusal:
+    """Why a PARAM_SET or PARAM_REQUEST_READ failed: the PARAM_ERROR code and the reason text."""
+
+    param_id: str
+    param_index: int
+    """-1 when the request named the parameter (PARAM_ERROR.param_index)."""
+    error: int
+    """MAV_PARAM_ERROR_*."""
+    reason: str
+
+    def message(self, target_system: int, target_component: int) -> Any:
+        """PARAM_ERROR addressed to the requester."""
+        return hgar.MAVLink_param_error_message(
+            target_system,
+            target_component,
+            self.param_id.encode("ascii", errors="replace")[:16],
+            max(-1, min(self.param_index, 32767)),
+            self.error,
+        )
+
+
+@dataclass(frozen=True)
 class SetOutcome:
     """What a PARAM_SET produced: the PARAM_VALUE to send (None for an unknown name) and why a
     set was refused (None when it was applied)."""
 
     reply: BytewiseParamValue | None
-    refusal: str | None
+    refusal: ParamRefusal | None
     changed: bool
 
 
@@ -113,17 +142,19 @@ class ParamProtocol:
         """PARAM_REQUEST_LIST: (re)start from index 0 on the next ``pump``."""
         cursor.next_index = 0
 
-    def read(self, name: str, index: int) -> BytewiseParamValue | str:
+    def read(self, name: str, index: int) -> BytewiseParamValue | ParamRefusal:
         """PARAM_REQUEST_READ by name (index -1) or by index: the reply, or why there is none."""
         reg = self._registry
         if index >= 0:
             d = reg.by_index(index)
             if d is None:
-                return f"[pm] unknown param index {index} (count {len(reg)})"
+                return ParamRefusal(
+                    "", index, _NO_PARAM, f"[pm] unknown param index {index} (count {len(reg)})"
+                )
             return self._message(d, index)
         i = reg.index_of(name)
         if i is None:
-            return f"[pm] unknown param: {name}"
+            return ParamRefusal(name, -1, _NO_PARAM, f"[pm] unknown param: {name}")
         return self._message(reg.definition(name), i)
 
     def set(self, name: str, wire_type: int, raw4: bytes) -> SetOutcome:
@@ -131,17 +162,24 @@ class ParamProtocol:
         reg = self._registry
         i = reg.index_of(name)
         if i is None:
-            return SetOutcome(None, f"[pm] unknown param: {name}", False)
+            return SetOutcome(
+                None, ParamRefusal(name, -1, _NO_PARAM, f"[pm] unknown param: {name}"), False
+            )
         d = reg.definition(name)
         value = decode_value(wire_type, raw4)
+        refusal: ParamRefusal | None = None
+        changed = False
         if value is None:
-            refusal: str | None = f"{name}: unsupported param_type {wire_type}"
-            changed = False
+            refusal = ParamRefusal(
+                name, i, _OUT_OF_RANGE, f"{name}: unsupported param_type {wire_type}"
+            )
         else:
             before = reg.get(name)
             result = reg.set(name, value)
-            refusal = None if result.ok else result.reason
-            changed = result.ok and reg.get(name) != before
+            if result.ok:
+                changed = reg.get(name) != before
+            else:
+                refusal = ParamRefusal(name, i, _OUT_OF_RANGE, result.reason or f"{name}: refused")
         return SetOutcome(self._message(d, i), refusal, changed)
 
     def pump(self, cursor: ParamListCursor, t_us: int) -> list[BytewiseParamValue]:

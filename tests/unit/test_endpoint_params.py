@@ -131,6 +131,18 @@ def test_refused_set_echoes_old_value_and_explains():
     assert "not finite" in texts[2]
     assert "not an integer" in texts[3]
     assert (fw.params["TST_INT"], fw.params["TST_CHOICE"]) == (5, 0)
+    # PARAM_ERROR (development.xml) names each refused set, addressed to the sender
+    errors = of_type(replies, "PARAM_ERROR")
+    index = {d.name: i for i, d in enumerate(fw.params)}
+    assert [(e.param_id, e.param_index, e.error) for e in errors] == [
+        (name, index[name], hgar.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE)
+        for name in ("TST_INT", "TST_CHOICE", "TST_REAL", "TST_INT")
+    ]
+    assert {(e.target_system, e.target_component) for e in errors} == {(255, 190)}
+    # each PARAM_VALUE echo comes before its PARAM_ERROR, so a client that waits for either
+    # sees the unchanged value first
+    kinds = [m.get_type() for m in replies if m.get_type() in ("PARAM_VALUE", "PARAM_ERROR")]
+    assert kinds == ["PARAM_VALUE", "PARAM_ERROR"] * 4
 
 
 def test_unknown_name_or_index_gets_no_value_but_a_reason():
@@ -142,6 +154,13 @@ def test_unknown_name_or_index_gets_no_value_but_a_reason():
     assert _values(replies) == []
     texts = [m.text for m in of_type(replies, "STATUSTEXT")]
     assert len(texts) == 3 and all("unknown param" in t for t in texts)
+    errors = [(e.param_id, e.param_index, e.error) for e in of_type(replies, "PARAM_ERROR")]
+    missing = hgar.MAV_PARAM_ERROR_DOES_NOT_EXIST
+    assert errors == [
+        ("NO_SUCH_PARAM", -1, missing),
+        ("", len(fw.params), missing),
+        ("NO_SUCH_PARAM", -1, missing),
+    ]
 
 
 def test_changed_value_reaches_every_link():
