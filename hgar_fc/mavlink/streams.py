@@ -54,6 +54,12 @@ magnetometer model): MAVSDK's health_all_ok needs it present and healthy."""
 
 _IMU_BITS = hgar.MAV_SYS_STATUS_SENSOR_3D_GYRO | hgar.MAV_SYS_STATUS_SENSOR_3D_ACCEL
 
+_HEALTHY_ABSENT = hgar.MAV_SYS_STATUS_GEOFENCE
+"""Health bits set for functions that are not present: the fence is stored but not enforced
+(so not present), and it is never breached. MAVProxy's fence module starts from "healthy" and
+announces "fence breach" on the first SYS_STATUS whose GEOFENCE health bit is clear, whatever the
+present and enabled bits say (ArduPilot, its home, always sets it when there is no breach)."""
+
 
 Builder = Callable[[Identity, TelemetrySnapshot, int, int], tuple[Any, ...] | None]
 """(identity, snapshot, t_us, request index) -> messages, or None when the index is invalid."""
@@ -74,7 +80,7 @@ class MessageDef:
 
 def _sensor_health(s: TelemetrySnapshot) -> int:
     h = s.health
-    health = _SENSORS
+    health = _SENSORS | _HEALTHY_ABSENT
     if h.imu_unhealthy:
         health &= ~_IMU_BITS
     if h.gps_unhealthy:

@@ -393,3 +393,13 @@ def test_mission_current_state(count, active, finished, state):
     mc = _first(Gcs().decode(ep.pump(0)), "MISSION_CURRENT")
     assert mc.mission_state == state
     assert mc.total == (count if count else 65535)
+
+
+def test_no_fence_is_reported_and_none_is_breached():
+    """MAVProxy says "fence breach" when the GEOFENCE health bit is clear (issue 9 item 5)."""
+    ep, _ = endpoint()
+    s = _first(Gcs().decode(ep.pump(0)), "SYS_STATUS")
+    fence = hgar.MAV_SYS_STATUS_GEOFENCE
+    assert not s.onboard_control_sensors_present & fence
+    assert not s.onboard_control_sensors_enabled & fence
+    assert s.onboard_control_sensors_health & fence
