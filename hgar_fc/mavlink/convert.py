@@ -1026,3 +1026,36 @@ def mission_item_to_wire(item: MissionItem, origin: GeoOrigin) -> MissionItemWir
         autocontinue=int(item.autocontinue),
         mission_type=int(spec.mission_type),
     )
+
+
+# --------------------------------------------------------------------------- float mission items
+
+
+def wire_xy_from_float(frame: int, x: float, y: float) -> tuple[int, int] | MissionRefusal:
+    """MISSION_ITEM_INT x, y of a (deprecated, float) MISSION_ITEM's x, y.
+
+    Global frames: degrees -> degE7; LOCAL_NED: metres -> m * 1e4; other frames carry params 5
+    and 6, rounded to integers as MISSION_ITEM_INT holds them. Non-finite values are refused with
+    the MAV_MISSION_INVALID_PARAM5_X / _PARAM6_Y result.
+    """
+    if not math.isfinite(x):
+        return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"x {x!r} is not finite")
+    if not math.isfinite(y):
+        return MissionRefusal(MissionResult.INVALID_PARAM6_Y, f"y {y!r} is not finite")
+    scale = _xy_scale(frame)
+    xi, yi = round(x * scale), round(y * scale)
+    if not (INT32_MIN <= xi <= INT32_MAX and INT32_MIN <= yi <= INT32_MAX):
+        return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"x, y ({x:g}, {y:g}) out of range")
+    return xi, yi
+
+
+def float_xy_of_wire(frame: int, x: int, y: int) -> tuple[float, float]:
+    """MISSION_ITEM x, y (degrees, metres or params 5 and 6) of MISSION_ITEM_INT x, y."""
+    scale = _xy_scale(frame)
+    return x / scale, y / scale
+
+
+def _xy_scale(frame: int) -> float:
+    if frame in GLOBAL_FRAMES:
+        return _E7
+    return _LOCAL_XY_SCALE if frame == mav.MAV_FRAME_LOCAL_NED else 1.0

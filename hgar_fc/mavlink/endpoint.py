@@ -319,8 +319,9 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_COMMAND_INT: self._on_command_int,
             hgar.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
             hgar.MAVLINK_MSG_ID_MISSION_ITEM_INT: self._on_mission_item_int,
+            hgar.MAVLINK_MSG_ID_MISSION_ITEM: self._on_mission_item,
             hgar.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
-            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._on_mission_request,
+            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._on_mission_request_int,
             hgar.MAVLINK_MSG_ID_MISSION_REQUEST: self._on_mission_request,
             hgar.MAVLINK_MSG_ID_MISSION_ACK: self._on_mission_ack,
             hgar.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._on_mission_clear_all,
@@ -803,15 +804,28 @@ class MavlinkEndpoint:
                 link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
             )
 
+    def _on_mission_item(self, link: _Link, msg: Any, t_us: int) -> None:
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_item_float(
+                link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
+            )
+
     def _on_mission_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
             self._missions.on_request_list(link.missions, msg, self._peer(msg), snap, link.send)
 
-    def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
+    def _on_mission_request_int(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
             self._missions.on_request(link.missions, msg, self._peer(msg), snap, link.send)
+
+    def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
+        """The deprecated MISSION_REQUEST: answered with a float MISSION_ITEM, as PX4 does."""
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request(link.missions, msg, self._peer(msg), snap, link.send, True)
 
     def _on_mission_ack(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):

@@ -2,8 +2,17 @@
 
 Role: MAVLINK.md 3 "Mission protocol". Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each seq ->
 MISSION_ITEM_INT -> MISSION_ACK; download: MISSION_REQUEST_LIST -> MISSION_COUNT ->
-MISSION_REQUEST_INT (or the deprecated MISSION_REQUEST, answered with _INT items) ->
-MISSION_ITEM_INT -> the client's MISSION_ACK. Also MISSION_CLEAR_ALL and MISSION_SET_CURRENT.
+MISSION_REQUEST_INT -> MISSION_ITEM_INT -> the client's MISSION_ACK. Also MISSION_CLEAR_ALL and
+MISSION_SET_CURRENT.
+
+The deprecated float protocol (MISSION_REQUEST / MISSION_ITEM, x and y as float degrees; dronekit
+and other pymavlink-era clients speak only it) is served as PX4 serves it: each link remembers
+which flavour its peer last used (``MissionLinkState.float_items``), a MISSION_REQUEST is
+answered with a MISSION_ITEM and a MISSION_ITEM upload is requested item by item with
+MISSION_REQUEST. A peer that never spoke either yet gets the _INT flavour; an upload whose first
+item does not come is re-requested in the other flavour, so a float-only client that uploads
+before it ever downloaded is not timed out. Float x, y are converted to the _INT form on arrival
+(``convert.wire_xy_from_float``), so both flavours store and return one plan.
 
 Upload is atomic: items are converted (``convert.mission_item_from_wire``) as they arrive, so an
 unsupported command or frame aborts at once with the matching MAV_MISSION_* result, but the plan is
@@ -79,6 +88,9 @@ class MissionLinkState:
     upload: _Upload | None = None
     completed: _Completed | None = None
     download: tuple[int, tuple[convert.MissionItemWire, ...]] | None = None
+    float_items: bool = False
+    """The peer speaks the float protocol (MISSION_REQUEST / MISSION_ITEM): learnt from the last
+    request or item it sent."""
 
 
 class MissionService:
@@ -116,7 +128,7 @@ class MissionService:
             self._commit(st, mtype, peer, [], [], -1, t_us, emit, notify)
             return
         st.upload = _Upload(mtype, count, peer, deadline_us=t_us + self._timeout_us)
-        emit(_request(peer, 0, mtype))
+        emit(_request(peer, 0, mtype, st.float_items))
 
     def on_item_int(
         self,
@@ -128,8 +140,44 @@ class MissionService:
         emit: Emit,
         notify: Notify,
     ) -> None:
+        """MISSION_ITEM_INT of an upload."""
+        st.float_items = False
+        self._on_item(st, _wire_of(msg, msg.x, msg.y), peer, t_us, snap, emit, notify)
+
+    def on_item_float(
+        self,
+        st: MissionLinkState,
+        msg: Any,
+        peer: tuple[int, int],
+        t_us: int,
+        snap: TelemetrySnapshot,
+        emit: Emit,
+        notify: Notify,
+    ) -> None:
+        """The deprecated MISSION_ITEM (x, y float) of an upload."""
+        st.float_items = True
+        xy = convert.wire_xy_from_float(msg.frame, msg.x, msg.y)
+        if isinstance(xy, convert.MissionRefusal):
+            up = st.upload
+            if up is not None and up.peer == peer and up.mission_type == msg.mission_type:
+                st.upload = None
+                emit(_ack(peer, int(xy.result), msg.mission_type))
+                notify(Severity.WARNING, f"Plan item {msg.seq} refused: {xy.reason}")
+            return
+        self._on_item(st, _wire_of(msg, *xy), peer, t_us, snap, emit, notify)
+
+    def _on_item(
+        self,
+        st: MissionLinkState,
+        wire: convert.MissionItemWire,
+        peer: tuple[int, int],
+        t_us: int,
+        snap: TelemetrySnapshot,
+        emit: Emit,
+        notify: Notify,
+    ) -> None:
         up = st.upload
-        mtype, seq = msg.mission_type, msg.seq
+        mtype, seq = wire.mission_type, wire.seq
         if up is None or up.peer != peer or up.mission_type != mtype:
             done = st.completed
             if (
@@ -144,23 +192,9 @@ class MissionService:
         expected = len(up.wire)
         if seq != expected:
             # A resend of an item we already have (our request was lost) or a skip: ask again.
-            emit(_request(peer, expected, mtype))
+            emit(_request(peer, expected, mtype, st.float_items))
             up.deadline_us = t_us + self._timeout_us
             return
-        wire = convert.MissionItemWire(
-            seq=seq,
-            frame=msg.frame,
-            command=msg.command,
-            param1=msg.param1,
-            param2=msg.param2,
-            param3=msg.param3,
-            param4=msg.param4,
-            x=msg.x,
-            y=msg.y,
-            z=msg.z,
-            autocontinue=msg.autocontinue,
-            mission_type=mtype,
-        )
         item = convert.mission_item_from_wire(
             seq,
             wire.frame,
@@ -186,7 +220,7 @@ class MissionService:
         up.retries = 0
         if len(up.wire) < up.count:
             up.deadline_us = t_us + self._timeout_us
-            emit(_request(peer, len(up.wire), mtype))
+            emit(_request(peer, len(up.wire), mtype, st.float_items))
             return
         st.upload = None
         self._commit(st, mtype, peer, up.wire, up.items, seq, t_us, emit, notify)
@@ -227,7 +261,10 @@ class MissionService:
             return
         up.retries += 1
         up.deadline_us = t_us + self._timeout_us
-        emit(_request(up.peer, len(up.wire), up.mission_type))
+        if not up.wire:
+            # Nothing came yet: perhaps the peer speaks only the other flavour; ask in it.
+            st.float_items = not st.float_items
+        emit(_request(up.peer, len(up.wire), up.mission_type, st.float_items))
 
     # ------------------------------------------------------------------- download
 
@@ -265,8 +302,11 @@ class MissionService:
         peer: tuple[int, int],
         snap: TelemetrySnapshot,
         emit: Emit,
+        float_items: bool = False,
     ) -> None:
-        """MISSION_REQUEST_INT or the deprecated MISSION_REQUEST: always an _INT item."""
+        """MISSION_REQUEST_INT, answered with MISSION_ITEM_INT, or the deprecated MISSION_REQUEST
+        (``float_items``), answered with MISSION_ITEM (x, y float degrees or metres)."""
+        st.float_items = float_items
         mtype, seq = msg.mission_type, msg.seq
         if mtype not in SERVED_TYPES:
             emit(_ack(peer, hgar.MAV_MISSION_UNSUPPORTED, mtype))
@@ -278,8 +318,14 @@ class MissionService:
             return
         w = items[seq]
         current = int(mtype == MissionType.MISSION and seq == snap.mission_current_seq)
+        if float_items:
+            x, y = convert.float_xy_of_wire(w.frame, w.x, w.y)
+            build = hgar.MAVLink_mission_item_message
+        else:
+            x, y = w.x, w.y
+            build = hgar.MAVLink_mission_item_int_message
         emit(
-            hgar.MAVLink_mission_item_int_message(
+            build(
                 peer[0],
                 peer[1],
                 seq,
@@ -291,8 +337,8 @@ class MissionService:
                 w.param2,
                 w.param3,
                 w.param4,
-                w.x,
-                w.y,
+                x,
+                y,
                 w.z,
                 mtype,
             )
@@ -340,5 +386,25 @@ def _ack(peer: tuple[int, int], ack_type: int, mtype: int) -> Any:
     return hgar.MAVLink_mission_ack_message(peer[0], peer[1], ack_type, mtype)
 
 
-def _request(peer: tuple[int, int], seq: int, mtype: int) -> Any:
+def _request(peer: tuple[int, int], seq: int, mtype: int, float_items: bool) -> Any:
+    if float_items:
+        return hgar.MAVLink_mission_request_message(peer[0], peer[1], seq, mtype)
     return hgar.MAVLink_mission_request_int_message(peer[0], peer[1], seq, mtype)
+
+
+def _wire_of(msg: Any, x: int, y: int) -> convert.MissionItemWire:
+    """The stored form of a MISSION_ITEM_INT, or of a MISSION_ITEM with x, y converted."""
+    return convert.MissionItemWire(
+        seq=msg.seq,
+        frame=msg.frame,
+        command=msg.command,
+        param1=msg.param1,
+        param2=msg.param2,
+        param3=msg.param3,
+        param4=msg.param4,
+        x=x,
+        y=y,
+        z=msg.z,
+        autocontinue=msg.autocontinue,
+        mission_type=msg.mission_type,
+    )

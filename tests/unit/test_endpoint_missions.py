@@ -160,11 +160,96 @@ def test_uploaded_positions_are_ned_metres():
     assert plan.items[2].value == pytest.approx(0.2)
 
 
-def test_deprecated_mission_request_is_answered_with_int_items():
+def _as_float(item):
+    """The MISSION_ITEM (float x, y) a float-protocol client such as dronekit sends for ``item``."""
+    scale = 1e7 if item.frame in (REL, hgar.MAV_FRAME_GLOBAL_INT) else 1.0
+    return hgar.MAVLink_mission_item_message(
+        1, 1, item.seq, item.frame, item.command, 0, item.autocontinue,
+        item.param1, item.param2, item.param3, item.param4,
+        item.x / scale, item.y / scale, item.z, item.mission_type,
+    )  # fmt: skip
+
+
+def _float_upload(ep, gcs, items, t0):
+    """Client side of a float upload: answers only MISSION_REQUEST; returns (requests seen, ack)."""
+    seen = []
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, len(items), 0), t0)
+    t = t0
+    while t < t0 + 10 * TIMEOUT_US:
+        seen += [(m.get_type(), m.seq) for m in replies if m.get_type().startswith("MISSION_REQ")]
+        acks = of_type(replies, "MISSION_ACK")
+        if acks:
+            return seen, acks[0]
+        t += 10_000
+        reqs = of_type(replies, "MISSION_REQUEST")
+        replies = (
+            _talk(ep, gcs, _as_float(items[reqs[0].seq]), t) if reqs else gcs.decode(ep.pump(t))
+        )
+    raise AssertionError(f"no MISSION_ACK; requests {seen}")
+
+
+def test_deprecated_mission_request_is_answered_with_float_items():
+    """MISSION_REQUEST -> MISSION_ITEM with x, y in float degrees, as PX4 answers (issue 9)."""
     ep, _fw, gcs = _setup()
-    _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
-    down = _download(ep, gcs, 0, request=hgar.MAVLink_mission_request_message)
-    assert all(_same(a, b) for a, b in zip(down, PLANS[MissionType.MISSION], strict=True))
+    sent = PLANS[MissionType.MISSION]
+    _upload(ep, gcs, 0, sent)
+    replies = _talk(ep, gcs, hgar.MAVLink_mission_request_list_message(1, 1, 0), 5_000_000)
+    assert of_type(replies, "MISSION_COUNT")[0].count == len(sent)
+    for seq, want in enumerate(sent):
+        replies = _talk(ep, gcs, hgar.MAVLink_mission_request_message(1, 1, seq, 0), 5_001_000)
+        assert of_type(replies, "MISSION_ITEM_INT") == []
+        (got,) = of_type(replies, "MISSION_ITEM")
+        assert (got.seq, got.frame, got.command) == (want.seq, want.frame, want.command)
+        assert [got.param1, got.param2, got.param3, got.param4] == [
+            _f32(v) for v in (want.param1, want.param2, want.param3, want.param4)
+        ]
+        scale = 1e7 if want.frame == REL else 1.0
+        assert (got.x, got.y) == (_f32(want.x / scale), _f32(want.y / scale))  # float32 deg
+        assert got.z == _f32(want.z)
+
+
+def test_float_upload_by_a_client_that_never_spoke_is_requested_in_its_flavour():
+    """dronekit answers only MISSION_REQUEST: after one unanswered MISSION_REQUEST_INT the
+    vehicle asks again with MISSION_REQUEST, then keeps to it; the plan is the _INT plan."""
+    ep, fw, gcs = _setup()
+    sent = PLANS[MissionType.MISSION]
+    seen, ack = _float_upload(ep, gcs, sent, 1000)
+    assert ack.type == hgar.MAV_MISSION_ACCEPTED
+    assert seen[0] == ("MISSION_REQUEST_INT", 0)
+    assert seen[1:] == [("MISSION_REQUEST", i) for i in range(len(sent))]
+    (plan,) = fw.of_type(UploadPlan)
+    assert [i.kind for i in plan.items] == EXPECTED_KINDS[MissionType.MISSION]
+    down = _download(ep, gcs, 0, 20_000_000)
+    for got, want in zip(down, sent, strict=True):
+        assert (got.command, got.frame) == (want.command, want.frame)
+        scale = 1e7 if want.frame == REL else 1.0
+        # what the float protocol can carry: float32 degrees (~5e-6 deg here), back in degE7
+        assert (got.x, got.y) == (
+            round(_f32(want.x / scale) * scale),
+            round(_f32(want.y / scale) * scale),
+        )
+
+
+def test_a_float_client_that_downloaded_is_asked_with_mission_request_at_once():
+    ep, _fw, gcs = _setup()
+    _talk(ep, gcs, hgar.MAVLink_mission_request_list_message(1, 1, 0), 1000)
+    _talk(ep, gcs, hgar.MAVLink_mission_request_message(1, 1, 0, 0), 2000)  # no items: refused
+    seen, ack = _float_upload(ep, gcs, PLANS[MissionType.MISSION], 3000)
+    assert ack.type == hgar.MAV_MISSION_ACCEPTED
+    assert [kind for kind, _ in seen] == ["MISSION_REQUEST"] * len(PLANS[MissionType.MISSION])
+
+
+def test_float_item_with_non_finite_position_is_refused():
+    ep, fw, gcs = _setup()
+    _talk(ep, gcs, hgar.MAVLink_mission_request_message(1, 1, 0, 0), 500)  # speaks float
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 1, 0), 1000)
+    bad = _as_float(PLANS[MissionType.MISSION][1])
+    bad.x = math.nan
+    replies = _talk(ep, gcs, bad, 2000)
+    (ack,) = of_type(replies, "MISSION_ACK")
+    assert ack.type == hgar.MAV_MISSION_INVALID_PARAM5_X
+    assert fw.of_type(UploadPlan) == []
+    assert any("refused" in t for t in texts(replies))
 
 
 def test_timed_out_upload_retries_then_gives_up_and_keeps_the_old_plan():

@@ -19,6 +19,7 @@ from hgar_fc.firmware.types import (
 )
 from hgar_fc.mavlink import convert as cv
 from hgar_fc.mavlink.convert import MissionRefusal, MissionResult, Refusal
+from hgar_fc.mavlink.dialect import hgar as mav
 
 ZURICH = GeoOrigin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 EQUATOR = GeoOrigin(lat_deg=0.0, lon_deg=0.0, alt_amsl_m=0.0)
@@ -439,3 +440,31 @@ def test_percent_and_manual_axis() -> None:
     assert cv.manual_axis_to_unit(500, 0.0) == 0.5
     assert cv.manual_axis_to_unit(-2000, 0.0) == -1.0
     assert cv.manual_axis_to_unit(cv.INT16_MAX, 0.5) == 0.5
+
+
+@pytest.mark.parametrize(
+    ("frame", "x", "y", "wire"),
+    [
+        (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, 47.3977432, 8.5455938, (473977432, 85455938)),
+        (mav.MAV_FRAME_GLOBAL, -33.5, 151.25, (-335000000, 1512500000)),
+        (mav.MAV_FRAME_LOCAL_NED, 12.3456, -0.5, (123456, -5000)),
+        (mav.MAV_FRAME_MISSION, 3.0, -2.0, (3, -2)),
+    ],
+)
+def test_float_mission_xy_converts_both_ways(frame, x, y, wire):
+    """MISSION_ITEM x, y (degrees / metres / params 5, 6) <-> MISSION_ITEM_INT x, y."""
+    assert cv.wire_xy_from_float(frame, x, y) == wire
+    assert cv.float_xy_of_wire(frame, *wire) == pytest.approx((x, y), abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("x", "y", "result"),
+    [
+        (math.nan, 0.0, MissionResult.INVALID_PARAM5_X),
+        (0.0, math.inf, MissionResult.INVALID_PARAM6_Y),
+        (1e9, 0.0, MissionResult.INVALID_PARAM5_X),
+    ],
+)
+def test_float_mission_xy_refusals(x, y, result):
+    refusal = cv.wire_xy_from_float(mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, x, y)
+    assert isinstance(refusal, MissionRefusal) and refusal.result is result
