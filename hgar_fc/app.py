@@ -28,9 +28,10 @@ a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock. Pa
 after the runner's wait (made before every tick) saw data: an idle tick costs no syscall.
 Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
 
-The telemetry log records every datagram received and what one dedicated endpoint link (``TLOG``,
-the default streams plus every event and broadcast) sends: one copy of the vehicle's telemetry,
-whatever the number of clients. Its timestamps are ``epoch_unix_us + t_us``.
+The telemetry log records every datagram received, what one dedicated endpoint link (``TLOG``,
+the default streams plus every event and broadcast) sends -- one copy of the vehicle's telemetry,
+whatever the number of clients -- and every reply sent on a client's link (``TrafficRecorder``,
+``hgar_fc.mavlink.traffic_log``). Its timestamps are ``epoch_unix_us + t_us``.
 
 Time: nothing here reads the wall clock; the caller passes the UNIX time of ``t_us = 0``
 (``EmulatorConfig.epoch_unix_us``) for SYSTEM_TIME, signing and the log. Units: SI; ``--home``
@@ -48,11 +49,13 @@ from pathlib import Path
 from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
 from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
+from hgar_fc.mavlink.traffic_log import TrafficRecorder
 from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
 from hgar_fc.params import ParamRegistry
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
@@ -219,6 +222,9 @@ class Emulator:
         self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
+        self._recorder = (
+            None if self.tlog is None else TrafficRecorder(self.tlog, streams.STREAMED_IDS)
+        )
         try:
             self.transport = UdpTransport(plan.endpoints)
         except BaseException:
@@ -320,28 +326,30 @@ class Emulator:
             if datagrams:
                 self._deliver(datagrams, t_us)
         pump = self.endpoint.pump
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.begin_tick()
         for key in self._keys:
             frames = pump(t_us, key)
             if frames:
-                self._send(key, frames, t_us)
+                if recorder is not None:
+                    recorder.sent(frames, key is TLOG, self._epoch_us + t_us)
+                if key is not TLOG:
+                    self._send(key, frames, t_us)
 
     def _deliver(self, datagrams: list[tuple[LinkId, bytes]], t_us: int) -> None:
         receive = self.endpoint.receive
         key_of = self._key_of
-        tlog = self.tlog
+        recorder = self._recorder
         for link, data in datagrams:
             key = key_of.get(link)
             if key is None:
                 key = self._adopt(link, t_us)
             receive(data, t_us, key)
-            if tlog is not None:
-                tlog.write(data, self._epoch_us + t_us)
+            if recorder is not None:
+                recorder.received(data, self._epoch_us + t_us)
 
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
-        if key is TLOG:
-            assert self.tlog is not None
-            self.tlog.write(b"".join(frames), self._epoch_us + t_us)
-            return
         link = self._link_of[key]  # type: ignore[index]
         send = self.transport.send
         if len(frames) == 1:

@@ -9,13 +9,19 @@ MAVLINK_DIALECT=hgar, registers the generated module under ``pymavlink.dialects.
 Command line: ``python -m hgar_fc.mavlink.mavutil_setup mavproxy [MAVProxy options]`` starts
 MAVProxy in this process with the dialect registered and ``--dialect hgar`` added, so MAVProxy
 shows HGAR_STATUS and names MAV_CMD_HGAR_* with no change to the pymavlink installation.
+``python -m hgar_fc.mavlink.mavutil_setup TOOL [options]`` does the same for the log tools that
+pymavlink and MAVProxy install as scripts (``mavlogdump.py``, ``mavmission.py``,
+``MAVExplorer.py``, ... found beside this interpreter or on PATH; the ``.py`` may be left out):
+they then name HGAR_STATUS, ESC_STATUS and CURRENT_MODE instead of ``UNKNOWN_<id>``.
 """
 
 from __future__ import annotations
 
 import os
 import runpy
+import shutil
 import sys
+from pathlib import Path
 from types import ModuleType
 
 DIALECT_NAME = "hgar"
@@ -55,15 +61,53 @@ def run_mavproxy(args: list[str]) -> None:
     runpy.run_module("MAVProxy.mavproxy", run_name="__main__", alter_sys=True)
 
 
+_DIALECT_OPTION_TOOLS = frozenset({"mavlogdump.py"})
+"""Tools with a ``--dialect`` option of their own (default ardupilotmega): it is set to hgar."""
+
+
+def find_tool(name: str) -> Path | None:
+    """The installed script ``name`` (``.py`` added if missing): beside ``sys.executable`` (a
+    virtual environment's bin/) first, then on PATH."""
+    script = name if name.endswith(".py") else f"{name}.py"
+    here = Path(sys.executable).parent / script
+    if here.is_file():
+        return here
+    found = shutil.which(script)
+    return Path(found) if found else None
+
+
+def run_tool(name: str, args: list[str]) -> None:
+    """Run the pymavlink/MAVProxy script ``name`` in this process with the dialect registered."""
+    path = find_tool(name)
+    if path is None:
+        raise FileNotFoundError(f"{name}: no such pymavlink or MAVProxy tool installed")
+    register_hgar_dialect()
+    if path.name in _DIALECT_OPTION_TOOLS and not any(a.startswith("--dialect") for a in args):
+        args = ["--dialect", DIALECT_NAME, *args]
+    sys.argv = [str(path), *args]
+    runpy.run_path(str(path), run_name="__main__")
+
+
+USAGE = (
+    "usage: python -m hgar_fc.mavlink.mavutil_setup mavproxy [MAVProxy options]\n"
+    "       python -m hgar_fc.mavlink.mavutil_setup TOOL [options]   "
+    "(mavlogdump.py, mavmission.py, MAVExplorer.py, ...)"
+)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    if not args or args[0] != "mavproxy":
-        print(
-            "usage: python -m hgar_fc.mavlink.mavutil_setup mavproxy [MAVProxy options]",
-            file=sys.stderr,
-        )
+    if not args or args[0] in ("-h", "--help"):
+        print(USAGE, file=sys.stderr)
         return 2
-    run_mavproxy(args[1:])
+    if args[0] == "mavproxy":
+        run_mavproxy(args[1:])
+        return 0
+    try:
+        run_tool(args[0], args[1:])
+    except FileNotFoundError as exc:
+        print(f"{exc}\n{USAGE}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -463,6 +463,8 @@ MESSAGES: tuple[MessageDef, ...] = (
 """Every message the vehicle produces; the ones with a rate are the default streams."""
 
 MESSAGES_BY_ID: dict[int, MessageDef] = {m.msg_id: m for m in MESSAGES}
+STREAMED_IDS: frozenset[int] = frozenset(m.msg_id for m in MESSAGES if m.rate is not None)
+"""Ids of the default streams (each has an ``SR_*`` rate)."""
 _INDEX_BY_ID: dict[int, int] = {m.msg_id: i for i, m in enumerate(MESSAGES)}
 
 
