@@ -21,6 +21,8 @@ Task table (base 1 kHz, table order within a tick, ARCHITECTURE.md "Data flow"):
                        and answered at once; the next firmware update (<= 2 ms) acts on it
   links       1 Hz     forget endpoint links the transport has forgotten (bounded peer table)
   tlog        1 Hz     flush the telemetry log (only with a log)
+  pace        1 Hz     paced runs: say at once (console and STATUSTEXT) when the requested speedup
+                       is not kept, with the factor achieved (``hgar_fc.pace``)
   ==========  =======  ===========================================================================
 
 Lockstep runs as fast as the CPU allows and still polls the sockets every tick (non-blocking), so
@@ -41,6 +43,7 @@ initial heading (radians).
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -48,7 +51,7 @@ from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
-from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.firmware.types import GeoOrigin, Severity
 from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
@@ -57,6 +60,7 @@ from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
 from hgar_fc.mavlink.traffic_log import TrafficRecorder
 from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
+from hgar_fc.pace import PaceMonitor, PaceNotice
 from hgar_fc.params import ParamRegistry
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
 from hgar_fc.vehicle import (
@@ -69,6 +73,7 @@ from hgar_fc.vehicle import (
 )
 
 TLOG = "tlog"
+LOG = logging.getLogger("hgar-fc")
 """Endpoint link key whose frames go to the telemetry log instead of a socket."""
 
 DATAGRAM_MAX_BYTES = 1472
@@ -245,6 +250,9 @@ class Emulator:
         self._forgotten = 0
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
+        self._pace = PaceMonitor(cfg.speedup)
+        self.pace_notices: list[PaceNotice] = []
+        """What the pace task announced, oldest first (paced runs only)."""
         self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
         self._closed = False
 
@@ -297,6 +305,8 @@ class Emulator:
         ]
         if self.tlog is not None:
             tasks.append(Task("tlog", SLOW_TASK_RATE_HZ, self._flush_tlog))
+        if not self.config.lockstep:
+            tasks.append(Task("pace", SLOW_TASK_RATE_HZ, self._check_pace))
         return tasks
 
     # ------------------------------------------------------------------ the I/O task (hot)
@@ -379,6 +389,19 @@ class Emulator:
             del self._link_of[key]
             self.endpoint.remove_link(key)
         self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
+
+    def _check_pace(self, t_us: int) -> None:
+        s = self.scheduler.stats()
+        notice = self._pace.update(s.sim_time_s, s.wall_time_s)
+        if notice is None:
+            return
+        self.pace_notices.append(notice)
+        if notice.kept:
+            LOG.info("%s", notice.text)
+        else:
+            LOG.warning("%s (a loaded machine?)", notice.text)
+        severity = Severity.INFO if notice.kept else Severity.WARNING
+        self.endpoint.announce(severity, notice.text, t_us)
 
     def _flush_tlog(self, t_us: int) -> None:
         if self.tlog is not None:

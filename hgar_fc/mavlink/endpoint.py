@@ -461,6 +461,12 @@ class MavlinkEndpoint:
         for m in streams.statustext_messages(severity, text, self._chunk_id):
             link.send(m)
 
+    def announce(self, severity: Severity, text: str, t_us: int) -> None:
+        """A STATUSTEXT of the emulator's own (not the firmware's) on every link, at ``t_us``."""
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, severity, text)
+
     def _on_rate_param(self, name: str, value: float) -> None:
         self._rates_dirty = True
 
