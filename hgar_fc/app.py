@@ -224,7 +224,9 @@ class Emulator:
             signing=signing,
         )
         self.warnings.extend(endpoint_config.warnings())
-        self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
+        self.endpoint = MavlinkEndpoint(
+            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot
+        )
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
         self._recorder = (

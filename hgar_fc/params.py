@@ -167,6 +167,10 @@ class ParamRegistry:
         ``prefix`` ("" for all)."""
         self._callbacks.append((prefix, callback))
 
+    def unsubscribe(self, callback: ChangeCallback) -> None:
+        """Stop calling ``callback`` (every prefix it was subscribed with)."""
+        self._callbacks = [(p, cb) for p, cb in self._callbacks if cb != callback]
+
     def reset_defaults(self) -> None:
         """Return every parameter to its default, with change callbacks."""
         for d in self._defs:

@@ -79,10 +79,33 @@ class Vehicle:
             self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, airframe
         )
         belief = self.config.payload_kg if believed_payload_kg is None else believed_payload_kg
+        self._boot = (configuration, yaw_rad, belief)
         self.firmware = Firmware(registry, origin, airframe, rotor=chosen.rotor, payload_kg=belief)
         self.command: ActuatorCommand = ACTUATORS_SAFE
         self.frame: SensorFrame | None = None
         registry.subscribe("SIM_", self._on_sim_param)
+
+    def reboot(self) -> Firmware:
+        """Reboot as SITL does: the plant back to its boot state (on the ground, in its start
+        configuration, at home), fresh sensors and a fresh firmware; parameters and the stored
+        plans persist (PX4 keeps both in storage). Returns the new firmware (the caller's facade).
+        The sensor generator continues its sequence, so a seeded run stays reproducible."""
+        configuration, yaw_rad, belief = self._boot
+        plans = self.firmware.store.plans()
+        self.firmware.detach()
+        self.state = self.plant.initial_state(configuration, yaw_rad)
+        origin = self.origin
+        self.sensors = Sensors(
+            self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, self.airframe
+        )
+        self.firmware = Firmware(
+            self.registry, origin, self.airframe, rotor=self.preset.rotor, payload_kg=belief
+        )
+        for mission_type, items in plans.items():
+            self.firmware.store.replace(mission_type, items)
+        self.command = ACTUATORS_SAFE
+        self.frame = None
+        return self.firmware
 
     def _on_sim_param(self, name: str, value: float) -> None:
         """A ground station changed the simulated world: rebuild the plant configuration."""

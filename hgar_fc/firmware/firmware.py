@@ -790,6 +790,10 @@ class Firmware:
             return ACCEPTED
         return self._set_mode(ModeId.MISSION)
 
+    def detach(self) -> None:
+        """Stop following parameter changes (this firmware is being replaced by a reboot)."""
+        self.params.unsubscribe(self._on_param_change)
+
     def hold_reference(self, pos_ned_m: tuple[float, float, float], yaw_rad: float) -> None:
         """Research hook: hold ``pos_ned_m``/``yaw_rad`` with the reference stepped there at once.
 

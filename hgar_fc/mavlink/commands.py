@@ -34,6 +34,8 @@ from hgar_fc.firmware.types import (
     Gripper,
     Land,
     ManualControl,
+    MissionItemKind,
+    MissionType,
     OffboardSetpoint,
     Reposition,
     Result,
@@ -301,6 +303,20 @@ def _mission_start(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     return StartMission(_seq(optional(a.params[0], "first item"), "first item"))
 
 
+def _land_start(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
+    """MAV_CMD_DO_LAND_START (MAVProxy's ``land``): continue the mission from its landing, as PX4
+    does; the landing is the first LAND (or RETURN_TO_LAUNCH) item, since plans here have no
+    DO_LAND_START marker. Without one the command is refused (Land mode lands where it is)."""
+    plan = state(s).plans.get(MissionType.MISSION, ())
+    for item in plan:
+        if item.kind in _LANDING_KINDS:
+            return StartMission(item.seq)
+    raise CommandRefusedError("No landing in the mission; use Land mode")
+
+
+_LANDING_KINDS = frozenset({MissionItemKind.LAND, MissionItemKind.RETURN_TO_LAUNCH})
+
+
 def _set_mission_current(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     seq = required(a.params[0], "mission sequence number (param1)")
     return SetMissionCurrent(_seq(seq, "mission sequence number"))
@@ -330,6 +346,7 @@ FACADE_COMMANDS: dict[int, Mapper] = {
     hgar.MAV_CMD_DO_GRIPPER: _gripper,
     hgar.MAV_CMD_MISSION_START: _mission_start,
     hgar.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,
+    hgar.MAV_CMD_DO_LAND_START: _land_start,
     hgar.MAV_CMD_HGAR_TRANSFORM: _transform,
     hgar.MAV_CMD_HGAR_SET_PAYLOAD: _set_payload,
 }

@@ -45,6 +45,7 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.mavlink.failure_injection import inject_failure
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
@@ -286,8 +287,17 @@ def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
 class MavlinkEndpoint:
     """Sans-IO MAVLink endpoint of one vehicle: ``receive`` bytes, ``pump`` bytes, per link."""
 
-    def __init__(self, facade: FirmwareFacade, config: EndpointConfig | None = None) -> None:
+    def __init__(
+        self,
+        facade: FirmwareFacade,
+        config: EndpointConfig | None = None,
+        reboot: Callable[[], FirmwareFacade] | None = None,
+    ) -> None:
         self._fw = facade
+        self._reboot = reboot
+        """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: reboots the vehicle and returns its new facade
+        (None: the command is unsupported)."""
+        self._reboot_pending = False
         self.config = cfg = config or EndpointConfig()
         self.stats = EndpointStats()
         self._ident = Identity(
@@ -340,6 +350,8 @@ class MavlinkEndpoint:
             hgar.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_autopilot_capabilities,
             hgar.MAV_CMD_REQUEST_PROTOCOL_VERSION: self._cmd_protocol_version,
             hgar.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
+            hgar.MAV_CMD_INJECT_FAILURE: self._cmd_inject_failure,
+            hgar.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._cmd_reboot,
         }
 
     # ------------------------------------------------------------------- links
@@ -420,6 +432,25 @@ class MavlinkEndpoint:
                 handler(link, msg, t_us)
         except Exception:
             stats.handler_errors += 1
+        if self._reboot_pending:  # after the ACK is queued, as a real autopilot answers first
+            self._reboot_pending = False
+            self._do_reboot(t_us)
+
+    def _do_reboot(self, t_us: int) -> None:
+        """Swap in the rebooted vehicle's facade; what belonged to the old firmware is dropped
+        (running long commands, remembered results, the snapshot). Plans survive, as PX4's
+        storage does: the composition root hands them to the new firmware."""
+        assert self._reboot is not None
+        try:
+            self._fw = self._reboot()
+        except Exception:
+            self.stats.handler_errors += 1
+            return
+        self._snap = None
+        self._long.clear()
+        self._dedupe = cmds.CommandDeduper(self.config.command_dedupe_us)
+        for lk in self._links.values():
+            lk.last_landed = None
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
@@ -785,6 +816,27 @@ class MavlinkEndpoint:
 
     def _cmd_get_home_position(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         return _ACCEPTED, self._one_shot(hgar.MAVLINK_MSG_ID_HOME_POSITION, 0, t_us)
+
+    def _cmd_inject_failure(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        p = a.params
+        return inject_failure(self._registry, p[0], p[1], p[2]), ()
+
+    def _cmd_reboot(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        """param1 1: reboot the autopilot (firmware and plant to their boot state, on the
+        ground); 0: nothing; anything else (shutdown, bootloader) is unsupported. Refused while
+        armed, as PX4 refuses it."""
+        action = a.params[0]
+        if action == 0.0:
+            return _ACCEPTED, ()
+        if action != 1.0 or self._reboot is None:
+            return CommandResult(Result.UNSUPPORTED, "Only autopilot reboot (param1 1)"), ()
+        snap = self._snapshot(t_us)
+        if snap is None:
+            raise cmds.CommandRefusedError(cmds.NO_STATE, Result.TEMPORARILY_REJECTED)
+        if snap.armed:
+            raise cmds.CommandRefusedError("Reboot refused: vehicle armed")
+        self._reboot_pending = True
+        return _ACCEPTED, ()
 
     # ------------------------------------------------------------------- missions
 

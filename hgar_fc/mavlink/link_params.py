@@ -1,4 +1,5 @@
-"""Parameters of the MAVLink layer: the default rate of every telemetry stream.
+"""Parameters of the MAVLink layer: the default rate of every telemetry stream, and the switch of
+MAV_CMD_INJECT_FAILURE (``SYS_FAILURE_EN``, PX4's name; ``hgar_fc.mavlink.failure_injection``).
 
 Role: MAVLINK.md 6 ("rates are parameters and SET_MESSAGE_INTERVAL can change them"). Each
 stream of ``hgar_fc.mavlink.streams`` takes its default rate from one ``SR_*`` parameter here;
@@ -45,6 +46,17 @@ SR_CURRENT_MODE = _rate("SR_CURRENT_MODE", 0.5, "CURRENT_MODE")
 SR_NAMED_VALUE = _rate("SR_NAMED_VALUE", 1.0, "NAMED_VALUE_FLOAT ARM1..ARM4 and PAYLOAD")
 SR_MISSION_CUR = _rate("SR_MISSION_CUR", 1.0, "MISSION_CURRENT (also sent on change)")
 
+SYS_FAILURE_EN = ParamDef(
+    name="SYS_FAILURE_EN",
+    ptype=ParamType.INT32,
+    default=0,
+    min_value=0,
+    max_value=1,
+    units="",
+    description="Enable MAV_CMD_INJECT_FAILURE (PX4's failure injection); 0 refuses it",
+    choices=((0, "disabled"), (1, "enabled")),
+)
+
 LINK_PARAMS: tuple[ParamDef, ...] = (
     SR_HEARTBEAT,
     SR_SYS_STATUS,
@@ -63,5 +75,6 @@ LINK_PARAMS: tuple[ParamDef, ...] = (
     SR_CURRENT_MODE,
     SR_NAMED_VALUE,
     SR_MISSION_CUR,
+    SYS_FAILURE_EN,
 )
 """Every parameter of the MAVLink layer, in registry order."""
