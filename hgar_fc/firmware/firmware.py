@@ -572,7 +572,7 @@ class Firmware:
         if self.sequencer.active:
             return _busy("Takeoff refused: transformation in progress")
         if self.configuration is not Configuration.AIR:
-            return _denied("Takeoff refused: arms folded (ground configuration); unfold first")
+            return _denied("Takeoff refused: folded (ground configuration)")
         if self.sensors is None or not self._arms_locked_full(self.sensors):
             return _denied("Takeoff refused: arms not locked at 0 deg")
         if self.sequencer.fault:
@@ -650,8 +650,9 @@ class Firmware:
             return _denied("Attitude target refused: not flying")
         tilt = math.radians(self.params["HGAR_TILT_MAX"])
         if abs(cmd.roll_rad) > tilt or abs(cmd.pitch_rad) > tilt:
-            return _denied(f"Attitude target refused: tilt above HGAR_TILT_MAX "
-                           f"({self.params['HGAR_TILT_MAX']:g} deg)")  # fmt: skip
+            return _denied(
+                f"Attitude refused: tilt > HGAR_TILT_MAX {self.params['HGAR_TILT_MAX']:g}"
+            )
         self.ctx.attitude_target = AttitudeTo(
             cmd.altitude_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad, cmd.duration_s
         )
@@ -687,7 +688,7 @@ class Firmware:
         if self.sequencer.active:
             if self.sequencer.target is target:
                 return CommandResult(Result.IN_PROGRESS, None, self.sequencer.progress)
-            return _busy("Transform refused: another transformation is running")
+            return _busy("Transform refused: another one is running")
         if self.est is None or self.sensors is None:
             return _busy("Transform refused: no sensor data yet")
         if self.flying:
@@ -702,7 +703,7 @@ class Firmware:
         if self.est.tilt_rad > math.radians(self.params["HGAR_TF_TILT_MAX"]):
             return _denied("Transform refused: tilt above the transform limit")
         if not self.sensors.manipulator_home:
-            return _denied("Transform refused: manipulator not in its home position")
+            return _denied("Transform refused: manipulator not at home")
         health = self._health(self.est.t_s, self.sensors)
         if health.battery_low or health.battery_critical:
             return _denied("Transform refused: battery low")
@@ -730,7 +731,7 @@ class Firmware:
 
     def _cmd_gripper(self, cmd: Gripper) -> CommandResult:  # type: ignore[override]
         if self.flying:
-            return _denied("Gripper refused: the manipulator works only on the ground")
+            return _denied("Gripper refused: only on the ground")
         if self.payload.grabbing:
             return _busy("Gripper refused: grab in progress")
         self._gripper_closed = cmd.grab
@@ -767,7 +768,7 @@ class Firmware:
             and self.mode_id is ModeId.MISSION
             and (self.executor.active)
         ):
-            return _busy("Upload refused: mission running; switch mode first")
+            return _busy("Upload refused: mission running; change mode")
         reason = self.store.replace(cmd.mission_type, cmd.items)
         if reason is not None:
             return _denied(f"Plan refused: {reason}")

@@ -190,9 +190,7 @@ def _height_above_home_m(alt_m: float, frame: int, snap: TelemetrySnapshot | Non
         return s.home_ned_m[2] - convert.amsl_m_to_down_m(alt_m, s.origin)
     if frame in RELATIVE_ALT_FRAMES:
         return -convert.relative_alt_m_to_down_m(alt_m)
-    raise CommandRefusedError(
-        f"altitude frame {frame} unsupported (GLOBAL 0 / GLOBAL_RELATIVE_ALT 3 and _INT variants)"
-    )
+    raise CommandRefusedError(f"altitude frame {frame} unsupported (0, 3, 5, 6 only)")
 
 
 def _horizontal_ned_m(

@@ -492,10 +492,7 @@ def mode_from_set_mode(base_mode_: float, custom_mode: float) -> ModeId | Refusa
     if isinstance(base, Refusal):
         return base
     if not base & _FLAG_CUSTOM:
-        return Refusal(
-            "mode change needs MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a PX4 custom mode "
-            "(or MAV_CMD_DO_SET_STANDARD_MODE)"
-        )
+        return Refusal("Mode change needs a PX4 custom mode (base flag 1)")
     if not math.isfinite(custom_mode) or not 0 <= custom_mode <= UINT32_MASK:
         return Refusal(f"custom mode {custom_mode!r} is not a uint32")
     return mode_from_custom_mode(int(custom_mode))
@@ -507,10 +504,7 @@ def mode_from_do_set_mode(param1: float, param2: float, param3: float) -> ModeId
     if isinstance(base, Refusal):
         return base
     if not base & _FLAG_CUSTOM:
-        return Refusal(
-            "MAV_CMD_DO_SET_MODE needs MAV_MODE_FLAG_CUSTOM_MODE_ENABLED in param1 "
-            "and PX4 main/sub modes in param2/param3"
-        )
+        return Refusal("DO_SET_MODE: param1 flag 1, PX4 modes in param2/3")
     return mode_from_px4(param2, 0.0 if param3 != param3 else param3)
 
 
@@ -701,12 +695,12 @@ def _dec_change_speed(p: Params) -> Decoded | MissionRefusal:
     if p[0] not in (mav.SPEED_TYPE_AIRSPEED, mav.SPEED_TYPE_GROUNDSPEED):
         return MissionRefusal(
             MissionResult.INVALID_PARAM1,
-            f"speed type {p[0]!r} unsupported (only airspeed 0 / ground speed 1)",
+            f"speed type {p[0]!r} unsupported (0 or 1)",
         )
     if not math.isfinite(p[1]) or p[1] <= 0.0:
         return MissionRefusal(
             MissionResult.INVALID_PARAM2,
-            f"speed {p[1]!r} m/s must be > 0 (-1 no change / -2 default are unsupported)",
+            f"speed {p[1]!r} m/s must be > 0",
         )
     return p[1], None, 0
 

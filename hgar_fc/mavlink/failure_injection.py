@@ -14,8 +14,8 @@ PARAM_REQUEST_READ shows the state:
 
 param3 is the instance (PX4: 0 = all): a motor failure needs one rotor 1..4, since the plant
 models one failed rotor. Other units and types (battery, servo/arm jam, stuck or garbage
-readings) have no plant model yet and are answered UNSUPPORTED with the reason. No MODEL.md
-equation here; the faults' effects are the plant's (docs/model.md "Fault injection").
+readings) have no plant model yet and are answered UNSUPPORTED with the reason. No equation
+here; the faults' effects are the plant's (its SIM_* parameters, docs/parameters.md).
 """
 
 from __future__ import annotations

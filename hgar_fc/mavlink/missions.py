@@ -256,7 +256,7 @@ class MissionService:
             emit(_ack(up.peer, hgar.MAV_MISSION_OPERATION_CANCELLED, up.mission_type))
             notify(
                 Severity.WARNING,
-                f"Plan upload timed out waiting for item {len(up.wire)}; old plan kept",
+                f"Plan upload timed out at item {len(up.wire)}; old kept",
             )
             return
         up.retries += 1

@@ -9,7 +9,7 @@ REQUEST_MESSAGE answers -- except the streamed messages (the log link has them a
 rates) and except a frame whose message and payload were already logged in the same tick (an
 event or a parameter change fanned out to every link is logged once). So the log tells the whole
 exchange without multiplying the telemetry by the number of peers (PX4's port plan sends to two
-peers even before any client connects). No MODEL.md equation; times are UNIX microseconds.
+peers even before any client connects). No docs/model.md equation; times are UNIX microseconds.
 """
 
 from __future__ import annotations

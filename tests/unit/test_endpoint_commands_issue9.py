@@ -174,3 +174,31 @@ def test_do_land_start_continues_the_mission_from_its_landing_or_is_refused():
     after = rig.run(0.1)
     snap = fw.snapshot()
     assert (snap.mode, snap.mission_current_seq) == (ModeId.MISSION, 2), texts(replies + after)
+
+
+def test_common_refusals_fit_one_statustext():
+    """Refusal texts of at most 50 characters go out as one STATUSTEXT (id 0): older clients
+    show the chunks of a longer one as separate messages."""
+    rig = Rig(configuration="ground")
+    rig.run(0.5)
+    g = rig.gcs
+    frames = [
+        g.command_long(hgar.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7),  # folded
+        g.command_long(hgar.MAV_CMD_DO_SET_MODE, 0, 3),  # no custom-mode flag
+        g.command_long(hgar.MAV_CMD_DO_SET_MODE, 216, 3),
+        g.command_long(hgar.MAV_CMD_DO_SET_MODE, 1, 4, 6),  # Land
+        g.command_long(ARM, 1),  # arming in Land mode
+        g.command_long(INJECT, hgar.FAILURE_UNIT_SENSOR_GPS, 1, 0),
+        g.command_long(hgar.MAV_CMD_DO_LAND_START),
+        g.command_long(hgar.MAV_CMD_DO_CHANGE_ALTITUDE, 5, 2),  # frame 2: unsupported
+        g.command_long(hgar.MAV_CMD_SET_MESSAGE_INTERVAL, 30, -7),
+        g.pack(hgar.MAVLink_param_set_message(1, 1, b"MIS_TAKEOFF_ALT", 5000.0, 9)),
+        g.pack(hgar.MAVLink_param_set_message(1, 1, b"NO_SUCH_PARAMETR", 1.0, 9)),
+    ]
+    statustexts = []
+    for frame in frames:
+        statustexts += of_type(rig.send(frame), "STATUSTEXT")
+        statustexts += of_type(rig.run(0.05), "STATUSTEXT")
+    assert len(statustexts) >= len(frames) - 1, [m.text for m in statustexts]
+    too_long = [m.text for m in statustexts if m.id != 0]
+    assert too_long == []
