@@ -18,7 +18,7 @@ LOW_FRAC = 0.9
 """Below this fraction of the requested factor, the run is not keeping up."""
 RECOVERED_FRAC = 0.97
 WORSE_FRAC = 0.8
-WINDOW_S = 2.0
+WINDOW_S = 5.0
 """Wall time over which the achieved factor is measured."""
 
 
