@@ -19,11 +19,11 @@ def _feed(monitor: PaceMonitor, factors: list[float], step_wall_s: float = 0.5) 
 
 
 def test_a_run_on_pace_says_nothing() -> None:
-    assert _feed(PaceMonitor(10.0), [10.0] * 40 + [9.5] * 20) == []
+    assert _feed(PaceMonitor(10.0, window_s=2.0), [10.0] * 40 + [9.5] * 20) == []
 
 
 def test_falling_behind_is_told_once_with_the_factor_achieved_then_the_recovery() -> None:
-    notices = _feed(PaceMonitor(10.0), [10.0] * 8 + [6.0] * 20 + [10.0] * 8)
+    notices = _feed(PaceMonitor(10.0, window_s=2.0), [10.0] * 8 + [6.0] * 20 + [10.0] * 8)
     assert [n.kept for n in notices] == [False, True]
     assert notices[0].achieved == pytest.approx(6.0)
     assert notices[0].text == "Speedup x10 not kept: x6 achieved"
@@ -31,7 +31,7 @@ def test_falling_behind_is_told_once_with_the_factor_achieved_then_the_recovery(
 
 
 def test_a_further_fall_is_told_again_but_a_wobble_is_not() -> None:
-    notices = _feed(PaceMonitor(4.0), [3.0] * 8 + [2.8, 3.1] * 8 + [2.0] * 8)
+    notices = _feed(PaceMonitor(4.0, window_s=2.0), [3.0] * 8 + [2.8, 3.1] * 8 + [2.0] * 8)
     assert [round(n.achieved, 2) for n in notices] == [3.0, 2.0]
 
 
@@ -42,5 +42,5 @@ def test_notices_fit_one_statustext() -> None:
 
 def test_the_factor_is_measured_over_the_window_not_since_start() -> None:
     """A slow minute at the start does not hide a later recovery, nor the reverse."""
-    notices = _feed(PaceMonitor(2.0), [0.5] * 8 + [2.0] * 240)
+    notices = _feed(PaceMonitor(2.0, window_s=2.0), [0.5] * 8 + [2.0] * 240)
     assert [n.kept for n in notices] == [False, True]
