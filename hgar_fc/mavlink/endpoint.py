@@ -858,15 +858,22 @@ class MavlinkEndpoint:
     def _on_mission_item_int(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
-            self._missions.on_item_int(
+            self._missions.on_item(
                 link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
             )
 
     def _on_mission_item(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
-            self._missions.on_item_float(
-                link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
+            self._missions.on_item(
+                link.missions,
+                msg,
+                self._peer(msg),
+                t_us,
+                snap,
+                link.send,
+                self._notifier(link),
+                float_items=True,
             )
 
     def _on_mission_request_list(self, link: _Link, msg: Any, t_us: int) -> None:

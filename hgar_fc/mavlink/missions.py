@@ -130,7 +130,7 @@ class MissionService:
         st.upload = _Upload(mtype, count, peer, deadline_us=t_us + self._timeout_us)
         emit(_request(peer, 0, mtype, st.float_items))
 
-    def on_item_int(
+    def on_item(
         self,
         st: MissionLinkState,
         msg: Any,
@@ -139,23 +139,14 @@ class MissionService:
         snap: TelemetrySnapshot,
         emit: Emit,
         notify: Notify,
+        float_items: bool = False,
     ) -> None:
-        """MISSION_ITEM_INT of an upload."""
-        st.float_items = False
-        self._on_item(st, _wire_of(msg, msg.x, msg.y), peer, t_us, snap, emit, notify)
-
-    def on_item_float(
-        self,
-        st: MissionLinkState,
-        msg: Any,
-        peer: tuple[int, int],
-        t_us: int,
-        snap: TelemetrySnapshot,
-        emit: Emit,
-        notify: Notify,
-    ) -> None:
-        """The deprecated MISSION_ITEM (x, y float) of an upload."""
-        st.float_items = True
+        """MISSION_ITEM_INT of an upload, or (``float_items``) the deprecated MISSION_ITEM with
+        x, y as floats, converted to the _INT form first."""
+        st.float_items = float_items
+        if not float_items:
+            self._on_item(st, _wire_of(msg, msg.x, msg.y), peer, t_us, snap, emit, notify)
+            return
         xy = convert.wire_xy_from_float(msg.frame, msg.x, msg.y)
         if isinstance(xy, convert.MissionRefusal):
             up = st.upload

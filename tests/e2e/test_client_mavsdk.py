@@ -6,22 +6,17 @@ vehicle runs paced (x4) here; every wait below is bounded and nothing asserts on
 
 from __future__ import annotations
 
-import socket
 import time
 
 import pytest
+
+from tests.e2e.test_clients import _free_udp_port
 
 pytestmark = pytest.mark.e2e
 
 WALL_TIMEOUT_S = 60.0
 HOME = (47.397742, 8.545594)
 DEG_PER_M_LAT = 1.0 / 111_132.0
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _until(check, what: str, timeout_s: float = WALL_TIMEOUT_S) -> None:

@@ -11,9 +11,8 @@ import pytest
 from hgar_fc.firmware.types import MissionItem, MissionItemKind, MissionType, ModeId, UploadPlan
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import MavlinkEndpoint
-from hgar_fc.mavlink.link_params import LINK_PARAMS
-from hgar_fc.vehicle import Vehicle, build_registry
-from tests.unit.mavlink_helpers import Gcs, of_type, texts
+from tests.unit.mavlink_helpers import of_type, texts
+from tests.unit.test_endpoint_firmware import Rig as FirmwareRig
 
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
 REBOOT = hgar.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN
@@ -21,15 +20,14 @@ INJECT = hgar.MAV_CMD_INJECT_FAILURE
 K = MissionItemKind
 
 
-class Rig:
-    """Lockstep vehicle + endpoint with the reboot hook wired as the emulator wires it."""
+class Rig(FirmwareRig):
+    """The lockstep rig of test_endpoint_firmware, with the reboot hook wired as the emulator
+    wires it."""
 
     def __init__(self, configuration: str = "air") -> None:
-        self.vehicle = Vehicle(build_registry(LINK_PARAMS), configuration=configuration)
+        super().__init__(configuration)
         self.reboots = 0
         self.ep = MavlinkEndpoint(self.vehicle.firmware, reboot=self._reboot)
-        self.gcs = Gcs()
-        self.t_us = 0
 
     def _reboot(self):
         self.reboots += 1
@@ -40,17 +38,7 @@ class Rig:
         return self.gcs.decode(self.ep.pump(self.t_us))
 
     def run(self, seconds: float) -> list:
-        msgs = []
-        end = self.t_us + round(seconds * 1e6)
-        v = self.vehicle
-        while self.t_us < end:
-            t = self.t_us
-            v.physics_tick(t)
-            if t % 2000 == 0:
-                v.firmware_tick(t)
-            msgs += self.gcs.decode(self.ep.pump(t))
-            self.t_us += 1000
-        return msgs
+        return [m for _, m in super().run(seconds)]
 
 
 def _ack(replies, command):
