@@ -1,8 +1,8 @@
 """What the telemetry log records: every frame received, one copy of the telemetry, every reply.
 
 Role: the policy between the endpoint's per-link output and the ``.tlog`` writer (``tlog.py``,
-the format). The log gets (1) every frame received, from any peer; (2) everything the dedicated
-log link (the default streams and every event) sends: one copy of the vehicle's telemetry,
+the format). The log gets (1) every frame received and accepted, from any peer; (2) everything
+the dedicated log link (the default streams and every event) sends: one copy of the telemetry,
 whatever the number of clients; (3) every other frame sent on a client's link -- COMMAND_ACK,
 MISSION_ACK and the mission transfer, PARAM_VALUE / PARAM_ERROR answers, refusal STATUSTEXTs,
 REQUEST_MESSAGE answers -- except the streamed messages (the log link has them at the default
@@ -44,9 +44,9 @@ class TrafficRecorder:
     def begin_tick(self) -> None:
         self._seen.clear()
 
-    def received(self, data: bytes, stamp_us: int) -> None:
-        """A datagram from a peer: all of it."""
-        self.writer.write(data, stamp_us)
+    def received(self, frames: list[bytes], stamp_us: int) -> None:
+        """Frames the endpoint accepted from a peer: all of them."""
+        self.writer.write_frames(frames, stamp_us)
 
     def sent(self, frames: list[bytes], log_link: bool, stamp_us: int) -> None:
         """Frames the endpoint sent on one link (``log_link``: the dedicated log link)."""
@@ -62,4 +62,4 @@ class TrafficRecorder:
             seen.add(body)
             kept.append(frame)
         if kept:
-            self.writer.write(b"".join(kept), stamp_us)
+            self.writer.write_frames(kept, stamp_us)

@@ -55,7 +55,7 @@ def test_reboot_returns_plant_and_firmware_to_boot_state_and_keeps_params_and_pl
     rig.send(rig.gcs.pack(hgar.MAVLink_param_set_message(1, 1, b"MIS_TAKEOFF_ALT", 2.0, 9)))
     rig.send(rig.gcs.command_long(hgar.MAV_CMD_DO_SET_MODE, 1, 3))  # POSCTL
     rig.run(0.2)
-    assert fw0.mode_id is ModeId.POSITION
+    assert fw0.status.mode is ModeId.POSITION
     boot = rig.vehicle.plant.initial_state("air", 0.0)
     # the plant somewhere else: a reboot puts it back where it booted
     rig.vehicle.state = dataclasses.replace(rig.vehicle.state, pos_ned_m=(3.0, 4.0, 0.0))
@@ -66,7 +66,7 @@ def test_reboot_returns_plant_and_firmware_to_boot_state_and_keeps_params_and_pl
     assert fw1 is not fw0
     replies = rig.run(1.0)
     assert of_type(replies, "HEARTBEAT")  # the rebooted firmware streams again
-    assert fw1.mode_id is ModeId.HOLD and not fw1.armed  # boot state
+    assert fw1.status.mode is ModeId.HOLD and not fw1.status.armed  # boot state
     assert rig.vehicle.state.pos_ned_m == pytest.approx(boot.pos_ned_m, abs=1e-3)
     assert rig.vehicle.registry["MIS_TAKEOFF_ALT"] == 2.0  # parameters persist
     assert fw1.store.get(MissionType.MISSION) == plan  # so does the stored plan

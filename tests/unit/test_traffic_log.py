@@ -35,7 +35,7 @@ def test_replies_are_logged_once_and_client_telemetry_not_at_all(tmp_path) -> No
     refusal = hgar.MAVLink_statustext_message(4, b"Arming denied", 0, 0)
     rec.begin_tick()
     rec.received(
-        _frames(hgar.MAVLink(None, 255, 190), hgar.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))[0],
+        _frames(hgar.MAVLink(None, 255, 190), hgar.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)),
         1,
     )
     rec.sent(_frames(log_mav, att, event), True, 1)
