@@ -894,6 +894,8 @@ def _item_position(
             if spec.kind is MissionItemKind.TAKEOFF:
                 # The firmware takes only the altitude from a takeoff item and climbs where the
                 # vehicle is; without a position, north/east are those of home.
+                if math.isinf(z):
+                    return MissionRefusal(MissionResult.INVALID_PARAM7, f"altitude {z!r} invalid")
                 return (0.0, 0.0, _down_of(frame, z, origin))
             return None
         return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"{name} needs a position")
