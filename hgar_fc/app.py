@@ -21,6 +21,8 @@ Task table (base 1 kHz, table order within a tick, ARCHITECTURE.md "Data flow"):
                        and answered at once; the next firmware update (<= 2 ms) acts on it
   links       1 Hz     forget endpoint links the transport has forgotten (bounded peer table)
   tlog        1 Hz     flush the telemetry log (only with a log)
+  pace        1 Hz     paced runs: say at once (console and STATUSTEXT) when the requested speedup
+                       is not kept, with the factor achieved (``hgar_fc.pace``)
   ==========  =======  ===========================================================================
 
 Lockstep runs as fast as the CPU allows and still polls the sockets every tick (non-blocking), so
@@ -29,8 +31,9 @@ after the runner's wait (made before every tick) saw data: an idle tick costs no
 Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
 
 The telemetry log records every frame the endpoint accepted (so never one it rejected for its CRC
-or signature) and what one dedicated endpoint link (``TLOG``, the default streams plus every event
-and broadcast) sends: one copy of the vehicle's telemetry, whatever the number of clients. Its
+or signature), what one dedicated endpoint link (``TLOG``, the default streams plus every event
+and broadcast) sends -- one copy of the vehicle's telemetry, whatever the number of clients -- and
+every reply sent on a client's link (``TrafficRecorder``, ``hgar_fc.mavlink.traffic_log``). Its
 timestamps are ``epoch_unix_us + t_us``.
 
 Time: nothing here reads the wall clock; the caller passes the UNIX time of ``t_us = 0``
@@ -50,13 +53,16 @@ from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
-from hgar_fc.firmware.types import GeoOrigin, MissionType, UploadPlan
+from hgar_fc.firmware.types import GeoOrigin, MissionType, Severity, UploadPlan
+from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
+from hgar_fc.mavlink.traffic_log import TrafficRecorder
 from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
+from hgar_fc.pace import PaceMonitor, PaceNotice
 from hgar_fc.params import ParamRegistry
 from hgar_fc.persist import Persister, atomic_write, check_input_path, check_output_path, plans_path
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
@@ -78,7 +84,7 @@ STOP_LATENCY_S = 0.05
 """Longest single wait of the paced runner, so a SIGTERM ends any run within about 50 ms."""
 PERSIST_RATE_HZ = 10
 """Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
-LOG = logging.getLogger("hgar_fc")
+LOG = logging.getLogger("hgar-fc")
 """Endpoint link key whose frames go to the telemetry log instead of a socket."""
 
 DATAGRAM_MAX_BYTES = 1472
@@ -257,9 +263,14 @@ class Emulator:
             unix_clock_us=_unix_clock_us if signing is not None else None,
         )
         self.warnings.extend(endpoint_config.warnings())
-        self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
+        self.endpoint = MavlinkEndpoint(
+            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot
+        )
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
+        self._recorder = (
+            None if self.tlog is None else TrafficRecorder(self.tlog, streams.STREAMED_IDS)
+        )
         try:
             self.transport = UdpTransport(plan.endpoints)
         except BaseException:
@@ -286,6 +297,9 @@ class Emulator:
         plans_file = cfg.params_file or self.params_save_path
         if plans_file is not None:
             self.persister.restore_plans(plans_path(plans_file), self._upload_plan)
+        self._pace = PaceMonitor(cfg.speedup)
+        self.pace_notices: list[PaceNotice] = []
+        """What the pace task announced, oldest first (paced runs only)."""
         self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
         self._closed = False
 
@@ -360,6 +374,8 @@ class Emulator:
         ]
         if self.tlog is not None:
             tasks.append(Task("tlog", SLOW_TASK_RATE_HZ, self._flush_tlog))
+        if not self.config.lockstep:
+            tasks.append(Task("pace", SLOW_TASK_RATE_HZ, self._check_pace))
         return tasks
 
     # ------------------------------------------------------------------ the I/O task (hot)
@@ -389,28 +405,30 @@ class Emulator:
             if datagrams:
                 self._deliver(datagrams, t_us)
         pump = self.endpoint.pump
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.begin_tick()
         for key in self._keys:
             frames = pump(t_us, key)
             if frames:
-                self._send(key, frames, t_us)
+                if recorder is not None:
+                    recorder.sent(frames, key is TLOG, self._epoch_us + t_us)
+                if key is not TLOG:
+                    self._send(key, frames, t_us)
 
     def _deliver(self, datagrams: list[tuple[LinkId, bytes]], t_us: int) -> None:
         receive = self.endpoint.receive
         key_of = self._key_of
-        tlog = self.tlog
+        recorder = self._recorder
         for link, data in datagrams:
             key = key_of.get(link)
             if key is None:
                 key = self._adopt(link, t_us)
             accepted = receive(data, t_us, key)
-            if tlog is not None and accepted:
-                tlog.write_frames(accepted, self._epoch_us + t_us)
+            if recorder is not None and accepted:
+                recorder.received(accepted, self._epoch_us + t_us)
 
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
-        if key is TLOG:
-            assert self.tlog is not None
-            self.tlog.write_frames(frames, self._epoch_us + t_us)
-            return
         link = self._link_of[key]  # type: ignore[index]
         send = self.transport.send
         if len(frames) == 1:
@@ -440,6 +458,19 @@ class Emulator:
             del self._link_of[key]
             self.endpoint.remove_link(key)
         self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
+
+    def _check_pace(self, t_us: int) -> None:
+        s = self.scheduler.stats()
+        notice = self._pace.update(s.sim_time_s, s.wall_time_s)
+        if notice is None:
+            return
+        self.pace_notices.append(notice)
+        if notice.kept:
+            LOG.info("%s", notice.text)
+        else:
+            LOG.warning("%s (a loaded machine?)", notice.text)
+        severity = Severity.INFO if notice.kept else Severity.WARNING
+        self.endpoint.announce(severity, notice.text, t_us)
 
     def _flush_tlog(self, t_us: int) -> None:
         if self.tlog is not None:

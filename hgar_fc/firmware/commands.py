@@ -133,9 +133,7 @@ def takeoff_refusal(s: VehicleStatus) -> Refusal | None:
     if tf.fault is not None:
         return Refusal(C.TRANSFORM_FAULT, f"{what}: transformation fault ({tf.fault})")
     if s.configuration is Configuration.GROUND:
-        return Refusal(
-            C.GROUND_CONFIGURATION, f"{what}: arms folded (ground configuration); unfold first"
-        )
+        return Refusal(C.GROUND_CONFIGURATION, f"{what}: folded (ground configuration)")
     if s.configuration is not Configuration.AIR:
         return Refusal(
             C.ARMS_BETWEEN_CONFIGURATIONS,
@@ -215,7 +213,7 @@ def _attitude_target(core: FirmwareCore, s: VehicleStatus, cmd: AttitudeTarget) 
     if abs(cmd.roll_rad) > tilt or abs(cmd.pitch_rad) > tilt:
         return _refuse(
             C.TILT_TOO_LARGE,
-            f"Attitude target refused: tilt above HGAR_TILT_MAX ({tilt_deg:g} deg)",
+            f"Attitude refused: tilt > HGAR_TILT_MAX {tilt_deg:g}",
         )
     attitude = AttitudeTo(cmd.altitude_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad, cmd.duration_s)
     return _hold(core, s, HoldRequest(attitude=attitude))
@@ -258,7 +256,7 @@ def _transform(core: FirmwareCore, s: VehicleStatus, cmd: Transform) -> CommandR
     if tf.active:
         if tf.target is target:
             return CommandResult(Result.IN_PROGRESS, None, tf.progress)
-        return _refuse(C.TRANSFORM_RUNNING, f"{what}: another transformation is running")
+        return _refuse(C.TRANSFORM_RUNNING, f"{what}: another one is running")
     est, sensors = s.estimate, s.sensors
     if est is None or sensors is None:
         return _no_data(what)
@@ -274,7 +272,7 @@ def _transform(core: FirmwareCore, s: VehicleStatus, cmd: Transform) -> CommandR
     if est.tilt_rad > math.radians(core.params["HGAR_TF_TILT_MAX"]):
         return _refuse(C.TILT_TOO_LARGE, f"{what}: tilt above the transform limit")
     if not sensors.manipulator_home:
-        return _refuse(C.MANIPULATOR_OUT, f"{what}: manipulator not in its home position")
+        return _refuse(C.MANIPULATOR_OUT, f"{what}: manipulator not at home")
     if s.health.battery_low or s.health.battery_critical:
         return _refuse(C.BATTERY_LOW, f"{what}: battery low")
     refusal = core.sequencer.start(target, est.t_s, sensors.arms)
@@ -308,7 +306,7 @@ def _set_payload(core: FirmwareCore, s: VehicleStatus, cmd: SetPayload) -> Comma
 
 def _gripper(core: FirmwareCore, s: VehicleStatus, cmd: Gripper) -> CommandResult:
     if s.flying:
-        return _refuse(C.FLYING, "Gripper refused: the manipulator works only on the ground")
+        return _refuse(C.FLYING, "Gripper refused: only on the ground")
     if s.gripper_busy:
         return _refuse(C.GRAB_IN_PROGRESS, "Gripper refused: grab in progress")
     core.gripper_closed = cmd.grab
@@ -346,7 +344,7 @@ def _gcs_heartbeat(core: FirmwareCore, s: VehicleStatus, cmd: GcsHeartbeat) -> C
 def _upload(core: FirmwareCore, s: VehicleStatus, cmd: UploadPlan) -> CommandResult:
     mission = cmd.mission_type is MissionType.MISSION
     if mission and s.mode is ModeId.MISSION and s.mission_active:
-        return _refuse(C.MISSION_RUNNING, "Upload refused: mission running; switch mode first")
+        return _refuse(C.MISSION_RUNNING, "Upload refused: mission running; change mode")
     refusal = core.store.replace(cmd.mission_type, cmd.items)
     if refusal is not None:
         return CommandResult.refused(refusal.prefixed("Plan refused"))

@@ -113,6 +113,10 @@ class FirmwareCore:
         self.status = self.publish()
 
     # ------------------------------------------------------------------ parameters
+    def detach(self) -> None:
+        """Stop following parameter changes (this firmware is being replaced by a reboot)."""
+        self.params.unsubscribe(self._on_param_change)
+
     def _on_param_change(self, name: str, value: float) -> None:
         if name == "HGAR_GAIN_PRESET":
             apply_preset(self.params, preset(PRESET_NAMES[int(value)]))
@@ -279,6 +283,7 @@ class FirmwareCore:
             supervisor.health,
             supervisor.failsafe_reason,
             executor.active,
+            executor.finished,
             executor.current_seq,
             mode.position_target(),
             self.flight.reference_done(t_s),

@@ -24,6 +24,7 @@ from hgar_fc.firmware.commands import HANDLERS, STREAMED
 from hgar_fc.firmware.core import FirmwareCore
 from hgar_fc.firmware.estimate import estimate_from
 from hgar_fc.firmware.modes.base import HoldRequest, Target
+from hgar_fc.firmware.plans import MissionStore
 from hgar_fc.firmware.results import CommandResult, Refusal, RefusalCode
 from hgar_fc.firmware.setpoints import IDLE
 from hgar_fc.firmware.status import VehicleStatus, arming_context
@@ -79,6 +80,15 @@ class Firmware:
     def t_us(self) -> int:
         """Vehicle time of the last update [us]."""
         return self._core.t_us
+
+    @property
+    def store(self) -> MissionStore:
+        """The stored plans (kept across a reboot by the composition root)."""
+        return self._core.store
+
+    def detach(self) -> None:
+        """Stop following parameter changes (this firmware is being replaced by a reboot)."""
+        self._core.detach()
 
     # ------------------------------------------------------------------ the fast loop
     def update(self, sensors: SensorFrame, t_us: int) -> ActuatorCommand:
@@ -246,6 +256,7 @@ class Firmware:
             mission_current_seq=s.mission_current_seq,
             mission_count=len(store.get(MissionType.MISSION)),
             mission_active=s.mission_active,
+            mission_finished=s.mission_finished,
             target_pos_ned_m=s.position_target_ned_m,
             failsafe_active=s.failsafe,
             plans=store.plans(),

@@ -55,6 +55,7 @@ class VehicleStatus(NamedTuple):
     failsafe: str | None
     """The reason of the active failsafe, None when none is active."""
     mission_active: bool
+    mission_finished: bool
     mission_current_seq: int
     position_target_ned_m: Vec3 | None
     """The point the current mode holds (Hold), else None."""

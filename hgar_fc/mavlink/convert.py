@@ -481,10 +481,7 @@ def mode_from_set_mode(base_mode_: float, custom_mode: float) -> ModeId | Refusa
     if isinstance(base, Refusal):
         return base
     if not base & _FLAG_CUSTOM:
-        return Refusal(
-            "mode change needs MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a PX4 custom mode "
-            "(or MAV_CMD_DO_SET_STANDARD_MODE)"
-        )
+        return Refusal("Mode change needs a PX4 custom mode (base flag 1)")
     if not math.isfinite(custom_mode) or not 0 <= custom_mode <= UINT32_MASK:
         return Refusal(f"custom mode {custom_mode!r} is not a uint32")
     return mode_from_custom_mode(int(custom_mode))
@@ -496,10 +493,7 @@ def mode_from_do_set_mode(param1: float, param2: float, param3: float) -> ModeId
     if isinstance(base, Refusal):
         return base
     if not base & _FLAG_CUSTOM:
-        return Refusal(
-            "MAV_CMD_DO_SET_MODE needs MAV_MODE_FLAG_CUSTOM_MODE_ENABLED in param1 "
-            "and PX4 main/sub modes in param2/param3"
-        )
+        return Refusal("DO_SET_MODE: param1 flag 1, PX4 modes in param2/3")
     return mode_from_px4(param2, 0.0 if param3 != param3 else param3)
 
 
@@ -690,12 +684,12 @@ def _dec_change_speed(p: Params) -> Decoded | MissionRefusal:
     if p[0] not in (mav.SPEED_TYPE_AIRSPEED, mav.SPEED_TYPE_GROUNDSPEED):
         return MissionRefusal(
             MissionResult.INVALID_PARAM1,
-            f"speed type {p[0]!r} unsupported (only airspeed 0 / ground speed 1)",
+            f"speed type {p[0]!r} unsupported (0 or 1)",
         )
     if not math.isfinite(p[1]) or p[1] <= 0.0:
         return MissionRefusal(
             MissionResult.INVALID_PARAM2,
-            f"speed {p[1]!r} m/s must be > 0 (-1 no change / -2 default are unsupported)",
+            f"speed {p[1]!r} m/s must be > 0",
         )
     return p[1], None, 0
 
@@ -900,6 +894,8 @@ def _item_position(
             if spec.kind is MissionItemKind.TAKEOFF:
                 # The firmware takes only the altitude from a takeoff item and climbs where the
                 # vehicle is; without a position, north/east are those of home.
+                if math.isinf(z):
+                    return MissionRefusal(MissionResult.INVALID_PARAM7, f"altitude {z!r} invalid")
                 return (0.0, 0.0, _down_of(frame, z, origin))
             return None
         return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"{name} needs a position")
@@ -1015,3 +1011,36 @@ def mission_item_to_wire(item: MissionItem, origin: GeoOrigin) -> MissionItemWir
         autocontinue=int(item.autocontinue),
         mission_type=int(spec.mission_type),
     )
+
+
+# --------------------------------------------------------------------------- float mission items
+
+
+def wire_xy_from_float(frame: int, x: float, y: float) -> tuple[int, int] | MissionRefusal:
+    """MISSION_ITEM_INT x, y of a (deprecated, float) MISSION_ITEM's x, y.
+
+    Global frames: degrees -> degE7; LOCAL_NED: metres -> m * 1e4; other frames carry params 5
+    and 6, rounded to integers as MISSION_ITEM_INT holds them. Non-finite values are refused with
+    the MAV_MISSION_INVALID_PARAM5_X / _PARAM6_Y result.
+    """
+    if not math.isfinite(x):
+        return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"x {x!r} is not finite")
+    if not math.isfinite(y):
+        return MissionRefusal(MissionResult.INVALID_PARAM6_Y, f"y {y!r} is not finite")
+    scale = _xy_scale(frame)
+    xi, yi = round(x * scale), round(y * scale)
+    if not (INT32_MIN <= xi <= INT32_MAX and INT32_MIN <= yi <= INT32_MAX):
+        return MissionRefusal(MissionResult.INVALID_PARAM5_X, f"x, y ({x:g}, {y:g}) out of range")
+    return xi, yi
+
+
+def float_xy_of_wire(frame: int, x: int, y: int) -> tuple[float, float]:
+    """MISSION_ITEM x, y (degrees, metres or params 5 and 6) of MISSION_ITEM_INT x, y."""
+    scale = _xy_scale(frame)
+    return x / scale, y / scale
+
+
+def _xy_scale(frame: int) -> float:
+    if frame in GLOBAL_FRAMES:
+        return _E7
+    return _LOCAL_XY_SCALE if frame == mav.MAV_FRAME_LOCAL_NED else 1.0

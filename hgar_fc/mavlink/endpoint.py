@@ -23,6 +23,7 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 from __future__ import annotations
 
 import logging
+import math
 from collections import deque
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -46,10 +47,11 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.mavlink.failure_injection import inject_failure
 from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
-from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
+from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
 from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
 
@@ -190,8 +192,17 @@ class _Link:
 class MavlinkEndpoint:
     """Sans-IO MAVLink endpoint of one vehicle: ``receive`` bytes, ``pump`` bytes, per link."""
 
-    def __init__(self, facade: FirmwareFacade, config: EndpointConfig | None = None) -> None:
+    def __init__(
+        self,
+        facade: FirmwareFacade,
+        config: EndpointConfig | None = None,
+        reboot: Callable[[], FirmwareFacade] | None = None,
+    ) -> None:
         self._fw = facade
+        self._reboot = reboot
+        """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: reboots the vehicle and returns its new facade
+        (None: the command is unsupported)."""
+        self._reboot_pending = False
         self.config = cfg = config or EndpointConfig()
         self.stats = EndpointStats()
         self._ident = Identity(
@@ -228,8 +239,9 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_COMMAND_INT: self._on_command_int,
             hgar.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
             hgar.MAVLINK_MSG_ID_MISSION_ITEM_INT: self._on_mission_item_int,
+            hgar.MAVLINK_MSG_ID_MISSION_ITEM: self._on_mission_item,
             hgar.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
-            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._on_mission_request,
+            hgar.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._on_mission_request_int,
             hgar.MAVLINK_MSG_ID_MISSION_REQUEST: self._on_mission_request,
             hgar.MAVLINK_MSG_ID_MISSION_ACK: self._on_mission_ack,
             hgar.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._on_mission_clear_all,
@@ -249,6 +261,8 @@ class MavlinkEndpoint:
             hgar.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_autopilot_capabilities,
             hgar.MAV_CMD_REQUEST_PROTOCOL_VERSION: self._cmd_protocol_version,
             hgar.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
+            hgar.MAV_CMD_INJECT_FAILURE: self._cmd_inject_failure,
+            hgar.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._cmd_reboot,
         }
 
     # ------------------------------------------------------------------- links
@@ -335,6 +349,9 @@ class MavlinkEndpoint:
                 handler(link, msg, t_us)
         except Exception as exc:
             self._fault(f"{msg.get_type()} handler", exc, t_us)
+        if self._reboot_pending:  # after the ACK is queued, as a real autopilot answers first
+            self._reboot_pending = False
+            self._do_reboot(t_us)
         return True
 
     def _announce_signing_drop(self, verdict: Verdict, frame: bytes, t_us: int) -> None:
@@ -384,6 +401,22 @@ class MavlinkEndpoint:
                 self._clock(lk, t_us)
                 self._notify(lk, Severity.ERROR, text)
 
+    def _do_reboot(self, t_us: int) -> None:
+        """Swap in the rebooted vehicle's facade; what belonged to the old firmware is dropped
+        (running long commands, remembered results, the snapshot). Plans survive, as PX4's
+        storage does: the composition root hands them to the new firmware."""
+        assert self._reboot is not None
+        try:
+            self._fw = self._reboot()
+        except Exception as exc:
+            self._fault("reboot", exc, t_us)
+            return
+        self._snap = None
+        self._long.clear()
+        self._dedupe = cmds.CommandDeduper(self.config.command_dedupe_us)
+        for lk in self._links.values():
+            lk.last_landed = None
+
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
         return target_system in (0, cfg.sysid) and target_component in (0, cfg.compid)
@@ -423,6 +456,12 @@ class MavlinkEndpoint:
         self._chunk_id = (self._chunk_id + 1) & 0xFFFF
         for m in streams.statustext_messages(severity, text, self._chunk_id):
             link.send(m)
+
+    def announce(self, severity: Severity, text: str, t_us: int) -> None:
+        """A STATUSTEXT of the emulator's own (not the firmware's) on every link, at ``t_us``."""
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, severity, text)
 
     def _on_rate_param(self, name: str, value: float) -> None:
         self._rates_dirty = True
@@ -584,8 +623,8 @@ class MavlinkEndpoint:
         if not self._for_us(msg.target_system, msg.target_component):
             return
         reply = self._params.read(msg.param_id, msg.param_index)
-        if isinstance(reply, str):
-            self._notify(link, Severity.INFO, reply)
+        if isinstance(reply, ParamRefusal):
+            self._param_refused(link, msg, reply, Severity.INFO)
         else:
             link.send(reply)
 
@@ -602,7 +641,14 @@ class MavlinkEndpoint:
                         self._clock(other, t_us)
                         other.send(outcome.reply)
         if outcome.refusal is not None:
-            self._notify(link, Severity.WARNING, outcome.refusal)
+            self._param_refused(link, msg, outcome.refusal, Severity.WARNING)
+
+    def _param_refused(
+        self, link: _Link, msg: Any, refusal: ParamRefusal, severity: Severity
+    ) -> None:
+        """PARAM_ERROR to the requester (after the PARAM_VALUE echo, if any), then the reason."""
+        link.send(refusal.message(*self._peer(msg)))
+        self._notify(link, severity, refusal.reason)
 
     # ------------------------------------------------------------------- commands
 
@@ -713,9 +759,16 @@ class MavlinkEndpoint:
     def _cmd_set_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         msg_id = self._message_id(a.params[0])
         interval = cmds.required(a.params[1], "interval (param2, us)")
-        if interval < -1 or interval != int(interval):
-            raise cmds.CommandRefusedError(f"interval {interval!r} us invalid (-1 off, 0 default)")
-        if not link.streams.set_interval(msg_id, int(interval), t_us):
+        if interval < 0.0 and interval != -1.0:
+            raise cmds.CommandRefusedError(f"interval {interval:g} us invalid (-1 off, 0 default)")
+        # A float parameter carries rates as 1e6 / Hz (MAVSDK: 3 Hz -> 333333.34 us): round to
+        # the nearest microsecond as PX4 does; a positive fraction is at least 1 us, never 0
+        # ("default").
+        if interval > 0.0:
+            us = max(1, math.floor(interval + 0.5))
+        else:
+            us = -1 if interval < 0.0 else 0
+        if not link.streams.set_interval(msg_id, us, t_us):
             raise cmds.CommandRefusedError(f"message {msg_id} cannot be streamed")
         return _ACCEPTED, ()
 
@@ -740,6 +793,27 @@ class MavlinkEndpoint:
     def _cmd_get_home_position(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         return _ACCEPTED, self._one_shot(hgar.MAVLINK_MSG_ID_HOME_POSITION, 0, t_us)
 
+    def _cmd_inject_failure(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        p = a.params
+        return inject_failure(self._registry, p[0], p[1], p[2]), ()
+
+    def _cmd_reboot(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
+        """param1 1: reboot the autopilot (firmware and plant to their boot state, on the
+        ground); 0: nothing; anything else (shutdown, bootloader) is unsupported. Refused while
+        armed, as PX4 refuses it."""
+        action = a.params[0]
+        if action == 0.0:
+            return _ACCEPTED, ()
+        if action != 1.0 or self._reboot is None:
+            return CommandResult(Result.UNSUPPORTED, "Only autopilot reboot (param1 1)"), ()
+        snap = self._snapshot(t_us)
+        if snap is None:
+            raise cmds.CommandRefusedError(cmds.NO_STATE, Result.TEMPORARILY_REJECTED)
+        if snap.armed:
+            raise cmds.CommandRefusedError("Reboot refused: vehicle armed")
+        self._reboot_pending = True
+        return _ACCEPTED, ()
+
     # ------------------------------------------------------------------- missions
 
     def _peer(self, msg: Any) -> tuple[int, int]:
@@ -760,8 +834,22 @@ class MavlinkEndpoint:
     def _on_mission_item_int(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
-            self._missions.on_item_int(
+            self._missions.on_item(
                 link.missions, msg, self._peer(msg), t_us, snap, link.send, self._notifier(link)
+            )
+
+    def _on_mission_item(self, link: _Link, msg: Any, t_us: int) -> None:
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_item(
+                link.missions,
+                msg,
+                self._peer(msg),
+                t_us,
+                snap,
+                link.send,
+                self._notifier(link),
+                float_items=True,
             )
 
     def _on_mission_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
@@ -769,10 +857,16 @@ class MavlinkEndpoint:
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
             self._missions.on_request_list(link.missions, msg, self._peer(msg), snap, link.send)
 
-    def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
+    def _on_mission_request_int(self, link: _Link, msg: Any, t_us: int) -> None:
         snap = self._snapshot(t_us)
         if snap is not None and self._for_us(msg.target_system, msg.target_component):
             self._missions.on_request(link.missions, msg, self._peer(msg), snap, link.send)
+
+    def _on_mission_request(self, link: _Link, msg: Any, t_us: int) -> None:
+        """The deprecated MISSION_REQUEST: answered with a float MISSION_ITEM, as PX4 does."""
+        snap = self._snapshot(t_us)
+        if snap is not None and self._for_us(msg.target_system, msg.target_component):
+            self._missions.on_request(link.missions, msg, self._peer(msg), snap, link.send, True)
 
     def _on_mission_ack(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):

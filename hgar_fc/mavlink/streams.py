@@ -55,6 +55,12 @@ magnetometer model): MAVSDK's health_all_ok needs it present and healthy."""
 
 _IMU_BITS = hgar.MAV_SYS_STATUS_SENSOR_3D_GYRO | hgar.MAV_SYS_STATUS_SENSOR_3D_ACCEL
 
+_HEALTHY_ABSENT = hgar.MAV_SYS_STATUS_GEOFENCE
+"""Health bits set for functions that are not present: the fence is stored but not enforced
+(so not present), and it is never breached. MAVProxy's fence module starts from "healthy" and
+announces "fence breach" on the first SYS_STATUS whose GEOFENCE health bit is clear, whatever the
+present and enabled bits say (ArduPilot, its home, always sets it when there is no breach)."""
+
 
 Builder = Callable[[Identity, TelemetrySnapshot, int, int], tuple[Any, ...] | None]
 """(identity, snapshot, t_us, request index) -> messages, or None when the index is invalid."""
@@ -75,7 +81,7 @@ class MessageDef:
 
 def _sensor_health(s: TelemetrySnapshot) -> int:
     h = s.health
-    health = _SENSORS
+    health = _SENSORS | _HEALTHY_ABSENT
     if h.imu_unhealthy:
         health &= ~_IMU_BITS
     if h.gps_unhealthy:
@@ -346,12 +352,15 @@ def named_values(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -
 def mission_current(
     ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
 ) -> tuple[Any, ...]:
+    """MISSION_CURRENT: seq, total and mission_state (NO_MISSION, NOT_STARTED, ACTIVE, COMPLETE;
+    MAVSDK's ``is_mission_finished`` is true only on COMPLETE); after the last item seq stays on
+    it, as PX4 reports it."""
     count = s.mission_count
     if count == 0:
         state = hgar.MISSION_STATE_NO_MISSION
     elif s.mission_active:
         state = hgar.MISSION_STATE_ACTIVE
-    elif s.mission_current_seq >= count:
+    elif s.mission_finished:
         state = hgar.MISSION_STATE_COMPLETE
     else:
         state = hgar.MISSION_STATE_NOT_STARTED
@@ -455,6 +464,8 @@ MESSAGES: tuple[MessageDef, ...] = (
 """Every message the vehicle produces; the ones with a rate are the default streams."""
 
 MESSAGES_BY_ID: dict[int, MessageDef] = {m.msg_id: m for m in MESSAGES}
+STREAMED_IDS: frozenset[int] = frozenset(m.msg_id for m in MESSAGES if m.rate is not None)
+"""Ids of the default streams (each has an ``SR_*`` rate)."""
 _INDEX_BY_ID: dict[int, int] = {m.msg_id: i for i, m in enumerate(MESSAGES)}
 
 

@@ -95,10 +95,26 @@ def test_set_interval_refusals():
     ep, _ = endpoint()
     gcs = Gcs()
     quiet_streams(ep, gcs)
-    for frame in (_interval(gcs, 9999, 100_000), _interval(gcs, 30, -5), _interval(gcs, 30, 0.5)):
+    for frame in (_interval(gcs, 9999, 100_000), _interval(gcs, 30, -5), _interval(gcs, 30, -0.5)):
         ep.receive(frame, 1000)
     acks = of_type(gcs.decode(ep.pump(1000)), "COMMAND_ACK")
     assert [a.result for a in acks] == [hgar.MAV_RESULT_DENIED] * 3
+
+
+@pytest.mark.parametrize(
+    ("sent_us", "held_us"),
+    [(1e6 / 3.0, 333_333), (1e6 / 7.0, 142_857), (2.5e5 + 0.5, 250_001), (0.4, 1), (-1.0, -1)],
+)
+def test_set_interval_rounds_a_non_integer_interval(sent_us, held_us):
+    """MAVSDK's set_rate_position(3.0) sends 333333.34 us (float32): accepted and rounded to
+    the nearest microsecond, as PX4 does (issue 9 item 2)."""
+    ep, _ = endpoint()
+    gcs = Gcs()
+    pos = hgar.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    ep.receive(_interval(gcs, pos, sent_us), 1000)
+    (ack,) = of_type(gcs.decode(ep.pump(1000)), "COMMAND_ACK")
+    assert ack.result == hgar.MAV_RESULT_ACCEPTED
+    assert _get_interval(ep, gcs, pos, 2000) == held_us
 
 
 def test_any_producible_message_can_be_streamed():
@@ -353,3 +369,37 @@ def test_pump_at_1khz_is_cheap_and_snapshots_only_when_due():
     # 20 distinct due instants per second with the default table (all rates divide 20 Hz).
     assert fw.snapshot_calls <= 10 * 20 + 1
     assert per_call_us < 50.0  # measured ~3 us; loose bound for slow CI machines
+
+
+@pytest.mark.parametrize(
+    ("count", "active", "finished", "state"),
+    [
+        (0, False, False, hgar.MISSION_STATE_NO_MISSION),
+        (4, False, False, hgar.MISSION_STATE_NOT_STARTED),
+        (4, True, False, hgar.MISSION_STATE_ACTIVE),
+        (4, False, True, hgar.MISSION_STATE_COMPLETE),
+    ],
+)
+def test_mission_current_state(count, active, finished, state):
+    """MAVSDK's is_mission_finished is true only on COMPLETE (issue 9 item 1)."""
+    ep, fw = endpoint()
+    fw.snap = dataclasses.replace(
+        fw.snap,
+        mission_count=count,
+        mission_current_seq=3 if count else 0,
+        mission_active=active,
+        mission_finished=finished,
+    )
+    mc = _first(Gcs().decode(ep.pump(0)), "MISSION_CURRENT")
+    assert mc.mission_state == state
+    assert mc.total == (count if count else 65535)
+
+
+def test_no_fence_is_reported_and_none_is_breached():
+    """MAVProxy says "fence breach" when the GEOFENCE health bit is clear (issue 9 item 5)."""
+    ep, _ = endpoint()
+    s = _first(Gcs().decode(ep.pump(0)), "SYS_STATUS")
+    fence = hgar.MAV_SYS_STATUS_GEOFENCE
+    assert not s.onboard_control_sensors_present & fence
+    assert not s.onboard_control_sensors_enabled & fence
+    assert s.onboard_control_sensors_health & fence

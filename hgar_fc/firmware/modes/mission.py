@@ -43,6 +43,8 @@ class MissionExecutor:
         self._post = post
         self.current_seq = 0
         self.active = False
+        self.finished = False
+        """The last item is done; ``current_seq`` stays on it (as PX4 reports it)."""
         self._run: ItemRun | None = None
         self._last: Setpoint | None = None
         """The setpoint of the tick before, kept while an item waits for a command's answer."""
@@ -58,17 +60,20 @@ class MissionExecutor:
                 f"mission item {seq} does not exist (plan has {count} items)",
             )
         self.current_seq = seq
+        self.finished = False
         self._run = None
         self._post(MissionCurrentChanged(seq))
         return None
 
     def plan_replaced(self) -> None:
         self.current_seq = 0
+        self.finished = False
         self.pause()
 
     def begin(self) -> None:
-        if self.current_seq >= len(self.store.get(MissionType.MISSION)):
+        if self.finished or self.current_seq >= len(self.store.get(MissionType.MISSION)):
             self.current_seq = 0
+        self.finished = False
         self.active = True
         self._run = None
         self._last = None
@@ -116,6 +121,8 @@ class MissionExecutor:
             self._post(MissionCurrentChanged(self.current_seq))
             return
         self.active = False
+        self.finished = True
+        self._post(MissionCurrentChanged(self.current_seq))  # announces mission_state COMPLETE
         act.notify(Severity.INFO, "Mission complete")
         act.switch(ModeId.HOLD, "Mission complete, holding")
 
