@@ -67,6 +67,17 @@ class GpsSample:
     satellites: int
     eph_m: float
     epv_m: float
+    t_fix_us: int = 0
+    """Time the receiver delivered this fix [us]: a new value means a new fix (10 Hz); the fix
+    describes the vehicle ``SIM_GPS_DELAY_MS`` before that (the receiver's latency)."""
+
+
+@dataclass(frozen=True, slots=True)
+class MagSample:
+    """Three-axis magnetometer (compass) in FRD."""
+
+    field_frd_gauss: Vec3
+    """Earth's field in body axes plus the sensor's bias and noise [gauss]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,6 +140,7 @@ class SensorFrame:
 
     t_us: int
     imu: ImuSample
+    mag: MagSample
     gps: GpsSample
     baro: BaroSample
     arms: ArmSample

@@ -25,6 +25,7 @@ from hgar_fc.sim.params import SIM_PARAM_DEFS, PlantConfig
 from hgar_fc.sim.plant import Plant
 from hgar_fc.sim.sensors import Sensors
 from hgar_fc.sim.state import PlantState
+from hgar_fc.sim.wind import Wind
 
 PHYSICS_RATE_HZ = 1000
 FIRMWARE_RATE_HZ = 500
@@ -78,6 +79,9 @@ class Vehicle:
         self.sensors = Sensors(
             self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, airframe
         )
+        # the wind has its own stream (spawned from the seed), so turning it on leaves the
+        # sensor noise sequence of a seed unchanged
+        self.wind = Wind(self.config, self.rng.spawn(1)[0])
         belief = self.config.payload_kg if believed_payload_kg is None else believed_payload_kg
         self.firmware = Firmware(registry, origin, airframe, rotor=chosen.rotor, payload_kg=belief)
         self.command: ActuatorCommand = ACTUATORS_SAFE
@@ -89,6 +93,7 @@ class Vehicle:
         self.config = PlantConfig.from_params(self.registry)
         self.plant.reconfigure(self.config)
         self.sensors.reconfigure(self.config)
+        self.wind.reconfigure(self.config)
 
     def firmware_tick(self, t_us: int) -> None:
         """Sample the sensors and run one firmware update (500 Hz task)."""
@@ -97,4 +102,5 @@ class Vehicle:
 
     def physics_tick(self, t_us: int) -> None:
         """Advance the plant by one physics step with the held actuator command (1 kHz task)."""
-        self.state = self.plant.step(self.state, self.command, PHYSICS_DT_US * 1e-6)
+        dt_s = PHYSICS_DT_US * 1e-6
+        self.state = self.plant.step(self.state, self.command, dt_s, self.wind.step(dt_s))

@@ -6,7 +6,8 @@ firmware's own. ``PlantConfig.from_params`` turns a registry (or a plain mapping
 a frozen, typed configuration; the plant and the sensors read only that.
 
 Defaults follow MODEL.md: payload 0 (3.2), algebraic rotors (4, tau_m = 0), linear drag on (4.3),
-the 6S 5 Ah pack of ``airframe.BATTERY``, no noise, no model error, no fault.
+the 6S 5 Ah pack of ``airframe.BATTERY``, no noise, still air, no model error, no fault. The
+noise values are those of typical small-UAV parts (docs/estimator.md 2).
 """
 
 from __future__ import annotations
@@ -69,6 +70,34 @@ SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
         "Barometric altitude white noise, 1-sigma",
     ),
     ParamDef(
+        "SIM_MAG_NOISE", _R, 0.003, 0.0, 0.5, "gauss",
+        "Magnetometer white noise, 1-sigma per sample and axis",
+    ),
+    ParamDef(
+        "SIM_MAG_BIAS", _R, 0.002, 0.0, 0.5, "gauss",
+        "Magnetometer turn-on bias (residual hard iron after calibration), 1-sigma per axis",
+    ),
+    ParamDef(
+        "SIM_ODO_NOISE", _R, 0.05, 0.0, 5.0, "rad/s",
+        "Wheel odometry speed white noise, 1-sigma per sample and wheel",
+    ),
+    ParamDef(
+        "SIM_ODO_SCALE", _R, 0.005, 0.0, 0.1, "",
+        "Wheel odometry scale-factor error (tyre radius), 1-sigma per wheel",
+    ),
+    ParamDef(
+        "SIM_ENC_BIAS", _R, 0.002, 0.0, 0.02, "rad",
+        "Arm encoder mounting offset, 1-sigma per arm (readings quantised to 12 bit)",
+    ),
+    ParamDef(
+        "SIM_GPS_HZ", _I, 10, 1, 50, "Hz",
+        "GPS fix rate",
+    ),
+    ParamDef(
+        "SIM_GPS_DELAY_MS", _I, 110, 0, 500, "ms",
+        "GPS latency: a fix describes the vehicle this long before it is delivered",
+    ),
+    ParamDef(
         "SIM_GPS_SATS", _I, 12, 0, 40, "",
         "Number of satellites the GPS reports while it has a fix",
     ),
@@ -84,6 +113,18 @@ SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
         "SIM_IDEAL_EN", _I, 1, 0, 1, "",
         "Publish the ground-truth state (external AHRS) in every sensor frame",
         _OFF_ON,
+    ),
+    ParamDef(
+        "SIM_WIND_SPD", _R, 0.0, 0.0, 40.0, "m/s",
+        "Steady wind speed",
+    ),
+    ParamDef(
+        "SIM_WIND_DIR", _R, 0.0, 0.0, 360.0, "deg",
+        "Direction the steady wind blows from (0 = from north)",
+    ),
+    ParamDef(
+        "SIM_WIND_TURB", _R, 0.0, 0.0, 10.0, "m/s",
+        "Dryden turbulence, rms per axis",
     ),
     ParamDef(
         "SIM_ARM_J_SCL", _R, 1.0, 0.5, 2.0, "",
@@ -140,11 +181,22 @@ class PlantConfig:
     gps_noise_m: float
     gps_vel_noise_m_s: float
     baro_noise_m: float
+    mag_noise_gauss: float
+    mag_bias_gauss: float
+    odometry_noise_rad_s: float
+    odometry_scale_sigma: float
+    encoder_bias_rad: float
+    gps_rate_hz: int
+    gps_delay_ms: int
     gps_satellites: int
     gps_eph_m: float
     gps_epv_m: float
     ideal_enabled: bool
     """SIM_IDEAL_EN: publish the ground truth in every sensor frame."""
+    wind_speed_m_s: float
+    wind_from_deg: float
+    """SIM_WIND_DIR: the direction the wind blows from, clockwise from north."""
+    wind_turbulence_m_s: float
     arm_inertia_scale: float
     """SIM_ARM_J_SCL: true J_arm / airframe J_arm."""
     arm_gravity_scale: float
@@ -200,10 +252,20 @@ _FIELD_MAP: tuple[tuple[str, str, Callable[[float], object]], ...] = (
     ("SIM_GPS_NOISE_M", "gps_noise_m", float),
     ("SIM_GPS_VNOISE", "gps_vel_noise_m_s", float),
     ("SIM_BARO_NOISE_M", "baro_noise_m", float),
+    ("SIM_MAG_NOISE", "mag_noise_gauss", float),
+    ("SIM_MAG_BIAS", "mag_bias_gauss", float),
+    ("SIM_ODO_NOISE", "odometry_noise_rad_s", float),
+    ("SIM_ODO_SCALE", "odometry_scale_sigma", float),
+    ("SIM_ENC_BIAS", "encoder_bias_rad", float),
+    ("SIM_GPS_HZ", "gps_rate_hz", int),
+    ("SIM_GPS_DELAY_MS", "gps_delay_ms", int),
     ("SIM_GPS_SATS", "gps_satellites", int),
     ("SIM_GPS_EPH_M", "gps_eph_m", float),
     ("SIM_GPS_EPV_M", "gps_epv_m", float),
     ("SIM_IDEAL_EN", "ideal_enabled", bool),
+    ("SIM_WIND_SPD", "wind_speed_m_s", float),
+    ("SIM_WIND_DIR", "wind_from_deg", float),
+    ("SIM_WIND_TURB", "wind_turbulence_m_s", float),
     ("SIM_ARM_J_SCL", "arm_inertia_scale", float),
     ("SIM_ARM_MG_SCL", "arm_gravity_scale", float),
     ("SIM_BAT_CAP_AH", "battery_capacity_ah", float),

@@ -10,7 +10,9 @@ no I/O, and the input state is a frozen value. Order within one step:
 3. arms: eq. 46 with stops and locks (``arms.py``), giving beta at the nodes;
 4. body: while landed, lift-off if the vertical thrust exceeds m g, otherwise the ground model
    (``wheels.py``, MODEL.md 7.2); in flight, the 6-DOF RK4 of MODEL.md 4.1-4.2
-   (``rigid_body.py``) and touchdown (``contact.py``, MODEL.md 4.4);
+   (``rigid_body.py``) and touchdown (``contact.py``, MODEL.md 4.4); the wind (``wind.py``,
+   passed in, so the step stays pure) enters the drag on the airspeed in flight, and on the
+   wheels as the along-track force K_f,x (w . e_heading) (docs/estimator.md 3);
 5. battery: momentum-theory load at mid-step (``battery.py``, MODEL.md 3.4).
 
 Mass properties, the rotor geometry relative to the CG and the ground constants are cached per
@@ -35,7 +37,7 @@ from hgar_fc.sim.contact import (
 )
 from hgar_fc.sim.params import PlantConfig
 from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
-from hgar_fc.sim.rigid_body import Body, BodyDynamics, Wrench, body_dynamics
+from hgar_fc.sim.rigid_body import CALM, Body, BodyDynamics, Wrench, body_dynamics
 from hgar_fc.sim.rotors import (
     ZERO_QUAD,
     RotorGeometry,
@@ -201,6 +203,8 @@ class Plant:
         gm: GroundModel,
         wrench: Wrench,
         dt_s: float,
+        wind: Vec3,
+        k_fx: float,
     ) -> tuple[Body, Vec3, tuple[float, float, tuple[float, float], tuple[float, float]], float]:
         """One landed step (MODEL.md 7.2): (body, specific force, (v, r, wheel angles, wheel
         speeds), wheel power [W])."""
@@ -215,6 +219,10 @@ class Plant:
         # rotor thrust along the rolling direction, and its yaw moment about P (not the CG)
         force += wrench[0]
         moment += wrench[5] + gm.cg_ahead_m * wrench[1] - gm.cg_right_m * wrench[0]
+        if wind[0] or wind[1]:
+            # the wind's push along the rolling direction; the ground model's own resistance
+            # stands for the still-air part of the drag, and the tyres take the side force
+            force += k_fx * (wind[0] * math.cos(psi) + wind[1] * math.sin(psi))
         xp, yp = gm.axle_from_cg(pos[0], pos[1], psi)
         wheel_angle = state.wheel_angle_rad
         xp, yp, psi, v1, r1, al, ar = gm.step(
@@ -231,9 +239,14 @@ class Plant:
         return body, specific_force, (v1, r1, (al, ar), gm.wheel_speeds(v1, r1)), power
 
     def step(
-        self, state: PlantState, cmd: ActuatorCommand, dt_s: float = DEFAULT_DT_S
+        self,
+        state: PlantState,
+        cmd: ActuatorCommand,
+        dt_s: float = DEFAULT_DT_S,
+        wind_ned_m_s: Vec3 = CALM,
     ) -> PlantState:
-        """The state ``dt_s`` later with ``cmd`` held over the step (MODEL.md 4.5)."""
+        """The state ``dt_s`` later with ``cmd`` held over the step (MODEL.md 4.5), in the air
+        velocity ``wind_ned_m_s`` [m/s, NED] (held over the step)."""
         if not 0.0 < dt_s < math.inf:
             raise ValueError(f"dt_s must be a positive finite step, got {dt_s!r}")
         cfg = self._config
@@ -313,11 +326,11 @@ class Plant:
             body = (*pos, vx, vy, 0.0, *state.quat_wxyz, 0.0, 0.0, r)
         if landed:
             body, specific_force, ground, wheel_power = self._ground_step(
-                state, cmd, pos, models.ground, wrm, dt_s
+                state, cmd, pos, models.ground, wrm, dt_s, wind_ned_m_s, dyn.drag_force_n_s_m[0]
             )
             ground_v, ground_r, wheel_angle, wheel_omega = ground
         else:
-            body = dyn.rk4(body, wr0, wrm, wr1, dt_s)
+            body = dyn.rk4(body, wr0, wrm, wr1, dt_s, wind_ned_m_s)
             if touches_down(body):
                 touchdown_speed = body[5]
                 hard = hard or touchdown_speed > self._airframe.hard_landing_speed_m_s
@@ -325,7 +338,7 @@ class Plant:
                 landed = True
                 specific_force = (0.0, 0.0, -g)
             else:
-                specific_force = dyn.specific_force_frd(body, wr1)
+                specific_force = dyn.specific_force_frd(body, wr1, wind_ned_m_s)
 
         # 5. battery
         soc, consumed, voltage, current = self._battery.step(

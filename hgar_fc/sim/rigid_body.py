@@ -2,11 +2,12 @@
 
 Role: integrates MODEL.md 4.1-4.2 in NED (earth) and FRD (body at the CG for the carried payload):
 
-    m v' = R F_b + m g e_z - K_f v                       (4.1; F_b = [0, 0, -T] with level arms)
+    m v' = R F_b + m g e_z - K_f (v - w)                 (4.1; F_b = [0, 0, -T] with level arms)
     I w' = tau - w x (I w) - w x H - K_fa w              (4.2; H = I_r sum(s_i w_i) e_z level)
     q'   = q (x) (0, w) / 2                              (unit quaternion, renormalised each step)
 
-with the full symmetric inertia tensor about the CG (airframe.mass_properties, MODEL.md 3.2). The
+(w the wind's air velocity, ``sim/wind.py``; still air is w = 0 exactly) with the full symmetric
+inertia tensor about the CG (airframe.mass_properties, MODEL.md 3.2). The
 body-frame wrench (F_b, tau, H) comes from ``rotors.rotor_wrench`` and is given at the three RK4
 node times (start, middle, end of the step), so rotor lag and moving arms enter at the right time.
 
@@ -29,7 +30,8 @@ attitude quaternion, FRD body rates."""
 Wrench = tuple[float, float, float, float, float, float, float, float, float]
 """(fx, fy, fz, tx, ty, tz, hx, hy, hz): body force [N], torque about the CG [N*m] and rotor
 angular momentum [N*m*s], all FRD."""
-FlightRk4 = Callable[[Body, Wrench, Wrench, Wrench, float], Body]
+FlightRk4 = Callable[[Body, Wrench, Wrench, Wrench, float, tuple[float, float, float]], Body]
+CALM = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -42,13 +44,17 @@ class BodyDynamics:
     drag_force_n_s_m: tuple[float, float, float]
     drag_torque_n_m_s: tuple[float, float, float]
     rk4: FlightRk4
-    """``rk4(body, wrench_start, wrench_mid, wrench_end, dt_s) -> body``."""
+    """``rk4(body, wrench_start, wrench_mid, wrench_end, dt_s, wind_ned_m_s) -> body``."""
 
-    def specific_force_frd(self, body: Body, wrench: Wrench) -> tuple[float, float, float]:
-        """a - g in FRD [m/s^2] = (F_b + R^T(-K_f v)) / m: what an ideal accelerometer reads."""
+    def specific_force_frd(
+        self, body: Body, wrench: Wrench, wind_ned_m_s: tuple[float, float, float] = CALM
+    ) -> tuple[float, float, float]:
+        """a - g in FRD [m/s^2] = (F_b + R^T(-K_f (v - w))) / m: what an ideal accelerometer
+        reads."""
         _, _, _, vx, vy, vz, w, x, y, z, _, _, _ = body
         kx, ky, kz = self.drag_force_n_s_m
-        dx, dy, dz = -kx * vx, -ky * vy, -kz * vz  # earth-frame drag force
+        wn, we, wd = wind_ned_m_s
+        dx, dy, dz = -kx * (vx - wn), -ky * (vy - we), -kz * (vz - wd)  # earth-frame drag force
         # R^T d: the rows of R^T are the body axes expressed in NED
         bx = (1.0 - 2.0 * (y * y + z * z)) * dx + 2.0 * (x * y + w * z) * dy
         bx += 2.0 * (x * z - w * y) * dz
@@ -111,10 +117,10 @@ def _make_rk4(
         vx: float, vy: float, vz: float,
         w: float, x: float, y: float, z: float,
         p: float, q: float, r: float,
-        wr: Wrench,
+        wr: Wrench, wn: float, we: float, wd: float,
     ) -> tuple[float, ...]:  # fmt: skip
         fx, fy, fz, tx, ty, tz, hx, hy, hz = wr
-        # translation (4.1): R F_b / m + g e_z - K_f v / m, R from the quaternion
+        # translation (4.1): R F_b / m + g e_z - K_f (v - w) / m, R from the quaternion
         xx, yy, zz = x * x, y * y, z * z
         xy, xz, yz = x * y, x * z, y * z
         wx, wy, wz = w * x, w * y, w * z
@@ -129,9 +135,9 @@ def _make_rk4(
         my = ty - (r * lx - p * lz) - kay * q
         mz = tz - (p * ly - q * lx) - kaz * r
         return (
-            ax - cfx * vx,
-            ay - cfy * vy,
-            az + g - cfz * vz,
+            ax - cfx * (vx - wn),
+            ay - cfy * (vy - we),
+            az + g - cfz * (vz - wd),
             0.5 * (-x * p - y * q - z * r),
             0.5 * (w * p + y * r - z * q),
             0.5 * (w * q - x * r + z * p),
@@ -141,27 +147,32 @@ def _make_rk4(
             jxz * mx + jyz * my + jzz * mz,
         )
 
-    def rk4(body: Body, w0: Wrench, wm: Wrench, w1: Wrench, dt: float) -> Body:
+    def rk4(
+        body: Body, w0: Wrench, wm: Wrench, w1: Wrench, dt: float, wind: tuple[float, float, float]
+    ) -> Body:
         px, py, pz, vx, vy, vz, qw, qx, qy, qz, p, q, r = body
+        wn, we, wd = wind
         h2 = 0.5 * dt
-        a1, b1, c1, e1, f1, g1, k1, p1, q1, r1 = deriv(vx, vy, vz, qw, qx, qy, qz, p, q, r, w0)
+        a1, b1, c1, e1, f1, g1, k1, p1, q1, r1 = deriv(
+            vx, vy, vz, qw, qx, qy, qz, p, q, r, w0, wn, we, wd
+        )
         vx2, vy2, vz2 = vx + h2 * a1, vy + h2 * b1, vz + h2 * c1
         a2, b2, c2, e2, f2, g2, k2, p2, q2, r2 = deriv(
             vx2, vy2, vz2,
             qw + h2 * e1, qx + h2 * f1, qy + h2 * g1, qz + h2 * k1,
-            p + h2 * p1, q + h2 * q1, r + h2 * r1, wm,
+            p + h2 * p1, q + h2 * q1, r + h2 * r1, wm, wn, we, wd,
         )  # fmt: skip
         vx3, vy3, vz3 = vx + h2 * a2, vy + h2 * b2, vz + h2 * c2
         a3, b3, c3, e3, f3, g3, k3, p3, q3, r3 = deriv(
             vx3, vy3, vz3,
             qw + h2 * e2, qx + h2 * f2, qy + h2 * g2, qz + h2 * k2,
-            p + h2 * p2, q + h2 * q2, r + h2 * r2, wm,
+            p + h2 * p2, q + h2 * q2, r + h2 * r2, wm, wn, we, wd,
         )  # fmt: skip
         vx4, vy4, vz4 = vx + dt * a3, vy + dt * b3, vz + dt * c3
         a4, b4, c4, e4, f4, g4, k4, p4, q4, r4 = deriv(
             vx4, vy4, vz4,
             qw + dt * e3, qx + dt * f3, qy + dt * g3, qz + dt * k3,
-            p + dt * p3, q + dt * q3, r + dt * r3, w1,
+            p + dt * p3, q + dt * q3, r + dt * r3, w1, wn, we, wd,
         )  # fmt: skip
         h6 = dt / 6.0
         nw = qw + h6 * (e1 + 2.0 * (e2 + e3) + e4)

@@ -5,7 +5,9 @@ those of the interfaces; the models are:
 
 * IMU: specific force a - g in FRD at the CG (level at rest it reads (0, 0, -g)) and body rates;
 * GPS: the flat-earth map of MODEL.md 1.4 about the origin (lat0, lon0, h0):
-  lat = lat0 + deg(x / R_E), lon = lon0 + deg(y / (R_E cos lat0)), alt = h0 - z, R_E = 6378137 m;
+  lat = lat0 + deg(x / R_E), lon = lon0 + deg(y / (R_E cos lat0)), alt = h0 - z, R_E = 6378137 m,
+  a new fix every 1/SIM_GPS_HZ describing the vehicle SIM_GPS_DELAY_MS earlier (held in between);
+* magnetometer: the field of the home location (``hgar_fc.geomag``) in body axes, R^T m_NED;
 * barometer: ISA troposphere, T = T0 - L h, p = p0 (T / T0)^(g0 M / (R L));
 * arm encoders and lock switches, wheel odometry, ESC rotor speeds, battery monitor, gripper load
   cell (carried payload * g while closed), manipulator home switch, weight-on-wheels;
@@ -14,16 +16,22 @@ those of the interfaces; the models are:
 Noise and turn-on biases are off by default (SIM_NOISE_EN). When on, white noise is drawn per
 sample and the biases once at construction (as unit normals scaled by the current 1-sigma
 parameters), all from the seeded ``numpy.random.Generator`` passed in, so a seed reproduces a run.
+The biases are accelerometer, gyroscope and magnetometer offsets, a wheel odometry scale factor
+per wheel and an arm encoder mounting offset per arm; with noise on, the arm encoders also read
+in 12-bit steps (a magnetic absolute encoder such as the AS5600). The default values and the
+parts they come from are in docs/estimator.md 2.
 SIM_GPS_FAIL drops the fix (fix_type 0, no satellites, zero position and velocity).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
 from hgar_fc.airframe import HGAR, Airframe
+from hgar_fc.geomag import field_ned_gauss
 from hgar_fc.interfaces import (
     ArmSample,
     BaroSample,
@@ -31,6 +39,7 @@ from hgar_fc.interfaces import (
     GpsSample,
     IdealState,
     ImuSample,
+    MagSample,
     SensorFrame,
     WheelSample,
 )
@@ -55,8 +64,12 @@ GPS_NO_FIX = 0
 GPS_NO_FIX_ACCURACY_M = 9999.0
 """Reported eph/epv without a fix: "unknown" (MAVLink's UINT16_MAX cm is about 655 m)."""
 
-_NOISE_DRAWS = 13
-"""Per sample: accelerometer 3, gyroscope 3, GPS position 3, GPS velocity 3, barometer 1."""
+_NOISE_DRAWS = 18
+"""Per sample: accelerometer 3, gyroscope 3, GPS position 3, GPS velocity 3, barometer 1,
+magnetometer 3, wheel odometry 2 (the GPS draws are used only when a fix is delivered)."""
+
+ENCODER_STEP_RAD = 2.0 * math.pi / 4096.0
+"""One count of a 12-bit absolute arm encoder."""
 
 
 def isa_pressure_pa(alt_amsl_m: float) -> float:
@@ -97,41 +110,112 @@ class Sensors:
         )
         self._rng = rng
         self._gravity_m_s2 = airframe.gravity_m_s2
+        self._field_ned_gauss = field_ned_gauss(origin_lat_deg, origin_lon_deg)
         # turn-on biases, drawn once, as unit normals (scaled by the parameters at sample time)
         self._acc_bias_unit = tuple(rng.standard_normal(3).tolist())
         self._gyro_bias_unit = tuple(rng.standard_normal(3).tolist())
+        self._mag_bias_unit = tuple(rng.standard_normal(3).tolist())
+        self._odo_scale_unit = tuple(rng.standard_normal(2).tolist())
+        self._encoder_bias_unit = tuple(rng.standard_normal(4).tolist())
+        # GPS receiver: (t_us, pos, vel) history for the latency, and the fix being held
+        self._history: deque[tuple[int, tuple[float, ...], tuple[float, ...]]] = deque()
+        self._next_fix_us: int | None = None
+        self._fix: GpsSample | None = None
 
     @property
     def origin(self) -> tuple[float, float, float]:
         """(lat0 [deg], lon0 [deg], h0 AMSL [m]) of the flat-earth map."""
         return (self._lat0_deg, self._lon0_deg, self._alt0_m)
 
+    @property
+    def field_ned_gauss(self) -> tuple[float, float, float]:
+        """Earth's field at the origin (north, east, down) [gauss]."""
+        return self._field_ned_gauss
+
     def reconfigure(self, config: PlantConfig) -> None:
         """Apply new ``SIM_*`` values from the next sample on (biases keep their draw)."""
         self._config = config
 
+    def _gps_fix(self, state: PlantState, t_us: int, noise: list[float] | None) -> GpsSample:
+        """The fix held at ``t_us``: a new one at each 1/SIM_GPS_HZ epoch, of the delayed state."""
+        cfg = self._config
+        history = self._history
+        history.append((t_us, state.pos_ned_m, state.vel_ned_m_s))
+        oldest_needed = t_us - 1000 * cfg.gps_delay_ms
+        while len(history) > 1 and history[1][0] <= oldest_needed:
+            history.popleft()
+        fix = self._fix
+        if fix is not None and self._next_fix_us is not None and t_us < self._next_fix_us:
+            return fix
+        period_us = 1_000_000 // cfg.gps_rate_hz
+        self._next_fix_us = (
+            t_us + period_us
+            if self._next_fix_us is None
+            else max(self._next_fix_us + period_us, t_us)
+        )
+        _, (px, py, pz), vel = history[0]
+        if noise is not None:
+            p_n, v_n = cfg.gps_noise_m, cfg.gps_vel_noise_m_s
+            px, py, pz = px + p_n * noise[6], py + p_n * noise[7], pz + p_n * noise[8]
+            vel = (vel[0] + v_n * noise[9], vel[1] + v_n * noise[10], vel[2] + v_n * noise[11])
+        fix = GpsSample(
+            lat_deg=self._lat0_deg + px * self._deg_per_m_north,
+            lon_deg=self._lon0_deg + py * self._deg_per_m_east,
+            alt_amsl_m=self._alt0_m - pz,
+            vel_ned_m_s=vel,  # type: ignore[arg-type]
+            fix_type=GPS_FIX_3D,
+            satellites=cfg.gps_satellites,
+            eph_m=cfg.gps_eph_m,
+            epv_m=cfg.gps_epv_m,
+            t_fix_us=t_us,
+        )
+        self._fix = fix
+        return fix
+
     def sample(self, state: PlantState, t_us: int) -> SensorFrame:
         """The sensor readings for ``state`` at time ``t_us``."""
         cfg = self._config
-        px, py, pz = state.pos_ned_m
+        pz = state.pos_ned_m[2]
         vel = state.vel_ned_m_s
         sf = state.specific_force_frd_m_s2
         gyro = state.omega_frd_rad_s
+        w, x, y, z = state.quat_wxyz
+        mn, me, md = self._field_ned_gauss
+        # R^T m: the rows of R^T are the body axes expressed in NED
+        mag = (
+            (1.0 - 2.0 * (y * y + z * z)) * mn + 2.0 * (x * y + w * z) * me
+            + 2.0 * (x * z - w * y) * md,
+            2.0 * (x * y - w * z) * mn + (1.0 - 2.0 * (x * x + z * z)) * me
+            + 2.0 * (y * z + w * x) * md,
+            2.0 * (x * z + w * y) * mn + 2.0 * (y * z - w * x) * me
+            + (1.0 - 2.0 * (x * x + y * y)) * md,
+        )  # fmt: skip
         baro_alt = self._alt0_m - pz
+        wheel_omega = state.wheel_omega_rad_s
+        arm_angle = state.arm_angle_rad
+        n: list[float] | None = None
         if cfg.noise_enabled:
             n = self._rng.standard_normal(_NOISE_DRAWS).tolist()
             a_n, a_b = cfg.accel_noise_m_s2, cfg.accel_bias_m_s2
             g_n, g_b = cfg.gyro_noise_rad_s, cfg.gyro_bias_rad_s
-            ab, gb = self._acc_bias_unit, self._gyro_bias_unit
+            m_n, m_b = cfg.mag_noise_gauss, cfg.mag_bias_gauss
+            ab, gb, mb = self._acc_bias_unit, self._gyro_bias_unit, self._mag_bias_unit
             sf = tuple(s + a_b * b + a_n * e for s, b, e in zip(sf, ab, n[0:3], strict=True))
             gyro = tuple(s + g_b * b + g_n * e for s, b, e in zip(gyro, gb, n[3:6], strict=True))
-            p_n, v_n = cfg.gps_noise_m, cfg.gps_vel_noise_m_s
-            gx, gy, gz = px + p_n * n[6], py + p_n * n[7], pz + p_n * n[8]
-            vel_gps = tuple(v + v_n * e for v, e in zip(vel, n[9:12], strict=True))
+            mag = tuple(s + m_b * b + m_n * e for s, b, e in zip(mag, mb, n[13:16], strict=True))
             baro_alt += cfg.baro_noise_m * n[12]
-        else:
-            gx, gy, gz = px, py, pz
-            vel_gps = vel
+            o_n, o_s = cfg.odometry_noise_rad_s, cfg.odometry_scale_sigma
+            sl, sr = self._odo_scale_unit
+            wheel_omega = (
+                wheel_omega[0] * (1.0 + o_s * sl) + o_n * n[16],
+                wheel_omega[1] * (1.0 + o_s * sr) + o_n * n[17],
+            )
+            e_b, step = cfg.encoder_bias_rad, ENCODER_STEP_RAD
+            arm_angle = tuple(  # type: ignore[assignment]
+                round((b + e_b * u) / step) * step
+                for b, u in zip(arm_angle, self._encoder_bias_unit, strict=True)
+            )
+        fix = self._gps_fix(state, t_us, n)
         if cfg.gps_fail:
             gps = GpsSample(
                 lat_deg=0.0,
@@ -142,18 +226,10 @@ class Sensors:
                 satellites=0,
                 eph_m=GPS_NO_FIX_ACCURACY_M,
                 epv_m=GPS_NO_FIX_ACCURACY_M,
+                t_fix_us=fix.t_fix_us,
             )
         else:
-            gps = GpsSample(
-                lat_deg=self._lat0_deg + gx * self._deg_per_m_north,
-                lon_deg=self._lon0_deg + gy * self._deg_per_m_east,
-                alt_amsl_m=self._alt0_m - gz,
-                vel_ned_m_s=vel_gps,  # type: ignore[arg-type]
-                fix_type=GPS_FIX_3D,
-                satellites=cfg.gps_satellites,
-                eph_m=cfg.gps_eph_m,
-                epv_m=cfg.gps_epv_m,
-            )
+            gps = fix
         ideal = None
         if cfg.ideal_enabled:
             ideal = IdealState(
@@ -167,6 +243,7 @@ class Sensors:
         return SensorFrame(
             t_us=t_us,
             imu=ImuSample(specific_force_frd_m_s2=sf, gyro_frd_rad_s=gyro),  # type: ignore[arg-type]
+            mag=MagSample(field_frd_gauss=mag),  # type: ignore[arg-type]
             gps=gps,
             baro=BaroSample(
                 pressure_pa=isa_pressure_pa(baro_alt),
@@ -174,13 +251,11 @@ class Sensors:
                 alt_amsl_m=baro_alt,
             ),
             arms=ArmSample(
-                angle_rad=state.arm_angle_rad,
+                angle_rad=arm_angle,
                 rate_rad_s=state.arm_rate_rad_s,
                 locked=state.arm_locked,
             ),
-            wheels=WheelSample(
-                omega_rad_s=state.wheel_omega_rad_s, angle_rad=state.wheel_angle_rad
-            ),
+            wheels=WheelSample(omega_rad_s=wheel_omega, angle_rad=state.wheel_angle_rad),
             rotor_omega_rad_s=state.rotor_omega_rad_s,
             battery=BatterySample(
                 voltage_v=state.voltage_v,

@@ -37,8 +37,13 @@ def _starts(name: str, prefix: str) -> bool:
     return name == prefix or name.startswith(prefix + ".")
 
 
-LEAF_MODULES = ("hgar_fc/interfaces.py", "hgar_fc/params.py", "hgar_fc/airframe.py")
-ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe")
+LEAF_MODULES = (
+    "hgar_fc/interfaces.py",
+    "hgar_fc/params.py",
+    "hgar_fc/airframe.py",
+    "hgar_fc/geomag.py",
+)
+ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe", "hgar_fc.geomag")
 
 
 @pytest.mark.parametrize("path", _modules(), ids=_rel)
