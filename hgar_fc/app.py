@@ -61,7 +61,9 @@ from hgar_fc.vehicle import (
     DEFAULT_ORIGIN,
     FIRMWARE_RATE_HZ,
     PHYSICS_RATE_HZ,
+    SENSOR_PROFILES,
     Vehicle,
+    apply_sensor_profile,
     build_registry,
 )
 
@@ -130,6 +132,9 @@ class EmulatorConfig:
     gains: str | None = None
     """Gain preset; None: the parameter file's HGAR_GAIN_PRESET with its tuned gains."""
     seed: int = 0
+    sensors: str | None = None
+    """"noisy" (PX4 SITL's start: noise on, EKF_EN = 1) or "ideal" (noise off, EKF_EN = 0);
+    None: "noisy" under the parameter file's values, a name: that profile over them."""
     tlog: Path | None = None
     configuration: str = "air"
     autopilot: str = "px4"
@@ -152,6 +157,8 @@ class EmulatorConfig:
             raise ValueError(f"configuration must be one of {CONFIGURATIONS}")
         if self.autopilot not in AUTOPILOTS:
             raise ValueError(f"autopilot must be one of {tuple(AUTOPILOTS)}")
+        if self.sensors is not None and self.sensors not in SENSOR_PROFILES:
+            raise ValueError(f"sensors must be one of {tuple(SENSOR_PROFILES)}")
         if self.gains is not None and self.gains not in PRESETS:
             raise ValueError(f"gains must be one of {sorted(PRESETS)}, not {self.gains!r}")
         if self.signing_key is not None:
@@ -247,6 +254,8 @@ class Emulator:
     def _build_registry(self) -> ParamRegistry:
         cfg = self.config
         registry = build_registry(LINK_PARAMS)
+        if cfg.sensors is None:
+            apply_sensor_profile(registry, "noisy")
         path = cfg.params_file
         if path is not None and path.exists():
             try:
@@ -255,6 +264,8 @@ class Emulator:
                 raise ValueError(f"cannot read parameter file {path}: {exc}") from None
             for problem in registry.load_text(text):
                 self.warnings.append(f"{path}: {problem}")
+        if cfg.sensors is not None:
+            apply_sensor_profile(registry, cfg.sensors)
         if cfg.payload_kg is not None:
             result = registry.set(PAYLOAD_PARAM, cfg.payload_kg)
             if not result.ok:

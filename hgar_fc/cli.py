@@ -190,6 +190,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (reproducible runs)")
     p.add_argument(
+        "--sensors",
+        choices=("noisy", "ideal"),
+        help="noisy: sensor noise on, fly on the estimator (EKF_EN=1), as PX4 SITL starts "
+        "(default); ideal: exact sensors and the ground truth (EKF_EN=0), the paper's "
+        "full-state feedback",
+    )
+    p.add_argument(
         "--tlog",
         type=Path,
         metavar="FILE",
@@ -239,6 +246,7 @@ def config_from_args(args: argparse.Namespace, epoch_unix_us: int) -> EmulatorCo
         payload_kg=args.payload,
         gains=args.gains,
         seed=args.seed,
+        sensors=args.sensors,
         tlog=args.tlog,
         configuration=args.configuration,
         autopilot=args.autopilot,

@@ -54,6 +54,7 @@ from hgar_fc.vehicle import (
     PHYSICS_DT_US,
     PHYSICS_RATE_HZ,
     Vehicle,
+    apply_sensor_profile,
     build_registry,
 )
 
@@ -111,6 +112,10 @@ LOG_FIELDS: tuple[tuple[str, int], ...] = (
     ("armed", 1),
     ("arm_ref_rad", 4),
     ("arm_moving", 4),
+    ("est_pos_ned_m", 3),
+    ("est_vel_ned_m_s", 3),
+    ("est_euler_rad", 3),
+    ("est_valid", 1),
 )
 
 
@@ -163,8 +168,10 @@ class Simulation:
         params: dict[str, float] | None = None,
         log_rate_hz: float = 100.0,
         extra_param_defs: tuple[ParamDef, ...] = (),
+        sensors: str = "ideal",
     ) -> None:
         registry = build_registry(extra_param_defs)
+        apply_sensor_profile(registry, sensors)  # "ideal" keeps the paper runs exact
         self._apply(registry, {"SIM_PAYLOAD_KG": payload_kg, **(params or {})})
         self.vehicle = Vehicle(
             registry,
@@ -228,6 +235,8 @@ class Simulation:
         s = self.vehicle.state
         fw = self.firmware
         flight = fw.flight
+        est = fw.est
+        assert est is not None  # the firmware ran first in this tick
         self.log.append(
             (
                 t_us * 1e-6,
@@ -246,6 +255,10 @@ class Simulation:
                 float(fw.armed),
                 fw.sequencer.arm_ref_rad,
                 fw.sequencer.arm_tracking,
+                est.pos_ned_m,
+                est.vel_ned_m_s,
+                est.euler_rad,
+                float(est.valid),
             )
         )
 

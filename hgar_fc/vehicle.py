@@ -36,6 +36,22 @@ DEFAULT_ORIGIN = GeoOrigin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0
 
 CONFIGURATIONS = ("air", "ground")
 
+SENSOR_PROFILES: dict[str, dict[str, float]] = {
+    "ideal": {"SIM_NOISE_EN": 0, "EKF_EN": 0},
+    "noisy": {"SIM_NOISE_EN": 1, "EKF_EN": 1},
+}
+"""``--sensors`` / ``Simulation(sensors=...)``: "ideal" is the paper's full-state feedback on exact
+sensors; "noisy" is how PX4 SITL starts: sensor noise and biases on, flying on the estimator."""
+
+
+def apply_sensor_profile(registry: ParamRegistry, name: str) -> None:
+    """Write the ``SENSOR_PROFILES`` entry ``name`` into ``registry`` (ValueError if unknown)."""
+    profile = SENSOR_PROFILES.get(name)
+    if profile is None:
+        raise ValueError(f"sensors must be one of {tuple(SENSOR_PROFILES)}, not {name!r}")
+    for param, value in profile.items():
+        registry.set(param, value)
+
 
 def build_registry(extra_defs: Iterable[ParamDef] = ()) -> ParamRegistry:
     """All parameters in a stable order: plant, firmware, then ``extra_defs``."""

@@ -30,6 +30,8 @@ class ArmingContext:
     estimate_valid: bool
     gps_ok: bool
     flying: bool
+    estimator_ready: bool = True
+    """EKF_EN = 1: aligned, settled and (in AIR configuration) with a valid position."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +61,7 @@ ARMING_CHECKS: tuple[Check, ...] = (
         "mode",
         lambda c: None if c.mode_allows_arming else f"arming not allowed in {c.mode_name} mode",
     ),
+    Check("estimator", lambda c: None if c.estimator_ready else "estimator not ready"),
     Check("estimate", lambda c: None if c.estimate_valid else "no attitude/position estimate"),
     Check(
         "gps",

@@ -3,7 +3,9 @@
 Role: map the health flags (False == healthy) and the configured actions to one ordered action.
 Every triggered row proposes an action; the most severe wins (``FailsafeAction`` is ordered).
 On the ground -- GROUND configuration or landed -- landing makes no sense: LAND becomes HOLD
-(stop and hold), and RETURN means "drive home" only in GROUND configuration.
+(stop and hold), and RETURN means "drive home" only in GROUND configuration. In flight without a
+position estimate (EKF_EN = 1, GPS lost) COM_POSCTL_NAVL chooses altitude hold or land, and a
+HOLD or RETURN of another rule becomes that action too (docs/estimator.md 6).
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ class FailsafeAction(IntEnum):
     NONE = 0
     WARN = 1
     HOLD = 2
-    RETURN = 3
-    LAND = 4
+    ALTITUDE = 3
+    """Hold altitude without a position (the position estimate is lost)."""
+    RETURN = 4
+    LAND = 5
 
 
 # NAV_DLL_ACT / NAV_RCL_ACT parameter values (PX4 numbering for 0..3).
@@ -40,11 +44,16 @@ LOW_BATTERY_ACTION = {
 }
 
 
+# COM_POSCTL_NAVL: action when the position estimate is lost in flight
+POSITION_LOSS_ACTION = {0: FailsafeAction.ALTITUDE, 1: FailsafeAction.LAND}
+
+
 @dataclass(frozen=True, slots=True)
 class FailsafeConfig:
     link_loss_action: int
     manual_loss_action: int
     low_battery_action: int
+    position_loss_action: int = 1
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +82,14 @@ FAILSAFE_RULES: tuple[tuple[str, Rule], ...] = (
     (
         "battery low",
         lambda i, c: LOW_BATTERY_ACTION[c.low_battery_action][0] if i.health.battery_low else None,
+    ),
+    (
+        "position estimate lost",
+        lambda i, c: (
+            POSITION_LOSS_ACTION[c.position_loss_action]
+            if i.health.position_lost and not i.on_ground
+            else None
+        ),
     ),
     (
         "GCS link lost",
@@ -110,4 +127,12 @@ def decide(inp: FailsafeInput, config: FailsafeConfig) -> FailsafeDecision:
         action = rule(inp, config)
         if action is not None and action > best.action:
             best = FailsafeDecision(action, name)
-    return FailsafeDecision(_on_ground_action(best.action, inp), best.reason)
+    action = best.action
+    if (
+        inp.health.position_lost
+        and not inp.on_ground
+        and action in (FailsafeAction.HOLD, FailsafeAction.RETURN)
+    ):
+        # holding or returning needs a position: do what position loss does instead
+        action = POSITION_LOSS_ACTION[config.position_loss_action]
+    return FailsafeDecision(_on_ground_action(action, inp), best.reason)

@@ -17,6 +17,8 @@ from hgar_fc.airframe import HGAR, Airframe, RotorConstants, preset
 from hgar_fc.firmware.arming import ArmingContext, arming_denial, disarm_denial
 from hgar_fc.firmware.driving import GroundDriver
 from hgar_fc.firmware.estimate import Estimate, estimate_from
+from hgar_fc.firmware.estimator import Estimator, EstimatorStatus
+from hgar_fc.firmware.estimator.params import estimator_config
 from hgar_fc.firmware.failsafe import (
     FailsafeAction,
     FailsafeConfig,
@@ -135,6 +137,10 @@ class Firmware:
         self.t_us = 0
         self.sensors: SensorFrame | None = None
         self.est: Estimate | None = None
+        self.estimator = Estimator(
+            estimator_config(params, airframe.ground), origin.lat_deg, origin.lon_deg
+        )
+        self.ekf_enabled = params["EKF_EN"] == 1
         self.configuration = Configuration.GROUND
         self._arms_key: tuple | None = None
         self.flying = False
@@ -220,8 +226,16 @@ class Firmware:
             )
         )
         self._failsafe_cfg = FailsafeConfig(
-            int(p["NAV_DLL_ACT"]), int(p["NAV_RCL_ACT"]), int(p["COM_LOW_BAT_ACT"])
+            int(p["NAV_DLL_ACT"]),
+            int(p["NAV_RCL_ACT"]),
+            int(p["COM_LOW_BAT_ACT"]),
+            int(p["COM_POSCTL_NAVL"]),
         )
+        self.estimator.configure(estimator_config(p, self.airframe.ground))
+        ekf = p["EKF_EN"] == 1
+        if ekf and not self.ekf_enabled:
+            self.estimator.reset()  # switched on: align again from the next sample
+        self.ekf_enabled = ekf
         self._params_dirty = False
 
     # ------------------------------------------------------------------ events
@@ -242,8 +256,11 @@ class Firmware:
         self.sensors = sensors
         if self._params_dirty:
             self._refresh_params()
-        ground = self.airframe.ground
-        est = estimate_from(sensors, ground.wheel_radius_m, ground.track_width_m)
+        if self.ekf_enabled:
+            est = self.estimator.update(sensors)
+        else:
+            ground = self.airframe.ground
+            est = estimate_from(sensors, ground.wheel_radius_m, ground.track_width_m)
         self.est = est
         if not self._home_set and est.valid:
             self._set_home(est)
@@ -378,6 +395,8 @@ class Firmware:
             manual_control_lost=c.manual is not None and t_s - c.manual_t_s > p["COM_RC_LOSS_T"],
             transform_fault=self.sequencer.fault is not None,
             arms_unlocked=not self._arms_locked_full(sensors),
+            position_lost=self.ekf_enabled and not self.estimator.status.position_valid,
+            estimator_unhealthy=self.ekf_enabled and not self.estimator.status.ready,
         )
 
     def _update_failsafe(self, t_s: float, sensors: SensorFrame) -> None:
@@ -404,6 +423,7 @@ class Firmware:
         self._failsafe, self._failsafe_reason = decision.action, decision.reason
         action_mode = {
             FailsafeAction.HOLD: ModeId.HOLD,
+            FailsafeAction.ALTITUDE: ModeId.ALTITUDE,
             FailsafeAction.RETURN: ModeId.RETURN,
             FailsafeAction.LAND: ModeId.LAND,
         }.get(decision.action)
@@ -522,7 +542,17 @@ class Firmware:
             estimate_valid=self.est.valid,
             gps_ok=s.gps.fix_type >= 3,
             flying=self.flying,
+            estimator_ready=self._estimator_ready(),
         )
+
+    def _estimator_ready(self) -> bool:
+        """EKF_EN = 0 flies on the truth; otherwise aligned, settled and, to fly, positioned."""
+        if not self.ekf_enabled:
+            return True
+        status: EstimatorStatus = self.estimator.status
+        if self.configuration is Configuration.AIR:
+            return status.ready
+        return status.attitude_ready
 
     def _cmd_arm(self, cmd: Arm) -> CommandResult:  # type: ignore[override]
         if self.armed:

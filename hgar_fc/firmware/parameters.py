@@ -10,6 +10,7 @@ Gain defaults come from the DEFAULT preset of MODEL.md 3.3; ``apply_preset`` wri
 from __future__ import annotations
 
 from hgar_fc.airframe import DEFAULT, GROUND, Preset
+from hgar_fc.firmware.estimator.params import ESTIMATOR_PARAM_DEFS
 from hgar_fc.params import ParamDef, ParamRegistry, ParamType
 
 R = ParamType.REAL32
@@ -145,6 +146,7 @@ FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
         choices=((0, "off"), (1, "on")),
     ),
     ParamDef("HGAR_TF_TILT_MAX", R, 10.0, 1.0, 30.0, "deg", "max tilt allowed to transform"),
+    *ESTIMATOR_PARAM_DEFS,
 )
 
 

@@ -363,6 +363,10 @@ class Health:
     manual_control_lost: bool = False
     transform_fault: bool = False
     arms_unlocked: bool = False
+    position_lost: bool = False
+    """The estimator has no valid horizontal position (EKF_EN = 1 only; docs/estimator.md 6)."""
+    estimator_unhealthy: bool = False
+    """The estimator is flying but not ready (aligning, or a measurement failing its gate)."""
 
 
 @dataclass(frozen=True)

@@ -144,8 +144,15 @@ def _read_banner(proc: subprocess.Popen[str]) -> list[str]:
     return lines
 
 
-def start_vehicle(*args: str, instance: int | None = None, attempts: int = 5) -> VehicleProcess:
-    """Start ``hgar-fc --instance N *args`` and return once its endpoints are printed."""
+def start_vehicle(
+    *args: str, instance: int | None = None, attempts: int = 5, sensors: str | None = "ideal"
+) -> VehicleProcess:
+    """Start ``hgar-fc --instance N [--sensors S] *args`` and return once its endpoints are
+    printed. The suite's vehicles default to ``--sensors ideal`` (exact sensors, flying on the
+    truth) so that their expected values are exact; the estimator's tests pass
+    ``sensors="noisy"``, and ``sensors=None`` runs the command's own default."""
+    if sensors is not None and "--sensors" not in args:
+        args = ("--sensors", sensors, *args)
     for _ in range(attempts):
         n = INSTANCES.take() if instance is None else instance
         cmd = [*hgar_fc_command(), "--instance", str(n), *args]

@@ -28,6 +28,7 @@ def peer():
 
 
 def _emulator(**kw) -> Emulator:
+    kw.setdefault("sensors", "ideal")  # exact expected values (see conftest.start_vehicle)
     return Emulator(EmulatorConfig(instance=INSTANCES.take(), lockstep=True, **kw))
 
 

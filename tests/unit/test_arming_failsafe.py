@@ -35,6 +35,7 @@ DENIALS = [
     ({"arms_locked_full": False}, "arms not locked in a full configuration", False),
     ({"battery_critical": True}, "battery critical", False),
     ({"mode_allows_arming": False, "mode_name": "Land"}, "arming not allowed in Land mode", False),
+    ({"estimator_ready": False}, "estimator not ready", False),
     ({"estimate_valid": False}, "no attitude/position estimate", False),
     ({"gps_ok": False}, "no GPS 3D fix", False),
 ]
@@ -108,6 +109,10 @@ FAILSAFE_TABLE = [
     (_inp(Configuration.GROUND, True, gcs_link_lost=True), FailsafeAction.RETURN, "GCS link lost"),
     (_inp(Configuration.AIR, True, gcs_link_lost=True), FailsafeAction.HOLD, "GCS link lost"),
     (_inp(Configuration.AIR, True, battery_critical=True), FailsafeAction.HOLD, "battery critical"),
+    # position lost in flight: COM_POSCTL_NAVL = 1 lands; on the ground nothing to do
+    (_inp(position_lost=True), FailsafeAction.LAND, "position estimate lost"),
+    (_inp(Configuration.AIR, True, position_lost=True), FailsafeAction.NONE, None),
+    (_inp(gcs_link_lost=True, position_lost=True), FailsafeAction.LAND, "position estimate lost"),
 ]
 
 
@@ -122,6 +127,20 @@ def test_disabled_actions_only_warn() -> None:
     cfg = FailsafeConfig(link_loss_action=0, manual_loss_action=0, low_battery_action=0)
     decision = decide(_inp(gcs_link_lost=True, battery_critical=True), cfg)
     assert decision.action is FailsafeAction.WARN
+
+
+def test_position_loss_can_hold_altitude_instead_of_landing() -> None:
+    cfg = dataclasses.replace(CFG, position_loss_action=0)
+    assert decide(_inp(position_lost=True), cfg).action is FailsafeAction.ALTITUDE
+    assert decide(_inp(position_lost=True, battery_low=True), cfg).action is (
+        FailsafeAction.ALTITUDE
+    )
+    assert decide(_inp(position_lost=True, battery_critical=True), cfg).action is (
+        FailsafeAction.LAND
+    )
+    # a return needs a position: without one it becomes the position-loss action
+    decision = decide(_inp(gcs_link_lost=True, position_lost=True), cfg)
+    assert (decision.action, decision.reason) == (FailsafeAction.ALTITUDE, "GCS link lost")
 
 
 def test_actions_are_ordered_by_severity() -> None:
