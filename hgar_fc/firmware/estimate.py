@@ -32,6 +32,9 @@ class Estimate(NamedTuple):
     """Yaw rate from wheel odometry, > 0 turns right [rad/s]."""
     on_ground: bool
     valid: bool
+    wind_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
+    """Estimated air velocity (the estimator's drag-based wind, docs/estimator.md 4.3); the
+    position loop's drag compensation acts on v - wind. Zero on the ground-truth source."""
 
     @property
     def altitude_m(self) -> float:

@@ -17,7 +17,7 @@ from hgar_fc.airframe import HGAR, Airframe, RotorConstants, preset
 from hgar_fc.firmware.arming import ArmingContext, arming_denial, disarm_denial
 from hgar_fc.firmware.driving import GroundDriver
 from hgar_fc.firmware.estimate import Estimate, estimate_from
-from hgar_fc.firmware.estimator import Estimator, EstimatorStatus
+from hgar_fc.firmware.estimator import Estimator, EstimatorConfig, EstimatorStatus
 from hgar_fc.firmware.estimator.params import estimator_config
 from hgar_fc.firmware.failsafe import (
     FailsafeAction,
@@ -137,9 +137,7 @@ class Firmware:
         self.t_us = 0
         self.sensors: SensorFrame | None = None
         self.est: Estimate | None = None
-        self.estimator = Estimator(
-            estimator_config(params, airframe.ground), origin.lat_deg, origin.lon_deg
-        )
+        self.estimator = Estimator(self._estimator_config(), origin.lat_deg, origin.lon_deg)
         self.ekf_enabled = params["EKF_EN"] == 1
         self.configuration = Configuration.GROUND
         self._arms_key: tuple | None = None
@@ -190,6 +188,12 @@ class Firmware:
             apply_preset(self.params, preset(PRESET_NAMES[int(value)]))
         self._params_dirty = True
 
+    def _estimator_config(self) -> EstimatorConfig:
+        k_f = self.airframe.drag.k_f_n_s_m if self.params["HGAR_DRAG_COMP"] == 1 else NO_DRAG
+        return estimator_config(
+            self.params, self.airframe.ground, self.payload.mass.mass_kg, (k_f[0], k_f[1])
+        )
+
     def _refresh_params(self) -> None:
         p = self.params
         drag = self.airframe.drag
@@ -231,7 +235,7 @@ class Firmware:
             int(p["COM_LOW_BAT_ACT"]),
             int(p["COM_POSCTL_NAVL"]),
         )
-        self.estimator.configure(estimator_config(p, self.airframe.ground))
+        self.estimator.configure(self._estimator_config())
         ekf = p["EKF_EN"] == 1
         if ekf and not self.ekf_enabled:
             self.estimator.reset()  # switched on: align again from the next sample
@@ -348,6 +352,7 @@ class Firmware:
         if self.payload.version != self._payload_version:
             self._payload_version = self.payload.version
             self.flight.set_mass(self.payload.mass)
+            self.estimator.configure(self._estimator_config())
         self.ctx.gripper_busy = self.payload.grabbing
 
     def _update_configuration(self, sensors: SensorFrame) -> None:

@@ -274,8 +274,9 @@ class FlightController:
         if self._att_cmd is None:
             a_n, a_e = horizontal_accel(r.north, r.east, pn, pe, vn, ve, gains.kp_xy, gains.kd_xy)
             tilt = self.limits.tilt_rad if self.limits else 0.5
+            wn, we, _ = est.wind_ned_m_s  # drag acts on the airspeed (0 on the truth source)
             roll_d, pitch_d = tilt_from_accel(
-                a_n, a_e, u_h, vn, ve, h_rate, yaw, m, k_fx, k_fy, k_fz, self.g, tilt
+                a_n, a_e, u_h, vn - wn, ve - we, h_rate, yaw, m, k_fx, k_fy, k_fz, self.g, tilt
             )
         else:
             roll_d, pitch_d = self._att_cmd

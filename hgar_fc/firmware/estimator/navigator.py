@@ -55,6 +55,8 @@ HEADING_GAIN_1_S = 0.3
 HEADING_BIAS_GAIN_1_S2 = 0.01
 MAG_HEADING_NOISE_RAD = 0.05
 """1-sigma of one epoch's magnetometer heading for its test ratio (bias + disturbance)."""
+WIND_GAIN_1_S = 0.5
+"""Low-pass rate of the drag-based wind estimate [1/s]."""
 GATE_SIGMA = 5.0
 """Innovation gate of GPS and barometer, in standard deviations (PX4 EKF2_*_GATE = 5)."""
 MAG_GATE_SIGMA = 3.0
@@ -99,6 +101,10 @@ class EstimatorConfig:
     wheel_radius_m: float = 0.05
     track_m: float = 0.30
     gravity_m_s2: float = GRAVITY_M_S2
+    mass_kg: float = 3.65
+    """The firmware's believed mass (airframe + payload) for the drag-based wind estimate."""
+    drag_k_f_n_s_m: tuple[float, float] = (0.5, 0.5)
+    """Horizontal linear drag K_f,x, K_f,y of MODEL.md 4.3; 0 turns the wind estimate off."""
 
 
 class Estimator:
@@ -128,6 +134,7 @@ class Estimator:
         self._pn = self._pe = self._pd = 0.0
         self._vn = self._ve = self._vd = 0.0
         self._bn = self._be = self._bd = 0.0
+        self._wind = (0.0, 0.0, 0.0)
         cov = (INITIAL_POS_VAR_M2, 0.0, 0.0, INITIAL_VEL_VAR, 0.0, INITIAL_BIAS_VAR)
         self._cov_n = self._cov_e = self._cov_d = cov
         self._f_sum = [0.0, 0.0, 0.0]
@@ -204,6 +211,7 @@ class Estimator:
             cfg.wheel_radius_m * (w_left - w_right) / cfg.track_m,
             s.ground_contact,
             True,
+            self._wind,
         )
 
     # ------------------------------------------------------------------ alignment
@@ -372,7 +380,29 @@ class Estimator:
             by - (r01 * ix + r11 * iy + r21 * iz),
             bz - (r02 * ix + r12 * iy + r22 * iz),
         )
+        if not s.ground_contact:
+            self._update_wind(s, big_t, r00, r01, r10, r11)
         self._update_status(t_us, gps_ok, r00, r01, r02, r10, r11, r12, r20, r21, r22)
+
+    def _update_wind(
+        self, s: SensorFrame, big_t: float, r00: float, r01: float, r10: float, r11: float
+    ) -> None:
+        """Wind from the drag the accelerometer feels: with level arms the thrust is along body
+        z, so m (f_x, f_y) is the drag in body axes; rotated to NED, D = -K_f (v - w) gives
+        w = v + D / K_f, low-passed (PX4 EKF2's multirotor drag fusion, simplified)."""
+        cfg = self.config
+        k_x, k_y = cfg.drag_k_f_n_s_m
+        if not (k_x > 0.0 and k_y > 0.0):
+            return
+        fx, fy, _ = s.imu.specific_force_frd_m_s2
+        m = cfg.mass_kg
+        dn = m * (r00 * fx + r01 * fy)
+        de = m * (r10 * fx + r11 * fy)
+        wn, we, wd = self._wind
+        a = min(1.0, WIND_GAIN_1_S * big_t)
+        wn += a * (self._vn + dn / k_x - wn)
+        we += a * (self._ve + de / k_y - we)
+        self._wind = (wn, we, wd)
 
     def _apply_n(self, res: kalman.Fused, tau: float) -> None:
         self._pn += res.dp + res.dv * tau - 0.5 * res.db * tau * tau

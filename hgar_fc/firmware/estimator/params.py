@@ -39,8 +39,14 @@ ESTIMATOR_PARAM_DEFS: tuple[ParamDef, ...] = (
 )  # fmt: skip
 
 
-def estimator_config(params: ParamRegistry, ground: GroundParams) -> EstimatorConfig:
-    """The ``EstimatorConfig`` of the current ``EKF_*`` values."""
+def estimator_config(
+    params: ParamRegistry,
+    ground: GroundParams,
+    mass_kg: float,
+    drag_k_f_n_s_m: tuple[float, float],
+) -> EstimatorConfig:
+    """The ``EstimatorConfig`` of the current ``EKF_*`` values, the believed mass and the
+    modelled drag (zero when the firmware does not compensate drag, HGAR_DRAG_COMP = 0)."""
     return EstimatorConfig(
         gps_delay_us=round(params["EKF_GPS_DELAY"] * 1000.0),
         gps_pos_noise_m=params["EKF_GPS_P_NOISE"],
@@ -50,4 +56,6 @@ def estimator_config(params: ParamRegistry, ground: GroundParams) -> EstimatorCo
         odometry_noise_m_s=params["EKF_ODO_NOISE"],
         wheel_radius_m=ground.wheel_radius_m,
         track_m=ground.track_width_m,
+        mass_kg=mass_kg,
+        drag_k_f_n_s_m=drag_k_f_n_s_m,
     )
