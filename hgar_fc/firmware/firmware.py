@@ -926,4 +926,6 @@ class Firmware:
             target_pos_ned_m=target,
             failsafe_active=self._failsafe_reason,
             plans=self.store.plans(),
+            truth=s.ideal,
+            estimator=self.estimator.status if self.ekf_enabled else None,
         )

@@ -15,7 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import IntEnum
 
-from hgar_fc.interfaces import Quad, QuadBool, Vec3
+from hgar_fc.firmware.estimator.status import EstimatorStatus
+from hgar_fc.interfaces import IdealState, Quad, QuadBool, Vec3
 
 # --------------------------------------------------------------------------- enums
 
@@ -423,6 +424,10 @@ class TelemetrySnapshot:
     target_pos_ned_m: Vec3 | None
     failsafe_active: str | None
     plans: dict[MissionType, tuple[MissionItem, ...]] = field(default_factory=dict)
+    truth: IdealState | None = None
+    """The simulator's ground truth (SIM_STATE), None when SIM_IDEAL_EN = 0."""
+    estimator: EstimatorStatus | None = None
+    """The estimator's status (ESTIMATOR_STATUS); None when flying on the truth (EKF_EN = 0)."""
 
 
 # --------------------------------------------------------------------------- events

@@ -44,6 +44,8 @@ SR_SYSTEM_TIME = _rate("SR_SYSTEM_TIME", 1.0, "SYSTEM_TIME")
 SR_CURRENT_MODE = _rate("SR_CURRENT_MODE", 0.5, "CURRENT_MODE")
 SR_NAMED_VALUE = _rate("SR_NAMED_VALUE", 1.0, "NAMED_VALUE_FLOAT ARM1..ARM4 and PAYLOAD")
 SR_MISSION_CUR = _rate("SR_MISSION_CUR", 1.0, "MISSION_CURRENT (also sent on change)")
+SR_SIM_STATE = _rate("SR_SIM_STATE", 10.0, "SIM_STATE (the simulator's ground truth)")
+SR_EST_STATUS = _rate("SR_EST_STATUS", 2.0, "ESTIMATOR_STATUS")
 
 LINK_PARAMS: tuple[ParamDef, ...] = (
     SR_HEARTBEAT,
@@ -63,5 +65,7 @@ LINK_PARAMS: tuple[ParamDef, ...] = (
     SR_CURRENT_MODE,
     SR_NAMED_VALUE,
     SR_MISSION_CUR,
+    SR_SIM_STATE,
+    SR_EST_STATUS,
 )
 """Every parameter of the MAVLink layer, in registry order."""

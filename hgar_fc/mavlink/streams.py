@@ -81,6 +81,10 @@ def _sensor_health(s: TelemetrySnapshot) -> int:
         health &= ~hgar.MAV_SYS_STATUS_SENSOR_GPS
     if h.baro_unhealthy:
         health &= ~hgar.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    if h.position_lost:  # MAVSDK: global/local position not OK (docs/estimator.md 6)
+        health &= ~(hgar.MAV_SYS_STATUS_SENSOR_GPS | hgar.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL)
+    if h.estimator_unhealthy:
+        health &= ~hgar.MAV_SYS_STATUS_AHRS
     if h.battery_critical:
         health &= ~hgar.MAV_SYS_STATUS_SENSOR_BATTERY
     if h.transform_fault or h.arms_unlocked:
@@ -174,6 +178,64 @@ def global_position_int(
             cm_s(ve),
             cm_s(vd),
             convert.heading_cdeg(s.euler_rad[2]),
+        ),
+    )
+
+
+def sim_state(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tuple[Any, ...]:
+    """SIM_STATE (108): the simulator's ground truth, for comparing the estimate with it. Not
+    sent while SIM_IDEAL_EN = 0. The accelerations are not part of the truth channel (0)."""
+    truth = s.truth
+    if truth is None:
+        return ()
+    w, x, y, z = truth.quat_wxyz
+    roll, pitch, yaw = truth.euler_rad
+    p, q, r = truth.omega_frd_rad_s
+    north, east, down = truth.pos_ned_m
+    vn, ve, vd = truth.vel_ned_m_s
+    origin = s.origin
+    lat, lon = convert.ned_to_lat_lon_deg(north, east, origin)
+    return (
+        hgar.MAVLink_sim_state_message(
+            w, x, y, z, roll, pitch, yaw, 0.0, 0.0, 0.0, p, q, r,
+            lat, lon, origin.alt_amsl_m - down, 0.0, 0.0, vn, ve, vd,
+            convert.deg_to_e7(lat), convert.deg_to_e7(lon),
+        ),
+    )  # fmt: skip
+
+
+_TRUTH_FLAGS = (
+    hgar.ESTIMATOR_ATTITUDE
+    | hgar.ESTIMATOR_VELOCITY_HORIZ
+    | hgar.ESTIMATOR_VELOCITY_VERT
+    | hgar.ESTIMATOR_POS_HORIZ_REL
+    | hgar.ESTIMATOR_POS_HORIZ_ABS
+    | hgar.ESTIMATOR_POS_VERT_ABS
+    | hgar.ESTIMATOR_PRED_POS_HORIZ_REL
+    | hgar.ESTIMATOR_PRED_POS_HORIZ_ABS
+)
+"""Flying on the ground truth (EKF_EN = 0): everything is known exactly."""
+
+
+def estimator_status(
+    ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
+) -> tuple[Any, ...]:
+    """ESTIMATOR_STATUS (230): flags, innovation test ratios (> 1: rejected) and accuracies."""
+    e = s.estimator
+    if e is None:
+        return (hgar.MAVLink_estimator_status_message(t_us, _TRUTH_FLAGS, *(0.0,) * 8),)
+    return (
+        hgar.MAVLink_estimator_status_message(
+            t_us,
+            e.flags,
+            e.vel_ratio,
+            e.pos_horiz_ratio,
+            e.pos_vert_ratio,
+            e.mag_ratio,
+            0.0,
+            0.0,
+            e.pos_horiz_accuracy_m,
+            e.pos_vert_accuracy_m,
         ),
     )
 
@@ -446,6 +508,13 @@ MESSAGES: tuple[MessageDef, ...] = (
         hgar.MAVLINK_MSG_ID_MISSION_CURRENT,
         mission_current,
         link_params.SR_MISSION_CUR,
+    ),
+    MessageDef("SIM_STATE", hgar.MAVLINK_MSG_ID_SIM_STATE, sim_state, link_params.SR_SIM_STATE),
+    MessageDef(
+        "ESTIMATOR_STATUS",
+        hgar.MAVLINK_MSG_ID_ESTIMATOR_STATUS,
+        estimator_status,
+        link_params.SR_EST_STATUS,
     ),
     MessageDef("AUTOPILOT_VERSION", hgar.MAVLINK_MSG_ID_AUTOPILOT_VERSION, autopilot_version),
     MessageDef("PROTOCOL_VERSION", hgar.MAVLINK_MSG_ID_PROTOCOL_VERSION, protocol_version),
