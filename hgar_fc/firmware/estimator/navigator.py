@@ -21,7 +21,8 @@ in docs/estimator.md 4; in short:
   error, tilt-compensated, corrects the yaw and the z gyro bias the same way.
 
 Alignment: the first ``ALIGN_US`` of samples (the vehicle at rest) give roll and pitch from the
-mean specific force and the heading from the tilt-compensated mean field, against the field of
+mean specific force, the gyroscope bias from the mean rate and the heading from the
+tilt-compensated mean field, against the field of
 the origin (``hgar_fc.geomag``); the position starts at the first GPS fix, the height at 0 (the
 vehicle boots on the ground at home, the NED origin).
 
@@ -49,10 +50,10 @@ SETTLE_US = 1_500_000
 """Time after alignment before the estimator may report ready (gyro bias settling) [us]."""
 TILT_GAIN_1_S = 1.0
 """Rate at which the navigation filter's horizontal acceleration error moves into the tilt."""
-TILT_BIAS_GAIN_1_S2 = 0.05
+TILT_BIAS_GAIN_1_S2 = 0.2
 """Integral gain of the tilt error into the x/y gyroscope bias [1/s^2]."""
-HEADING_GAIN_1_S = 0.3
-HEADING_BIAS_GAIN_1_S2 = 0.01
+HEADING_GAIN_1_S = 0.5
+HEADING_BIAS_GAIN_1_S2 = 0.05
 MAG_HEADING_NOISE_RAD = 0.05
 """1-sigma of one epoch's magnetometer heading for its test ratio (bias + disturbance)."""
 WIND_GAIN_1_S = 0.5
@@ -63,7 +64,7 @@ MAG_GATE_SIGMA = 3.0
 GPS_TIMEOUT_US = 500_000
 """No GPS fused for this long: horizontal position invalid (then the position failsafe)."""
 GPS_RESET_US = 1_000_000
-"""A fix after this long without GPS resets the horizontal position instead of fusing."""
+"""After this long without GPS, a fix that fails its gate resets the horizontal position."""
 POS_ACCURACY_READY_M = 1.0
 EARTH_RADIUS_M = 6378137.0
 INITIAL_POS_VAR_M2 = 4.0
@@ -139,6 +140,7 @@ class Estimator:
         self._cov_n = self._cov_e = self._cov_d = cov
         self._f_sum = [0.0, 0.0, 0.0]
         self._m_sum = [0.0, 0.0, 0.0]
+        self._g_sum = [0.0, 0.0, 0.0]
         self._baro_sum = 0.0
         self._n = 0
         self._next_epoch_us = 0
@@ -219,13 +221,17 @@ class Estimator:
         t_us = s.t_us
         fx, fy, fz = s.imu.specific_force_frd_m_s2
         mx, my, mz = s.mag.field_frd_gauss
-        fs, ms = self._f_sum, self._m_sum
+        gx, gy, gz = s.imu.gyro_frd_rad_s
+        fs, ms, gs = self._f_sum, self._m_sum, self._g_sum
         fs[0] += fx
         fs[1] += fy
         fs[2] += fz
         ms[0] += mx
         ms[1] += my
         ms[2] += mz
+        gs[0] += gx
+        gs[1] += gy
+        gs[2] += gz
         self._baro_sum += s.baro.alt_amsl_m
         self._n += 1
         if self._boot_us is None:
@@ -260,6 +266,8 @@ class Estimator:
         yaw = self._ref_heading - math.atan2(m_e, m_n)
         yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         self._q = _euler_to_quat(roll, pitch, yaw)
+        # at rest the gyroscope reads its bias (Earth's rate, 7e-5 rad/s, is below the noise)
+        self._bg = (self._g_sum[0] / n, self._g_sum[1] / n, self._g_sum[2] / n)
         self._baro_ref_m = self._baro_sum / n
         self._aligned_us = s.t_us
         self._next_epoch_us = s.t_us + EPOCH_US
@@ -277,6 +285,7 @@ class Estimator:
     def _clear_sums(self) -> None:
         self._f_sum = [0.0, 0.0, 0.0]
         self._m_sum = [0.0, 0.0, 0.0]
+        self._g_sum = [0.0, 0.0, 0.0]
         self._baro_sum = 0.0
         self._n = 0
 
@@ -427,22 +436,10 @@ class Estimator:
         pn_m, pe_m = self._gps_ne(gps.lat_deg, gps.lon_deg)
         vn_m, ve_m, vd_m = gps.vel_ned_m_s
         last = self._last_gps_fused_us
-        if not self._have_position or last is None or t_us - last > GPS_RESET_US:
-            # first fix or GPS back after an outage: reset the horizontal state to the fix
-            self._pn, self._pe = pn_m, pe_m
-            self._vn, self._ve = vn_m, ve_m
-            cov = (
-                cfg.gps_pos_noise_m**2,
-                0.0,
-                0.0,
-                cfg.gps_vel_noise_m_s**2,
-                0.0,
-                INITIAL_BIAS_VAR,
-            )
-            self._cov_n = self._cov_e = cov
-            self._have_position = True
-            self._last_gps_fused_us = t_us
+        if not self._have_position or last is None:
+            self._reset_horizontal(pn_m, pe_m, vn_m, ve_m, t_us)
             return
+        outage = t_us - last > GPS_RESET_US
         t_valid = gps.t_fix_us - cfg.gps_delay_us
         past = self._history[0]
         for entry in self._history:
@@ -470,8 +467,22 @@ class Estimator:
         innov.pos = [rn.innovation, re.innovation]
         innov.vel_ratio = vel_ratio
         innov.pos_ratio = max(rn.test_ratio, re.test_ratio)
-        if vel_ratio <= 1.0 or innov.pos_ratio <= 1.0:
+        if outage and innov.pos_ratio > 1.0:
+            # GPS back after an outage and the dead-reckoned position is off: take the fix
+            self._reset_horizontal(pn_m, pe_m, vn_m, ve_m, t_us)
+        elif vel_ratio <= 1.0 or innov.pos_ratio <= 1.0:
             self._last_gps_fused_us = t_us
+
+    def _reset_horizontal(self, pn: float, pe: float, vn: float, ve: float, t_us: int) -> None:
+        """Horizontal state to a GPS fix: the first fix, or one the dead reckoning disagrees
+        with after an outage (as PX4 EKF2 resets to GPS)."""
+        cfg = self.config
+        self._pn, self._pe = pn, pe
+        self._vn, self._ve = vn, ve
+        cov = (cfg.gps_pos_noise_m**2, 0.0, 0.0, cfg.gps_vel_noise_m_s**2, 0.0, INITIAL_BIAS_VAR)
+        self._cov_n = self._cov_e = cov
+        self._have_position = True
+        self._last_gps_fused_us = t_us
 
     def _fuse_odometry(self, s: SensorFrame) -> None:
         cfg = self.config
