@@ -153,3 +153,59 @@ def test_reconfigure_applies_to_the_next_sample() -> None:
 def test_bad_origin_is_refused_with_a_reason(origin) -> None:
     with pytest.raises(ValueError, match="origin"):
         Sensors(PlantConfig.default(), *origin, np.random.default_rng(0))
+
+
+def test_magnetometer_reads_the_home_field_in_body_axes() -> None:
+    from hgar_fc.geomag import field_ned_gauss
+
+    cfg = PlantConfig.default()
+    mn, me, md = field_ned_gauss(HOME[0], HOME[1])
+    plant = Plant(cfg)
+    level = _sensors(cfg).sample(plant.initial_state("ground"), 0).mag.field_frd_gauss
+    assert level == pytest.approx((mn, me, md), abs=1e-12)
+    # heading east: body x points east, body y south
+    east = plant.initial_state("ground", yaw_rad=math.pi / 2)
+    assert _sensors(cfg).sample(east, 0).mag.field_frd_gauss == pytest.approx(
+        (me, -mn, md), abs=1e-12
+    )
+    # Zurich: about 0.48 G, inclination about 65 deg (the IGRF dipole)
+    assert math.sqrt(mn * mn + me * me + md * md) == pytest.approx(0.49, abs=0.03)
+    assert math.degrees(math.atan2(md, math.hypot(mn, me))) == pytest.approx(65.0, abs=2.0)
+
+
+def test_magnetometer_noise_and_bias_have_the_set_spread() -> None:
+    cfg = PlantConfig.from_params({"SIM_NOISE_EN": 1})
+    s = Plant(cfg).initial_state("ground")
+    clean = _sensors(PlantConfig.default()).sample(s, 0).mag.field_frd_gauss
+    mags = [_sensors(cfg, seed).sample(s, 0).mag.field_frd_gauss for seed in range(400)]
+    err = np.array(mags) - clean  # one sample each: bias and noise together
+    expected = math.hypot(cfg.mag_noise_gauss, cfg.mag_bias_gauss)
+    assert err.std(axis=0) == pytest.approx([expected] * 3, rel=0.15)
+
+
+def test_gps_delivers_at_its_rate_the_state_of_its_delay_before() -> None:
+    cfg = PlantConfig.from_params({"SIM_GPS_HZ": 10, "SIM_GPS_DELAY_MS": 110})
+    sensors = _sensors(cfg)
+    base = Plant(cfg).initial_state("air")
+    fixes = []
+    for k in range(200):  # 0.4 s at 500 Hz, the vehicle moving north at 1 m/s
+        t_us = 2000 * k
+        s = dataclasses.replace(base, pos_ned_m=(t_us * 1e-6, 0.0, 0.0))
+        fixes.append((t_us, sensors.sample(s, t_us).gps))
+    new = [(t, g) for i, (t, g) in enumerate(fixes) if i == 0 or g != fixes[i - 1][1]]
+    assert [t for t, _ in new] == [0, 100_000, 200_000, 300_000]
+    for t_us, g in new:
+        assert g.t_fix_us == t_us
+        north = (g.lat_deg - HOME[0]) / math.degrees(1.0 / R_E)
+        assert north == pytest.approx(max(0.0, (t_us - 110_000) * 1e-6), abs=1e-9)
+
+
+def test_odometry_scale_error_and_encoder_steps_with_noise_on() -> None:
+    cfg = PlantConfig.from_params({"SIM_NOISE_EN": 1, "SIM_ODO_NOISE": 0.0})
+    s = dataclasses.replace(Plant(cfg).initial_state("ground"), wheel_omega_rad_s=(10.0, 10.0))
+    f = _sensors(cfg, 3).sample(s, 0)
+    scale = np.array(f.wheels.omega_rad_s) / 10.0 - 1.0
+    assert np.all(np.abs(scale) < 4 * cfg.odometry_scale_sigma) and np.all(scale != 0.0)
+    steps = np.array(f.arms.angle_rad) / (2 * math.pi / 4096)
+    assert steps == pytest.approx(np.round(steps), abs=1e-9)
+    assert np.abs(np.array(f.arms.angle_rad) - af.ARM.beta_lock_rad).max() < 0.02
