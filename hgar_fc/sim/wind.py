@@ -1,7 +1,7 @@
 """Wind: a steady wind plus Dryden turbulence, the air velocity the drag model acts against.
 
 Role: ``Wind.step(dt_s) -> (wn, we, wd)`` [m/s, NED] advances the air velocity at the vehicle by one
-physics step; the plant applies its linear drag to the airspeed v - w (MODEL.md 4.3 with wind,
+physics step; the plant applies its linear drag to the airspeed v - w (docs/model.md 4.3 with wind,
 docs/estimator.md 3). Parameters as ArduPilot SITL names them: SIM_WIND_SPD [m/s], SIM_WIND_DIR
 [deg, the direction it blows *from*, clockwise from north], SIM_WIND_TURB [m/s rms per axis].
 

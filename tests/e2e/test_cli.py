@@ -149,6 +149,7 @@ def test_seed_reproduces_a_noisy_run_exactly(launch, tmp_path) -> None:
             str(params),
             "--params-save",
             str(tmp_path / "out.params"),
+            sensors=None,  # no --sensors: the parameter file's SIM_NOISE_EN applies
         )
         assert v.wait() == 0
         tracks.append(_gps_track(log))

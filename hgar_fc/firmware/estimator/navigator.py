@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.estimator import kalman
 from hgar_fc.firmware.estimator.status import EstimatorFlag, EstimatorStatus
+from hgar_fc.firmware.geometry import euler_to_quat
 from hgar_fc.geomag import field_ned_gauss
 from hgar_fc.interfaces import SensorFrame
 
@@ -105,7 +106,7 @@ class EstimatorConfig:
     mass_kg: float = 3.65
     """The firmware's believed mass (airframe + payload) for the drag-based wind estimate."""
     drag_k_f_n_s_m: tuple[float, float] = (0.5, 0.5)
-    """Horizontal linear drag K_f,x, K_f,y of MODEL.md 4.3; 0 turns the wind estimate off."""
+    """Horizontal linear drag K_f,x, K_f,y of docs/model.md 4.3; 0 turns the wind estimate off."""
 
 
 class Estimator:
@@ -265,7 +266,7 @@ class Estimator:
         m_e = cr * my - sr * mz
         yaw = self._ref_heading - math.atan2(m_e, m_n)
         yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-        self._q = _euler_to_quat(roll, pitch, yaw)
+        self._q = euler_to_quat((roll, pitch, yaw))
         # at rest the gyroscope reads its bias (Earth's rate, 7e-5 rad/s, is below the noise)
         self._bg = (self._g_sum[0] / n, self._g_sum[1] / n, self._g_sum[2] / n)
         self._baro_ref_m = self._baro_sum / n
@@ -563,15 +564,3 @@ class _Innovations:
         self.baro_ratio = 0.0
         self.mag_ratio = 0.0
         self.odometry_ratio = 0.0
-
-
-def _euler_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
