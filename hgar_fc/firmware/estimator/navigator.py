@@ -113,7 +113,7 @@ class Estimator:
     """Attitude, velocity, position and IMU biases from raw sensors (module docstring)."""
 
     def __init__(self, config: EstimatorConfig, lat0_deg: float, lon0_deg: float) -> None:
-        self.config = config
+        self.configure(config)
         self._lat0 = lat0_deg
         self._lon0 = lon0_deg
         self._m_per_deg_n = math.radians(1.0) * EARTH_RADIUS_M
@@ -125,6 +125,10 @@ class Estimator:
     def configure(self, config: EstimatorConfig) -> None:
         """New tunables from the next epoch on (the state is kept)."""
         self.config = config
+        # constants of the fast loop, bound once
+        self._g = config.gravity_m_s2
+        self._k_speed = 0.5 * config.wheel_radius_m
+        self._k_turn = config.wheel_radius_m / config.track_m
 
     def reset(self) -> None:
         """Back to the unaligned state of boot."""
@@ -190,7 +194,7 @@ class Estimator:
         r22 = 1.0 - 2.0 * (xx + yy)
         an = (1.0 - 2.0 * (yy + zz)) * fx + 2.0 * (xy - wz) * fy + 2.0 * (xz + wy) * fz - self._bn
         ae = 2.0 * (xy + wz) * fx + (1.0 - 2.0 * (xx + zz)) * fy + 2.0 * (yz - wx) * fz - self._be
-        ad = r20 * fx + r21 * fy + r22 * fz + self.config.gravity_m_s2 - self._bd
+        ad = r20 * fx + r21 * fy + r22 * fz + self._g - self._bd
         vn, ve, vd = self._vn, self._ve, self._vd
         self._vn, self._ve, self._vd = vn + an * dt, ve + ae * dt, vd + ad * dt
         self._pn += (vn + 0.5 * an * dt) * dt
@@ -198,11 +202,16 @@ class Estimator:
         self._pd += (vd + 0.5 * ad * dt) * dt
         if t_us >= self._next_epoch_us:
             self._epoch(s, t_us)
+            w, x, y, z = self._q  # the epoch corrected the attitude: report the corrected one
+            xx, yy, zz = x * x, y * y, z * z
+            xy, wz = x * y, w * z
+            r20 = 2.0 * (x * z - w * y)
+            r21 = 2.0 * (y * z + w * x)
+            r22 = 1.0 - 2.0 * (xx + yy)
         roll = math.atan2(r21, r22)
         pitch = math.asin(-r20 if -1.0 <= r20 <= 1.0 else (-1.0 if r20 > 0.0 else 1.0))
         yaw = math.atan2(2.0 * (wz + xy), 1.0 - 2.0 * (yy + zz))
         w_left, w_right = s.wheels.omega_rad_s
-        cfg = self.config
         return Estimate(
             t_us * 1e-6,
             (self._pn, self._pe, self._pd),
@@ -210,8 +219,8 @@ class Estimator:
             (roll, pitch, yaw),
             self._q,
             (gx, gy, gz),
-            cfg.wheel_radius_m * 0.5 * (w_left + w_right),
-            cfg.wheel_radius_m * (w_left - w_right) / cfg.track_m,
+            self._k_speed * (w_left + w_right),
+            self._k_turn * (w_left - w_right),
             s.ground_contact,
             True,
             self._wind,
