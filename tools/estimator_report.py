@@ -188,15 +188,20 @@ def plot(s: Scenario, out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    a, t = s.arrays, s.arrays["t_s"]
+    # from the end of the alignment on (before it the estimator has no solution to compare)
+    keep = s.arrays["valid"] > 0.0
+    a = {k: v[keep] for k, v in s.arrays.items()}
+    t = a["t_s"]
     paths = []
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     dp = a["est_pos"] - a["pos"]
     for i, (ax, label) in enumerate(zip(axes, ("north", "east", "down"), strict=True)):
         sigma = a["sigma"][:, 0 if i < 2 else 1]
-        band = np.minimum(3.0 * sigma, 5.0)
+        band = 3.0 * sigma
         ax.fill_between(t, -band, band, color="0.85", label="estimator 3-sigma")
         ax.plot(t, dp[:, i], lw=0.8, label="estimate - truth")
+        lim = 1.5 * max(float(np.abs(dp[:, i]).max()), float(np.median(band)))
+        ax.set_ylim(-lim, lim)
         ax.set_ylabel(f"{label} error [m]")
         ax.axvline(s.t0, color="k", ls=":", lw=0.8)
     axes[0].legend(loc="upper right", fontsize=8)
