@@ -74,7 +74,8 @@ def _recording(sim: Simulation) -> Record:
         count[0] += 1
         if count[0] % RECORD_EVERY:
             return
-        est, truth, st = fw.est, vehicle.state, fw.estimator.status
+        est, truth, st = fw.status.estimate, vehicle.state, fw.status.estimator
+        assert st is not None  # the noisy profile flies on the estimator
         assert est is not None
         rec.add(
             t_s=t_us * 1e-6,
@@ -100,7 +101,7 @@ def _recording(sim: Simulation) -> Record:
 def _ready_sim(seed: int, configuration: str = "air", **params: float) -> tuple[Simulation, Record]:
     sim = Simulation(sensors="noisy", seed=seed, configuration=configuration, params=params or None)
     rec = _recording(sim)
-    sim.run_until(lambda s: sim.firmware.estimator.status.ready, timeout_s=5.0)
+    sim.run_until(lambda s: sim.firmware.status.estimator.ready, timeout_s=5.0)
     return sim, rec
 
 
@@ -162,7 +163,8 @@ def ground(seed: int) -> tuple[dict[str, np.ndarray], float, dict]:
     for north, east in SQUARE:
         sim.drive_to(north, east)
         sim.run_for(0.02)
-        sim.run_until(lambda s: sim.firmware.driver.reached, timeout_s=20.0)
+        reached = lambda s: sim.firmware.status.drive_reached_target is not None  # noqa: E731
+        sim.run_until(reached, timeout_s=20.0)
         n, e, _ = sim.state.pos_ned_m
         worst = max(worst, math.hypot(n - north, e - east))
     return rec.arrays(), t0, {"waypoint_max_m": worst}

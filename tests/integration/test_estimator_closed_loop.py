@@ -19,7 +19,7 @@ HOVER_BOUNDS = {"tilt_deg": 0.5, "yaw_deg": 1.5, "horiz_m": 0.3, "alt_m": 0.15, 
 
 
 def _ready(sim: Simulation) -> None:
-    sim.run_until(lambda s: sim.firmware.estimator.status.ready, timeout_s=5.0)
+    sim.run_until(lambda s: sim.firmware.status.estimator.ready, timeout_s=5.0)
 
 
 def _errors(sim: Simulation, t0: float, t1: float = math.inf) -> dict[str, float]:
@@ -94,7 +94,7 @@ def test_gps_loss_in_flight_lands_within_1_s_and_position_recovers() -> None:
     sim.arm()
     sim.takeoff(4.0)
     sim.run_for(8.0)
-    assert sim.firmware.estimator.status.position_valid
+    assert sim.firmware.status.estimator.position_valid
     sim.events()
     sim.set_param("SIM_GPS_FAIL", 1)
     t_fail = sim.t_s
@@ -102,13 +102,13 @@ def test_gps_loss_in_flight_lands_within_1_s_and_position_recovers() -> None:
     assert sim.t_s - t_fail <= 1.0
     texts = [getattr(e, "text", "") for e in sim.events()]
     assert "Failsafe: position estimate lost, land" in texts
-    assert not sim.firmware.estimator.status.position_valid
+    assert not sim.firmware.status.estimator.position_valid
     sim.run_for(1.5)
     sim.set_param("SIM_GPS_FAIL", 0)
     sim.run_for(1.5)
-    status = sim.firmware.estimator.status
+    status = sim.firmware.status.estimator
     assert status.position_valid
-    est, truth = sim.firmware.est.pos_ned_m, sim.state.pos_ned_m
+    est, truth = sim.firmware.status.estimate.pos_ned_m, sim.state.pos_ned_m
     assert math.hypot(est[0] - truth[0], est[1] - truth[1]) < 0.5
     assert any("Failsafe cleared" in getattr(e, "text", "") for e in sim.events())
 
@@ -120,7 +120,8 @@ def test_ground_square_with_noise_reaches_every_waypoint_within_0_3_m() -> None:
     for north, east in ((2.0, 0.0), (2.0, 2.0), (0.0, 2.0), (0.0, 0.0)):
         sim.drive_to(north, east)
         sim.run_for(0.02)
-        sim.run_until(lambda s: sim.firmware.driver.reached, timeout_s=15.0)
+        reached = lambda s: sim.firmware.status.drive_reached_target is not None  # noqa: E731
+        sim.run_until(reached, timeout_s=15.0)
         n, e, _ = sim.state.pos_ned_m
         assert math.hypot(n - north, e - east) <= 0.3
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.estimator import kalman
 from hgar_fc.firmware.estimator.status import EstimatorFlag, EstimatorStatus
-from hgar_fc.firmware.geometry import euler_to_quat
+from hgar_fc.frames import euler_to_quat
 from hgar_fc.geomag import field_ned_gauss
 from hgar_fc.interfaces import SensorFrame
 
