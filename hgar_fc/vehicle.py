@@ -25,6 +25,7 @@ from hgar_fc.sim.params import SIM_PARAM_DEFS, PlantConfig
 from hgar_fc.sim.plant import Plant
 from hgar_fc.sim.sensors import Sensors
 from hgar_fc.sim.state import PlantState
+from hgar_fc.sim.wind import Wind
 
 PHYSICS_RATE_HZ = 1000
 FIRMWARE_RATE_HZ = 500
@@ -34,6 +35,22 @@ DEFAULT_ORIGIN = GeoOrigin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0
 """PX4 SITL's default home (Zurich), so that maps in ground stations look familiar."""
 
 CONFIGURATIONS = ("air", "ground")
+
+SENSOR_PROFILES: dict[str, dict[str, float]] = {
+    "ideal": {"SIM_NOISE_EN": 0, "EKF_EN": 0},
+    "noisy": {"SIM_NOISE_EN": 1, "EKF_EN": 1},
+}
+"""``--sensors`` / ``Simulation(sensors=...)``: "ideal" is the paper's full-state feedback on exact
+sensors; "noisy" is how PX4 SITL starts: sensor noise and biases on, flying on the estimator."""
+
+
+def apply_sensor_profile(registry: ParamRegistry, name: str) -> None:
+    """Write the ``SENSOR_PROFILES`` entry ``name`` into ``registry`` (ValueError if unknown)."""
+    profile = SENSOR_PROFILES.get(name)
+    if profile is None:
+        raise ValueError(f"sensors must be one of {tuple(SENSOR_PROFILES)}, not {name!r}")
+    for param, value in profile.items():
+        registry.set(param, value)
 
 
 def build_registry(extra_defs: Iterable[ParamDef] = ()) -> ParamRegistry:
@@ -78,6 +95,9 @@ class Vehicle:
         self.sensors = Sensors(
             self.config, origin.lat_deg, origin.lon_deg, origin.alt_amsl_m, self.rng, airframe
         )
+        # the wind has its own stream (spawned from the seed), so turning it on leaves the
+        # sensor noise sequence of a seed unchanged
+        self.wind = Wind(self.config, self.rng.spawn(1)[0])
         belief = self.config.payload_kg if believed_payload_kg is None else believed_payload_kg
         self._boot = (configuration, yaw_rad, belief)
         self.firmware = Firmware(registry, origin, airframe, rotor=chosen.rotor, payload_kg=belief)
@@ -112,6 +132,7 @@ class Vehicle:
         self.config = PlantConfig.from_params(self.registry)
         self.plant.reconfigure(self.config)
         self.sensors.reconfigure(self.config)
+        self.wind.reconfigure(self.config)
 
     def firmware_tick(self, t_us: int) -> None:
         """Sample the sensors and run one firmware update (500 Hz task)."""
@@ -120,4 +141,5 @@ class Vehicle:
 
     def physics_tick(self, t_us: int) -> None:
         """Advance the plant by one physics step with the held actuator command (1 kHz task)."""
-        self.state = self.plant.step(self.state, self.command, PHYSICS_DT_US * 1e-6)
+        dt_s = PHYSICS_DT_US * 1e-6
+        self.state = self.plant.step(self.state, self.command, dt_s, self.wind.step(dt_s))

@@ -31,6 +31,8 @@ class ArmingContext:
     estimate_valid: bool
     gps_ok: bool
     flying: bool
+    estimator_ready: bool = True
+    """EKF_EN = 1: aligned, settled and (in AIR configuration) with a valid position."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +78,12 @@ ARMING_CHECKS: tuple[Check, ...] = (
         RefusalCode.MODE_FORBIDS_ARMING,
         lambda c: not c.mode_allows_arming,
         lambda c: f"arming not allowed in {c.mode_name} mode",
+    ),
+    Check(
+        "estimator",
+        RefusalCode.ESTIMATOR_NOT_READY,
+        lambda c: not c.estimator_ready,
+        lambda c: "estimator not ready",
     ),
     Check(
         "estimate",

@@ -16,6 +16,8 @@ import math
 from hgar_fc.airframe import Airframe, RotorConstants, preset
 from hgar_fc.firmware.driving import GroundDriver
 from hgar_fc.firmware.estimate import Estimate
+from hgar_fc.firmware.estimator import Estimator, EstimatorConfig
+from hgar_fc.firmware.estimator.params import estimator_config
 from hgar_fc.firmware.failsafe import FailsafeConfig
 from hgar_fc.firmware.flight import FlightController, FlightGains, FlightLimits
 from hgar_fc.firmware.modes.base import ModeInputs, ModeRequest
@@ -93,6 +95,8 @@ class FirmwareCore:
         self.t_us = 0
         self.sensors: SensorFrame | None = None
         self.est: Estimate | None = None
+        self.estimator = Estimator(self._estimator_config(), origin.lat_deg, origin.lon_deg)
+        self.ekf_enabled = params["EKF_EN"] == 1
         self.configuration = Configuration.GROUND
         self.arms_locked_full = False
         self._arms_key: tuple | None = None
@@ -160,9 +164,32 @@ class FirmwareCore:
             )
         )
         self.supervisor.config = FailsafeConfig(
-            int(p["NAV_DLL_ACT"]), int(p["NAV_RCL_ACT"]), int(p["COM_LOW_BAT_ACT"])
+            int(p["NAV_DLL_ACT"]),
+            int(p["NAV_RCL_ACT"]),
+            int(p["COM_LOW_BAT_ACT"]),
+            int(p["COM_POSCTL_NAVL"]),
         )
+        self.estimator.configure(self._estimator_config())
+        ekf = p["EKF_EN"] == 1
+        if ekf and not self.ekf_enabled:
+            self.estimator.reset()  # switched on: align again from the next sample
+        self.ekf_enabled = ekf
         self.params_dirty = False
+
+    def _estimator_config(self) -> EstimatorConfig:
+        k_f = self.airframe.drag.k_f_n_s_m if self.params["HGAR_DRAG_COMP"] == 1 else NO_DRAG
+        return estimator_config(
+            self.params, self.airframe.ground, self.payload.mass.mass_kg, (k_f[0], k_f[1])
+        )
+
+    def estimator_ready(self) -> bool:
+        """EKF_EN = 0 flies on the truth; otherwise aligned, settled and, to fly, positioned."""
+        if not self.ekf_enabled:
+            return True
+        status = self.estimator.status
+        if self.configuration is Configuration.AIR:
+            return status.ready
+        return status.attitude_ready
 
     # ------------------------------------------------------------------ events
     def notify(self, severity: Severity, text: str) -> None:
@@ -188,6 +215,7 @@ class FirmwareCore:
         if payload.version != self._payload_version:
             self._payload_version = payload.version
             self.flight.set_mass(payload.mass)
+            self.estimator.configure(self._estimator_config())
 
     def classify_configuration(self, sensors: SensorFrame) -> None:
         """The configuration after the sequencer stepped: TO_* while it runs, else what the arms
@@ -290,6 +318,8 @@ class FirmwareCore:
             driver.target if driver.reached else None,
             setpoint.__class__ is Idle,
             setpoint.__class__ in (Drive, DriveTo) and command.wheel_torque_n_m != (0.0, 0.0),
+            self.estimator.status if self.ekf_enabled else None,
+            self.estimator_ready(),
         )
         return status
 

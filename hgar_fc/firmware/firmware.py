@@ -100,8 +100,11 @@ class Firmware:
         c.sensors = sensors
         if c.params_dirty:
             c.refresh_params()
-        ground = c.airframe.ground
-        est = c.est = estimate_from(sensors, ground.wheel_radius_m, ground.track_width_m)
+        if c.ekf_enabled:
+            est = c.est = c.estimator.update(sensors)
+        else:
+            ground = c.airframe.ground
+            est = c.est = estimate_from(sensors, ground.wheel_radius_m, ground.track_width_m)
         if not c.home_set and est.valid:
             c.set_home(est)
         c.update_payload(t_s, sensors)
@@ -260,4 +263,6 @@ class Firmware:
             target_pos_ned_m=s.position_target_ned_m,
             failsafe_active=s.failsafe,
             plans=store.plans(),
+            truth=sensors.ideal,
+            estimator=s.estimator,
         )

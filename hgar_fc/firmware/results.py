@@ -57,6 +57,7 @@ class RefusalCode(Enum):
     MODE_NOT_AVAILABLE = "mode_not_available"
     MODE_FORBIDS_ARMING = "mode_forbids_arming"
     NO_ESTIMATE = "no_estimate"
+    ESTIMATOR_NOT_READY = "estimator_not_ready"
     NO_GPS = "no_gps"
     OUT_OF_RANGE = "out_of_range"
     NOT_FINITE = "not_finite"

@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 from hgar_fc.firmware.arming import ArmingContext
 from hgar_fc.firmware.estimate import Estimate
+from hgar_fc.firmware.estimator.status import EstimatorStatus
 from hgar_fc.firmware.payload import PayloadState
 from hgar_fc.firmware.transform import TransformStatus
 from hgar_fc.firmware.types import Configuration, Health, LandedState, ModeId
@@ -65,6 +66,10 @@ class VehicleStatus(NamedTuple):
     """The mode asked for nothing (Idle) in the tick."""
     wheels_driven: bool
     """The ground driver commanded wheel torque in the tick."""
+    estimator: EstimatorStatus | None = None
+    """The estimator's status; None when flying on the truth (EKF_EN = 0)."""
+    estimator_ready: bool = True
+    """The arming condition of the estimator (docs/estimator.md 6); True on the truth."""
 
 
 def landed_state(flying: bool, armed: bool, mode: ModeId, landing: bool) -> LandedState:
@@ -97,4 +102,5 @@ def arming_context(s: VehicleStatus) -> ArmingContext:
         estimate_valid=s.estimate.valid,
         gps_ok=s.sensors.gps.fix_type >= 3,
         flying=s.flying,
+        estimator_ready=s.estimator_ready,
     )

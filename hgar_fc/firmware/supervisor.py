@@ -147,6 +147,8 @@ class Supervisor:
             ),
             transform_fault=s.transform.fault is not None,
             arms_unlocked=not s.arms_locked_full,
+            position_lost=s.estimator is not None and not s.estimator.position_valid,
+            estimator_unhealthy=s.estimator is not None and not s.estimator.ready,
         )
         if health == self.health:
             return False

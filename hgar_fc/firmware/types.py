@@ -16,13 +16,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum, IntEnum
 
+from hgar_fc.firmware.estimator.status import EstimatorStatus
 from hgar_fc.firmware.results import ACCEPTED as ACCEPTED
 from hgar_fc.firmware.results import RESULT_OF as RESULT_OF
 from hgar_fc.firmware.results import CommandResult as CommandResult
 from hgar_fc.firmware.results import Refusal as Refusal
 from hgar_fc.firmware.results import RefusalCode as RefusalCode
 from hgar_fc.firmware.results import Result as Result
-from hgar_fc.interfaces import Quad, QuadBool, Vec3
+from hgar_fc.interfaces import IdealState, Quad, QuadBool, Vec3
 
 # --------------------------------------------------------------------------- enums
 
@@ -343,6 +344,10 @@ class Health:
     manual_control_lost: bool = False
     transform_fault: bool = False
     arms_unlocked: bool = False
+    position_lost: bool = False
+    """The estimator has no valid horizontal position (EKF_EN = 1 only; docs/estimator.md 6)."""
+    estimator_unhealthy: bool = False
+    """The estimator is flying but not ready (aligning, or a measurement failing its gate)."""
 
 
 @dataclass(frozen=True)
@@ -402,6 +407,10 @@ class TelemetrySnapshot:
     target_pos_ned_m: Vec3 | None
     failsafe_active: str | None
     plans: dict[MissionType, tuple[MissionItem, ...]] = field(default_factory=dict)
+    truth: IdealState | None = None
+    """The simulator's ground truth (SIM_STATE), None when SIM_IDEAL_EN = 0."""
+    estimator: EstimatorStatus | None = None
+    """The estimator's status (ESTIMATOR_STATUS); None when flying on the truth (EKF_EN = 0)."""
 
 
 # --------------------------------------------------------------------------- events

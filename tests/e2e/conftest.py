@@ -33,8 +33,14 @@ class VehicleProcess(HgarProcess):
         return self.connect(**options)
 
 
-def start_vehicle(*args: str, **kw: Any) -> VehicleProcess:
-    """The plugin's ``start_vehicle`` giving a ``VehicleProcess`` (``instance=`` pins N)."""
+def start_vehicle(*args: str, sensors: str | None = "ideal", **kw: Any) -> VehicleProcess:
+    """The plugin's ``start_vehicle`` giving a ``VehicleProcess`` (``instance=`` pins N).
+
+    The suite's vehicles default to ``--sensors ideal`` (exact sensors, flying on the truth) so
+    that their expected values are exact; the estimator's tests pass ``sensors="noisy"``, and
+    ``sensors=None`` runs the command's own default."""
+    if sensors is not None and "--sensors" not in args:
+        args = ("--sensors", sensors, *args)
     v = process.start_vehicle(*args, cls=VehicleProcess, **kw)
     assert isinstance(v, VehicleProcess)
     return v

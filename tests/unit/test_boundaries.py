@@ -44,8 +44,15 @@ LEAF_MODULES = (
     "hgar_fc/airframe.py",
     "hgar_fc/frames.py",
     "hgar_fc/version.py",
+    "hgar_fc/geomag.py",
 )
-ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe", "hgar_fc.frames")
+ALLOWED_FOR_CORE = (
+    "hgar_fc.interfaces",
+    "hgar_fc.params",
+    "hgar_fc.airframe",
+    "hgar_fc.frames",
+    "hgar_fc.geomag",
+)
 
 
 @pytest.mark.parametrize("path", _modules(), ids=_rel)
