@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ground_station.client import MODES, Client, VehicleError, connect
 from ground_station.plan_files import PlanFileError, read_plan
-from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
+from hgar_fc.dialect import GCS_LOCAL_PORT_BASE
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -116,46 +116,80 @@ def _mission(c: Client, args: argparse.Namespace) -> str:
     return f"{len(items)} items uploaded"
 
 
+GLOBAL_DEFAULTS: dict[str, object] = {
+    "instance": 0,
+    "url": None,
+    "timeout": 60.0,
+    "connect_timeout": 15.0,
+}
+
+
+def _global_options(parser: argparse.ArgumentParser, defaults: bool) -> None:
+    """The options every verb takes, before the verb or after it. After the verb they default to
+    SUPPRESS, so a value given before the verb is kept unless repeated after it."""
+
+    def default(name: str) -> object:
+        return GLOBAL_DEFAULTS[name] if defaults else argparse.SUPPRESS
+
+    parser.add_argument(
+        "--instance", type=int, default=default("instance"), help="vehicle instance (default 0)"
+    )
+    parser.add_argument(
+        "--url", default=default("url"), help="pymavlink connection (udpout:127.0.0.1:18570+N)"
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=default("timeout"),
+        help="timeout of waits, vehicle seconds (60)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=default("connect_timeout"),
+        help="wall seconds to find the vehicle (15)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="hgar-gcs", description="Ground-station verbs for a running hgar-fc (MAVLink 2, UDP)."
     )
-    p.add_argument("--instance", type=int, default=0, help="vehicle instance (default 0)")
-    p.add_argument("--url", help="pymavlink connection (default udpout:127.0.0.1:18570+N)")
-    p.add_argument(
-        "--timeout", type=float, default=60.0, help="timeout of waits, vehicle seconds (60)"
-    )
-    p.add_argument(
-        "--connect-timeout", type=float, default=15.0, help="wall seconds to find the vehicle"
-    )
+    _global_options(p, defaults=True)
+    common = argparse.ArgumentParser(add_help=False)
+    _global_options(common, defaults=False)
     verbs = p.add_subparsers(dest="verb", required=True)
-    verbs.add_parser("status", help="one line of vehicle state").set_defaults(run=_status)
+
+    def verb(name: str, help_text: str) -> argparse.ArgumentParser:
+        return verbs.add_parser(name, help=help_text, parents=[common])
+
+    verb("status", "one line of vehicle state").set_defaults(run=_status)
     for name, run in (("arm", _arm), ("disarm", _disarm)):
-        v = verbs.add_parser(name, help=f"{name} (--force: 21196)")
+        v = verb(name, f"{name} (--force: 21196)")
         v.add_argument("--force", action="store_true")
         v.set_defaults(run=run)
-    v = verbs.add_parser("takeoff", help="take off to ALT m above home (default MIS_TAKEOFF_ALT)")
+    v = verb("takeoff", "take off to ALT m above home (default MIS_TAKEOFF_ALT)")
     v.add_argument("altitude", type=float, nargs="?")
     v.add_argument("--wait", action="store_true", help="wait until the altitude is reached")
     v.set_defaults(run=_takeoff)
-    v = verbs.add_parser("land", help="land (then auto-disarm)")
+    v = verb("land", "land (then auto-disarm)")
     v.add_argument("--wait", action="store_true", help="wait until disarmed")
     v.set_defaults(run=_land)
-    v = verbs.add_parser("mode", help="set a mode")
+    v = verb("mode", "set a mode")
     v.add_argument("name", choices=sorted(MODES))
     v.set_defaults(run=_mode)
-    v = verbs.add_parser("transform", help="fold for driving (ground) or unfold (air); waits")
+    v = verb("transform", "fold for driving (ground) or unfold (air); waits")
     v.add_argument("target", choices=("ground", "air"))
     v.set_defaults(run=_transform)
-    v = verbs.add_parser("payload", help="payload mass the controllers use, kg")
+    v = verb("payload", "payload mass the controllers use, kg")
     v.add_argument("kg", type=float)
     v.set_defaults(run=_payload)
-    v = verbs.add_parser("param", help="get NAME | set NAME VALUE | list")
+    v = verb("param", "get NAME | set NAME VALUE | list")
     v.add_argument("action", choices=("get", "set", "list"))
     v.add_argument("name", nargs="?")
     v.add_argument("value", type=float, nargs="?")
     v.set_defaults(run=_param)
-    v = verbs.add_parser("mission", help="upload FILE (.plan or QGC WPL 110)")
+    v = verb("mission", "upload FILE (.plan or QGC WPL 110)")
     v.add_argument("action", choices=("upload",))
     v.add_argument("file", type=Path)
     v.add_argument("--start", action="store_true", help="start the mission after the upload")

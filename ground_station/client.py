@@ -14,11 +14,19 @@ a vehicle that stopped talking (``VehicleLostError`` after ``stall_timeout_s`` o
 
 Threads. A reader thread receives every message, keeps the latest of each type and the STATUSTEXT
 history, feeds the inboxes of waiting calls and sends the periodic messages; calls made from the
-user's thread only send and wait. MAVLINK20 is set and the HGAR dialect registered (through
-``hgar_fc.mavlink.mavutil_setup``) before ``mavutil`` is imported (MAVLINK.md 1, 8).
+user's thread only send and wait. ``connect()`` registers the HGAR dialect with pymavlink's
+``mavutil`` (``hgar_fc.dialect.use_hgar_dialect``) when it connects; importing this module
+changes nothing in the environment or in ``sys.modules``.
+
+Answers. A COMMAND_ACK carries no request id, and a vehicle answers every copy of a resent
+command, so ACKs of an earlier request can arrive late. The client counts the copies each
+request sent and the answers it got: answers still owed by earlier requests of the same command
+are consumed first, never taken as the answer of a new one (they expire after
+``STALE_ANSWER_S``). ACKs addressed to another ground station are ignored.
 
 Units: SI and NED inside (positions north/east/down in metres from the vehicle's NED origin,
-altitudes in metres above home); wire units only through ``hgar_fc.mavlink.convert``.
+altitudes in metres above home); wire units only through ``hgar_fc.dialect`` (the one public
+module of hgar_fc this package uses, besides pymavlink).
 """
 
 from __future__ import annotations
@@ -33,12 +41,19 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from hgar_fc.firmware.types import GeoOrigin
-from hgar_fc.mavlink import convert
-from hgar_fc.mavlink.mavutil_setup import use_hgar_dialect
+from hgar_fc.dialect import (
+    CONFIGURATION_NAMES,
+    EARTH_RADIUS_M,
+    MODES,
+    GeoOrigin,
+    e7_to_deg,
+    mode_name,
+    ned_to_lat_lon_e7,
+    use_hgar_dialect,
+)
+from hgar_fc.dialect import mavlink as _dialect
 
-mavutil = use_hgar_dialect()
-mavlink: Any = mavutil.mavlink
+mavlink: Any = _dialect
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
@@ -58,14 +73,6 @@ CONFIGURATIONS = {
     "ground": mavlink.HGAR_CONFIGURATION_GROUND,
     "air": mavlink.HGAR_CONFIGURATION_AIR,
 }
-CONFIGURATION_NAMES = {
-    mavlink.HGAR_CONFIGURATION_GROUND: "ground",
-    mavlink.HGAR_CONFIGURATION_AIR: "air",
-    mavlink.HGAR_CONFIGURATION_TRANSFORMING_TO_GROUND: "to_ground",
-    mavlink.HGAR_CONFIGURATION_TRANSFORMING_TO_AIR: "to_air",
-}
-MODES = {wire.name: wire for wire in convert.MODE_TABLE}
-"""Mode name ("Hold", "Offboard", ...) -> its PX4 wire form."""
 
 PARAM_TYPE_INT32 = mavlink.MAV_PARAM_TYPE_INT32
 PARAM_TYPE_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
@@ -94,6 +101,8 @@ MISSION_TIMEOUT_S = 1.5
 MISSION_RETRIES = 5
 COMMAND_RESEND_S = 0.5
 """Resend a COMMAND_* that has no ACK after this long [vehicle s] (MAVSDK's interval)."""
+STALE_ANSWER_S = 5.0
+"""An answer still owed by an earlier request is no longer expected after this [vehicle s]."""
 PARAM_RETRY_S = 1.0
 REASON_WAIT_S = 0.1
 """How long a refusal waits for the STATUSTEXT that explains it [vehicle s]."""
@@ -304,6 +313,8 @@ class Client:
         self._closed = False
         self._error: BaseException | None = None
         self._send_lock = threading.Lock()
+        self._owed: dict[int, tuple[int, float]] = {}
+        """Per command id: answers earlier requests may still get, and when they were asked."""
         self._send_heartbeat()
         self._reader = threading.Thread(target=self._read_loop, name="hgar-gcs-reader", daemon=True)
         self._reader.start()
@@ -562,8 +573,7 @@ class Client:
         hb = self.latest("HEARTBEAT")
         if hb is None:
             return ""
-        mode = convert.mode_from_custom_mode(hb.custom_mode)
-        return "?" if isinstance(mode, convert.Refusal) else convert.mode_name(mode)
+        return mode_name(hb.custom_mode) or "?"
 
     @property
     def landed_state(self) -> int:
@@ -608,10 +618,10 @@ class Client:
     def origin(self, timeout_s: float = 5.0) -> GeoOrigin:
         """The vehicle's NED origin, from HOME_POSITION (its lat/lon/alt and x/y/z offsets)."""
         home = self._home_position(timeout_s)
-        lat_home = convert.e7_to_deg(home.latitude)
-        lat0 = lat_home - math.degrees(home.x / convert.EARTH_RADIUS_M)
-        lon0 = convert.e7_to_deg(home.longitude) - math.degrees(
-            home.y / (convert.EARTH_RADIUS_M * math.cos(math.radians(lat0)))
+        lat_home = e7_to_deg(home.latitude)
+        lat0 = lat_home - math.degrees(home.x / EARTH_RADIUS_M)
+        lon0 = e7_to_deg(home.longitude) - math.degrees(
+            home.y / (EARTH_RADIUS_M * math.cos(math.radians(lat0)))
         )
         return GeoOrigin(lat0, lon0, home.altitude / 1000.0 + home.z)
 
@@ -692,17 +702,22 @@ class Client:
         final_timeout_s: float,
     ) -> Ack:
         progress: list[int] = []
+        copies = 0
         with self._inbox("COMMAND_ACK") as inbox:
-            ready = self._take(inbox, lambda m: m.command == command)
+            ready = self._take(inbox, lambda m: self._answers(command, m))
             attempts = max(1, math.ceil(timeout_s / COMMAND_RESEND_S))
             ack = None
-            for confirmation in range(attempts):
-                with self._send_lock:
-                    send(confirmation)
-                with self._cv:
-                    ack = self._wait(ready, COMMAND_RESEND_S)
-                if ack is not None:
-                    break
+            try:
+                for confirmation in range(attempts):
+                    with self._send_lock:
+                        send(confirmation)
+                    copies += 1
+                    with self._cv:
+                        ack = self._wait(ready, COMMAND_RESEND_S)
+                    if ack is not None:
+                        break
+            finally:
+                self._owe(command, copies - (ack is not None))
             if ack is None:
                 raise CommandError(f"command {command}", None, "no COMMAND_ACK")
             while final and ack.result == IN_PROGRESS:
@@ -717,6 +732,24 @@ class Client:
                     )
                 ack = nxt
         return Ack(command, ack.result, ack.progress, tuple(progress), ack.statustext_mark)
+
+    def _answers(self, command: int, msg: Any) -> bool:
+        """Whether a COMMAND_ACK answers the request being made (lock held): for this command
+        and this ground station, and not one still owed to an earlier request."""
+        if msg.command != command or msg.target_system not in (0, self.mav.srcSystem):
+            return False
+        owed, asked_s = self._owed.get(command, (0, 0.0))
+        if owed > 0 and not self._vehicle_s() - asked_s > STALE_ANSWER_S:
+            self._owed[command] = (owed - 1, asked_s)
+            return False
+        return True
+
+    def _owe(self, command: int, copies: int) -> None:
+        """``copies`` sent for ``command`` whose answers are still to come."""
+        if copies > 0:
+            with self._cv:
+                owed, _ = self._owed.get(command, (0, 0.0))
+                self._owed[command] = (owed + copies, self._vehicle_s())
 
     def _reason_after(self, mark: int) -> str | None:
         """The first WARNING-or-worse STATUSTEXT from index ``mark`` on (the refusal reason the
@@ -774,7 +807,7 @@ class Client:
     ) -> Ack:
         """MAV_CMD_DO_REPOSITION as COMMAND_INT (QGC's and MAVSDK's goto): a point north/east of
         the origin at ``altitude_m`` above home; in ground configuration a drive target."""
-        lat, lon = convert.ned_to_lat_lon_e7(north_m, east_m, self.origin())
+        lat, lon = ned_to_lat_lon_e7(north_m, east_m, self.origin())
         ack = self.command_int(
             mavlink.MAV_CMD_DO_REPOSITION,
             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -1061,7 +1094,7 @@ class Client:
         alt = math.nan if item.alt_m is None else item.alt_m
         if item.north_m is not None and item.east_m is not None:
             assert origin is not None
-            x, y = convert.ned_to_lat_lon_e7(item.north_m, item.east_m, origin)
+            x, y = ned_to_lat_lon_e7(item.north_m, item.east_m, origin)
             frame = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
         elif item.alt_m is not None:
             x, y = 0, 0
@@ -1124,6 +1157,7 @@ def connect(
     ``signing_key`` (32 bytes, the vehicle's ``--signing-key``) signs every frame sent; pymavlink
     stamps them from the wall clock, so use it with real-time runs (a vehicle in lockstep runs its
     signing clock ahead and refuses new streams stamped more than a minute behind it)."""
+    mavutil = use_hgar_dialect()
     conn = mavutil.mavlink_connection(
         url, source_system=source_system, source_component=source_component, dialect="hgar"
     )

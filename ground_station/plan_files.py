@@ -1,7 +1,7 @@
 """Mission files for ``hgar-gcs mission upload FILE``: QGroundControl ``.plan`` and QGC WPL 110.
 
 Role: turn a plan file into the client's ``WireItem`` rows (MAVLINK.md 3 mission protocol); the
-vehicle validates the items (``hgar_fc.mavlink.convert.mission_item_from_wire``) and refuses what
+vehicle validates the items (its wire conversion ``mission_item_from_wire``) and refuses what
 it cannot fly with a MAV_MISSION_RESULT. Units as in the files: latitude/longitude in degrees
 (sent as degE7), altitude in metres in the item's frame. No MODEL.md equation applies.
 
@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ground_station.client import WireItem, mavlink
-from hgar_fc.mavlink import convert
+from hgar_fc.dialect import deg_to_e7
 
 WPL_HEADER = "QGC WPL 110"
 LOCAL_XY_SCALE = 1e4
@@ -49,7 +49,7 @@ def _number(value: Any) -> float:
 
 def _xy(frame: int, x: float, y: float) -> tuple[int, int]:
     if frame in GLOBAL_FRAMES:
-        return convert.deg_to_e7(x), convert.deg_to_e7(y)
+        return deg_to_e7(x), deg_to_e7(y)
     if frame == mavlink.MAV_FRAME_LOCAL_NED:
         return round(x * LOCAL_XY_SCALE), round(y * LOCAL_XY_SCALE)
     return (0 if math.isnan(x) else round(x)), (0 if math.isnan(y) else round(y))

@@ -17,6 +17,10 @@ Runners:
     the time of the coming tick, so a command is handled within the tick it arrives in.
   * ``stop()`` only sets a flag, so it is safe to call from a signal handler.
 
+The wall clock is injected (``WallClock``; ``SYSTEM_CLOCK`` by default), so the pacing logic is
+tested in simulated wall time; how fast the real clock lets it run is a benchmark's question
+(tools/bench.py), not a test's.
+
 Statistics (``stats()``): tick-start jitter (actual minus ideal wall time) p50/p99/max, overruns
 (ticks that started more than one wall period late), slips (the runner fell more than
 ``max_lag_s`` behind and re-anchored its timeline instead of racing to catch up), per-task cost
@@ -31,6 +35,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 BASE_RATE_HZ = 1000
 """Physics rate: RK4 with dt = 1 ms (MODEL.md 4.5); every task rate must divide it."""
@@ -41,6 +46,29 @@ DEFAULT_MAX_LAG_S = 0.1
 _US_PER_S = 1_000_000
 _NS_PER_US = 1_000
 _NS_PER_S = 1_000_000_000
+
+
+class WallClock(Protocol):
+    """The wall clock the paced runner and the statistics read (injectable, so that tests of the
+    pacing logic run in simulated wall time and hold on a loaded machine)."""
+
+    def now_ns(self) -> int: ...
+
+    def sleep(self, seconds: float) -> None: ...
+
+    def cpu_s(self) -> float: ...
+
+
+class SystemClock:
+    """The real wall clock: ``time.perf_counter_ns``, ``time.sleep``, ``time.process_time``
+    (the builtins themselves: no Python-level call in the hot loop)."""
+
+    now_ns = staticmethod(time.perf_counter_ns)
+    sleep = staticmethod(time.sleep)
+    cpu_s = staticmethod(time.process_time)
+
+
+SYSTEM_CLOCK = SystemClock()
 
 
 @dataclass(frozen=True, slots=True)
@@ -194,6 +222,7 @@ class Scheduler:
         base_rate_hz: int = BASE_RATE_HZ,
         t0_us: int = 0,
         max_lag_s: float = DEFAULT_MAX_LAG_S,
+        clock: WallClock = SYSTEM_CLOCK,
     ) -> None:
         if isinstance(base_rate_hz, bool) or not isinstance(base_rate_hz, int):
             raise ValueError(f"base_rate_hz must be an integer, got {base_rate_hz!r}")
@@ -215,6 +244,8 @@ class Scheduler:
                 f"every task rate must divide the base rate {base_rate_hz} Hz: {listing} does not"
             )
         self._tasks = tuple(tasks)
+        self._clock = clock
+        self._now_ns = clock.now_ns
         self._base_rate_hz = base_rate_hz
         self._period_us = _US_PER_S // base_rate_hz
         self._t_us = int(t0_us)
@@ -279,20 +310,20 @@ class Scheduler:
         self._io_wakeups = 0
         self._wall_ns = 0
         self._cpu_s = 0.0
-        self._segment_wall0 = time.perf_counter_ns()
-        self._segment_cpu0 = time.process_time()
+        self._segment_wall0 = self._now_ns()
+        self._segment_cpu0 = self._clock.cpu_s()
 
     def tick(self) -> None:
         """Run the tasks due now in table order, then advance the clock by one period."""
         if self._running:
             raise RuntimeError("tick() called while a runner is running (from a task?)")
-        wall0 = time.perf_counter_ns()
-        cpu0 = time.process_time()
+        wall0 = self._now_ns()
+        cpu0 = self._clock.cpu_s()
         try:
             self._run_tick()
         finally:
-            self._wall_ns += time.perf_counter_ns() - wall0
-            self._cpu_s += time.process_time() - cpu0
+            self._wall_ns += self._now_ns() - wall0
+            self._cpu_s += self._clock.cpu_s() - cpu0
 
     def run_lockstep(
         self, *, ticks: int | None = None, until: Callable[[], bool] | None = None
@@ -334,8 +365,8 @@ class Scheduler:
         limit = self._check_limit(ticks)
         period_ns = self._period_us * _NS_PER_US / speedup
         max_lag_ns = self._max_lag_ns
-        clock = time.perf_counter_ns
-        sleep = time.sleep
+        clock = self._now_ns
+        sleep = self._clock.sleep
         io_runs = self._io_runs
         run_tick = self._run_tick
         self._begin()
@@ -383,8 +414,8 @@ class Scheduler:
         wall_ns = self._wall_ns
         cpu_s = self._cpu_s
         if self._running:
-            wall_ns += time.perf_counter_ns() - self._segment_wall0
-            cpu_s += time.process_time() - self._segment_cpu0
+            wall_ns += self._now_ns() - self._segment_wall0
+            cpu_s += self._clock.cpu_s() - self._segment_cpu0
         wall_s = wall_ns / _NS_PER_S
         sim_s = self._stats_ticks * self._period_us / _US_PER_S
         jitter = self._jitter
@@ -417,7 +448,7 @@ class Scheduler:
         )
 
     def _run_tick(self) -> None:
-        clock = time.perf_counter_ns
+        clock = self._now_ns
         cost = self._cost
         t_us = self._t_us
         try:
@@ -431,7 +462,7 @@ class Scheduler:
             self._stats_ticks += 1
 
     def _run_io(self, io_runs: tuple[tuple[int, Callable[[int], None]], ...]) -> None:
-        clock = time.perf_counter_ns
+        clock = self._now_ns
         cost = self._cost
         t_us = self._t_us
         for i, run in io_runs:
@@ -451,11 +482,11 @@ class Scheduler:
         if self._running:
             raise RuntimeError("the scheduler is already running (a runner was called from a task)")
         self._running = True
-        self._segment_wall0 = time.perf_counter_ns()
-        self._segment_cpu0 = time.process_time()
+        self._segment_wall0 = self._now_ns()
+        self._segment_cpu0 = self._clock.cpu_s()
 
     def _end(self) -> None:
-        self._wall_ns += time.perf_counter_ns() - self._segment_wall0
-        self._cpu_s += time.process_time() - self._segment_cpu0
+        self._wall_ns += self._now_ns() - self._segment_wall0
+        self._cpu_s += self._clock.cpu_s() - self._segment_cpu0
         self._running = False
         self._stop_requested = False

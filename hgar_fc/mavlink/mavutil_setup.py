@@ -1,10 +1,11 @@
 """Make pymavlink's ``mavutil`` (and MAVProxy) decode the HGAR dialect, in MAVLink 2.
 
-Role: MAVLINK.md 1 and 8. ``mavutil`` starts in MAVLink 1 on the ``all`` dialect unless MAVLINK20
-is set before it is imported, and ``mavutil.set_dialect`` / ``mavlink_connection(dialect=...)`` only
-find modules named ``pymavlink.dialects.v20.<name>``. ``use_hgar_dialect`` sets MAVLINK20=1 and
-MAVLINK_DIALECT=hgar, registers the generated module under ``pymavlink.dialects.v20.hgar`` (in
-``sys.modules`` only; pymavlink's installed files are not touched) and selects it. No units here.
+Role: MAVLINK.md 1 and 8. ``mavutil.set_dialect`` / ``mavlink_connection(dialect=...)`` only find
+modules named ``pymavlink.dialects.v20.<name>`` (with MAVLINK20 set) or ``...v10.<name>``.
+``register_hgar_dialect`` registers the generated MAVLink 2 module under both names (in
+``sys.modules`` only; pymavlink's installed files and the environment are not touched), so a
+``dialect="hgar"`` connection speaks MAVLink 2 whatever MAVLINK20 says. Nothing happens at import:
+clients call it when they connect. No units here.
 
 Command line: ``python -m hgar_fc.mavlink.mavutil_setup mavproxy [MAVProxy options]`` starts
 MAVProxy in this process with the dialect registered and ``--dialect hgar`` added, so MAVProxy
@@ -13,29 +14,26 @@ shows HGAR_STATUS and names MAV_CMD_HGAR_* with no change to the pymavlink insta
 
 from __future__ import annotations
 
-import os
 import runpy
 import sys
 from types import ModuleType
 
 DIALECT_NAME = "hgar"
-_V20_PACKAGE = "pymavlink.dialects.v20"
 
 
 def register_hgar_dialect() -> ModuleType:
-    """Set MAVLINK20=1 and make ``pymavlink.dialects.v20.hgar`` importable; return the module.
+    """Make ``pymavlink.dialects.v20.hgar`` and ``...v10.hgar`` importable; return the module.
 
-    Call it before ``from pymavlink import mavutil`` so that mavutil's import-time dialect is
-    HGAR in MAVLink 2; calling it later works too, for connections created afterwards.
+    Idempotent; connections created afterwards with ``dialect="hgar"`` decode HGAR messages.
     """
-    os.environ["MAVLINK20"] = "1"
-    os.environ["MAVLINK_DIALECT"] = DIALECT_NAME
+    import pymavlink.dialects.v10 as v10
     import pymavlink.dialects.v20 as v20
 
     from hgar_fc.mavlink.dialect import hgar
 
-    sys.modules[f"{_V20_PACKAGE}.{DIALECT_NAME}"] = hgar
-    setattr(v20, DIALECT_NAME, hgar)
+    for package in (v10, v20):
+        sys.modules[f"{package.__name__}.{DIALECT_NAME}"] = hgar
+        setattr(package, DIALECT_NAME, hgar)
     return hgar
 
 

@@ -10,8 +10,11 @@ import subprocess
 
 import pytest
 
-from ground_station.client import CommandError, connect, mavlink, mavutil
+from ground_station.client import CommandError, connect, mavlink
+from hgar_fc.dialect import use_hgar_dialect
 from tests.e2e.conftest import hgar_fc_command, start_vehicle
+
+mavutil = use_hgar_dialect()
 
 pytestmark = pytest.mark.e2e
 

@@ -45,6 +45,8 @@ LEAF_MODULES = (
     "hgar_fc/frames.py",
     "hgar_fc/version.py",
 )
+CLIENT_FACE = ("hgar_fc.dialect",)
+"""All that ground_station (a client) may import of hgar_fc."""
 ALLOWED_FOR_CORE = ("hgar_fc.interfaces", "hgar_fc.params", "hgar_fc.airframe", "hgar_fc.frames")
 
 
@@ -75,6 +77,9 @@ def test_module_respects_boundaries(path: Path) -> None:
         assert not bad, f"{rel} (mavlink) imports the plant: {bad}"
     if rel.startswith("hgar_fc/") and rel != "hgar_fc/__init__.py":
         assert "hgar_fc" not in imports, f"{rel} imports the package face"
+    if rel.startswith("ground_station/"):
+        bad = internal - set(CLIENT_FACE)
+        assert not bad, f"{rel} (a client) imports hgar_fc internals {bad}; use hgar_fc.dialect"
     uses_pymavlink = any(_starts(n, "pymavlink") for n in imports)
     if uses_pymavlink:
         assert rel.startswith(("hgar_fc/mavlink/", "ground_station/", "tools/")), (
@@ -97,3 +102,29 @@ def test_the_version_leaf_matches_pyproject() -> None:
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert project["version"] == __version__
+
+
+FACADE_SURFACE = frozenset(
+    {"update", "handle_command", "status", "snapshot", "drain_events", "references"}
+    | {"hold_reference", "params", "origin", "t_us"}
+)
+"""The public surface of hgar_fc.firmware.Firmware."""
+
+
+def test_simulation_uses_only_the_firmware_facade() -> None:
+    """``Simulation`` reaches the firmware only through its facade (no fw.flight, fw.sequencer)."""
+    tree = ast.parse((ROOT / "hgar_fc" / "simulation.py").read_text())
+    used = set()
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Attribute):
+            continue
+        base = node.value
+        if isinstance(base, ast.Attribute) and base.attr == "firmware":
+            used.add(node.attr)
+        elif isinstance(base, ast.Name) and base.id == "fw":
+            used.add(node.attr)
+    assert used, "the scan found no firmware access at all"
+    assert used <= FACADE_SURFACE, f"Simulation reaches past the facade: {used - FACADE_SURFACE}"
+    from hgar_fc.firmware.firmware import Firmware
+
+    assert {n for n in FACADE_SURFACE if n not in ("params", "origin")} <= set(dir(Firmware))

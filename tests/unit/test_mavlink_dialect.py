@@ -285,11 +285,14 @@ def test_qgc_actions_file_sends_the_transform_command() -> None:
 
 
 MAVUTIL_SCRIPT = """
-import struct, sys
-from hgar_fc.mavlink.mavutil_setup import use_hgar_dialect
+import os, struct, sys
+import ground_station.client  # importing the client registers nothing
+assert "pymavlink.dialects.v20.hgar" not in sys.modules and "MAVLINK20" not in os.environ
+from hgar_fc.dialect import use_hgar_dialect
 mavutil = use_hgar_dialect()
 from hgar_fc.mavlink.dialect import hgar
-assert mavutil.mavlink is hgar and mavutil.mavlink20()
+assert mavutil.mavlink is hgar and hgar.WIRE_PROTOCOL_VERSION == "2.0"
+assert "MAVLINK20" not in os.environ  # registered, not switched through the environment
 msg = hgar.MAVLink_hgar_status_message(7, 1, 7, 55, [1.0] * 4, [0.0] * 4, 5, [0.0] * 4, 0.25, 2,
                                        [0.0] * 3, 0)
 frame = msg.pack(hgar.MAVLink(None, 1, 1))
@@ -302,7 +305,7 @@ print(got.get_type(), got.transform_phase, got.payload_source, frame[0])
 
 
 def test_mavutil_setup_lets_mavutil_decode_hgar(tmp_path: Path) -> None:
-    # In a subprocess: it sets MAVLINK20 and switches mavutil's global dialect.
+    # In a subprocess: it registers the dialect and switches mavutil's global dialect.
     proc = subprocess.run(
         [sys.executable, "-c", MAVUTIL_SCRIPT, str(tmp_path / "hgar.tlog")],
         capture_output=True,

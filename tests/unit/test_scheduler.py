@@ -1,4 +1,8 @@
-"""Scheduler: task rates and order, refusals, lockstep and paced runs, I/O wake-up, statistics."""
+"""Scheduler: task rates and order, refusals, lockstep and paced runs, I/O wake-up, statistics.
+
+The paced runner's logic is tested in simulated wall time (``FakeClock``: sleeping advances it, a
+task "costs" time by advancing it), so these tests hold on a loaded machine; how fast the real
+clock lets it run is measured by tools/bench.py."""
 
 from __future__ import annotations
 
@@ -6,12 +10,34 @@ import math
 import select
 import signal
 import socket
-import time
 
 import numpy as np
 import pytest
 
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, Task, _Histogram
+
+
+class FakeClock:
+    """Simulated wall time: ``sleep`` advances it; ``work`` is a task spending CPU time."""
+
+    def __init__(self) -> None:
+        self.t_ns = 1_000_000_000
+        self.cpu = 0.0
+        self.sleeps = 0
+
+    def now_ns(self) -> int:
+        return self.t_ns
+
+    def sleep(self, seconds: float) -> None:
+        self.sleeps += 1
+        self.t_ns += round(seconds * 1e9)
+
+    def cpu_s(self) -> float:
+        return self.cpu
+
+    def work(self, seconds: float) -> None:
+        self.t_ns += round(seconds * 1e9)
+        self.cpu += seconds
 
 
 def _counter_tasks(rates: dict[str, int]) -> tuple[list[Task], dict[str, list[int]]]:
@@ -177,25 +203,27 @@ def test_runners_and_tick_refuse_reentry_from_a_task() -> None:
 
 
 def test_paced_speedup_10_keeps_sim_to_wall_ratio() -> None:
+    clock = FakeClock()
     tasks, calls = _counter_tasks({"physics": 1000, "firmware": 500})
-    sched = Scheduler(tasks)
-    wall0 = time.perf_counter()
+    sched = Scheduler(tasks, clock=clock)
+    wall0 = clock.now_ns()
     assert sched.run_paced(10.0, ticks=3000) == 3000
-    wall_s = time.perf_counter() - wall0
-    ratio = 3.0 / wall_s
-    assert 5.0 <= ratio <= 15.0, ratio
+    wall_s = (clock.now_ns() - wall0) / 1e9
+    assert wall_s == pytest.approx(0.2999, abs=1e-6)  # tick k starts at k * 0.1 ms
     stats = sched.stats()
-    assert stats.real_time_factor == pytest.approx(ratio, rel=0.05)
-    assert stats.paced_ticks == 3000
+    assert stats.real_time_factor == pytest.approx(3.0 / wall_s, rel=1e-6)
+    assert stats.paced_ticks == 3000 and stats.overruns == 0 and stats.jitter_max_ms == 0.0
     assert len(calls["firmware"]) == 1500
 
 
 def test_paced_real_time_sleeps_instead_of_spinning() -> None:
-    sched = Scheduler([Task("noop", 1000, lambda t: None)])
+    clock = FakeClock()
+    sched = Scheduler([Task("noop", 1000, lambda t: None)], clock=clock)
     sched.run_paced(1.0, ticks=100)
     stats = sched.stats()
-    assert 0.09 <= stats.wall_time_s <= 0.2
-    assert stats.cpu_share < 0.5
+    assert stats.wall_time_s == pytest.approx(0.099, abs=1e-9)
+    assert clock.sleeps == 99, "one sleep per gap between ticks"
+    assert stats.cpu_share == 0.0
 
 
 def test_io_task_runs_in_the_tick_after_data_arrives() -> None:
@@ -237,34 +265,40 @@ def test_io_task_runs_in_the_tick_after_data_arrives() -> None:
 
 
 def test_overruns_are_counted_for_a_slow_task() -> None:
-    sched = Scheduler([Task("slow", 1000, lambda t: time.sleep(0.003))])
+    clock = FakeClock()
+    sched = Scheduler([Task("slow", 1000, lambda t: clock.work(0.003))], clock=clock)
     sched.run_paced(1.0, ticks=10)
     stats = sched.stats()
     assert stats.overruns == 9, "every tick after the first starts > 1 period late"
     assert stats.slips == 0
-    assert stats.jitter_max_ms >= 17.0, "tick 9 starts about 9 x 2 ms late"
-    assert stats.tasks[0].median_us >= 3000.0
-    assert stats.real_time_factor < 0.4
+    assert stats.jitter_max_ms == pytest.approx(18.0, rel=0.02), "tick 9 starts 9 x 2 ms late"
+    assert stats.tasks[0].median_us == pytest.approx(3000.0, rel=0.02)
+    assert stats.real_time_factor == pytest.approx(1.0 / 3.0, rel=1e-6)
+    assert stats.cpu_share == pytest.approx(1.0)
 
 
 def test_paced_runner_catches_up_a_short_stall() -> None:
-    sched = Scheduler([Task("stall", 1000, lambda t: time.sleep(0.02) if t == 2_000 else None)])
+    clock = FakeClock()
+    stall = Task("stall", 1000, lambda t: clock.work(0.02) if t == 2_000 else None)
+    sched = Scheduler([stall], clock=clock)
     sched.run_paced(1.0, ticks=60)
     stats = sched.stats()
     assert stats.slips == 0
-    assert stats.wall_time_s < 0.072, "ticks after the stall run back to back until on time"
+    # The stall ends at 22 ms: ticks 3..20 start more than a period late, tick 21 is on time.
+    assert stats.overruns == 18, "the ticks after the stall run back to back until on time"
+    assert stats.wall_time_s == pytest.approx(0.059, abs=1e-9), "and the run ends on time"
 
 
 def test_paced_runner_reanchors_after_a_long_stall() -> None:
-    sched = Scheduler(
-        [Task("stall", 1000, lambda t: time.sleep(0.08) if t == 2_000 else None)],
-        max_lag_s=0.05,
-    )
+    clock = FakeClock()
+    stall = Task("stall", 1000, lambda t: clock.work(0.08) if t == 2_000 else None)
+    sched = Scheduler([stall], max_lag_s=0.05, clock=clock)
     sched.run_paced(1.0, ticks=20)
     stats = sched.stats()
     assert stats.slips == 1
-    assert stats.overruns < 5, "after re-anchoring the ticks are on time again"
-    assert stats.wall_time_s >= 0.08 + 0.017
+    assert stats.overruns == 1, "after re-anchoring the ticks are on time again"
+    # Re-anchored at 82 ms for tick 3: tick 19 starts 16 ms later.
+    assert stats.wall_time_s == pytest.approx(0.082 + 0.016, abs=1e-9)
 
 
 def test_stats_are_consistent() -> None:
@@ -279,7 +313,9 @@ def test_stats_are_consistent() -> None:
         Task("firmware", 500, lambda t: None),
         Task("report", 10, report),
     ]
-    sched = Scheduler(tasks)
+    clock = FakeClock()
+    tasks.append(Task("work", 1000, lambda t: clock.work(1e-5)))
+    sched = Scheduler(tasks, clock=clock)
     sched.run_lockstep(ticks=500)
     sched.run_paced(2.0, ticks=200)
     sched.tick()
@@ -288,11 +324,12 @@ def test_stats_are_consistent() -> None:
     assert s.sim_time_s == pytest.approx(0.701)
     assert s.paced_ticks == 200
     assert s.real_time_factor == pytest.approx(s.sim_time_s / s.wall_time_s)
-    assert 0.09 <= s.wall_time_s <= 0.5, "200 ticks at x2 take 0.1 s"
-    assert 0.0 < s.cpu_share <= 1.5
+    # 500 lockstep ticks of 10 us, 200 paced ticks 0.5 ms apart (the last one's 10 us), one tick.
+    assert s.wall_time_s == pytest.approx(500e-5 + 0.0995 + 1e-5 + 1e-5, abs=1e-9)
+    assert 0.0 < s.cpu_share <= 1.0
     assert 0.0 <= s.jitter_p50_ms <= s.jitter_p99_ms <= s.jitter_max_ms
     assert s.overruns <= s.paced_ticks
-    assert [t.runs for t in s.tasks] == [701, 351, 8]
+    assert [t.runs for t in s.tasks] == [701, 351, 8, 701]
     for t in s.tasks:
         assert 0.0 <= t.median_us <= t.p99_us <= t.max_us
         assert t.total_s <= s.wall_time_s
@@ -338,14 +375,16 @@ def test_table_description_lists_every_task() -> None:
 def test_ready_io_without_an_io_task_does_not_spin() -> None:
     wakeups: list[float] = []
 
+    clock = FakeClock()
+
     def always_ready(timeout_s: float) -> bool:
         wakeups.append(timeout_s)
         return True
 
-    sched = Scheduler([Task("physics", 1000, lambda t: None)])
+    sched = Scheduler([Task("physics", 1000, lambda t: None)], clock=clock)
     sched.run_paced(1.0, wait=always_ready, ticks=50)
-    assert len(wakeups) <= 2 * 50, "one wait per gap, then a sleep to the tick"
-    assert sched.stats().cpu_share < 0.5
+    assert len(wakeups) == 50, "one wait per gap, then a sleep to the tick"
+    assert clock.sleeps == 49 and sched.stats().wall_time_s == pytest.approx(0.049, abs=1e-9)
 
 
 def test_reset_stats_from_a_task_starts_a_new_window_mid_run() -> None:
@@ -355,10 +394,11 @@ def test_reset_stats_from_a_task_starts_a_new_window_mid_run() -> None:
         if t_us == 20_000:
             sched.reset_stats()
 
-    sched = Scheduler([Task("reset", 1000, reset_at_20ms)])
+    clock = FakeClock()
+    sched = Scheduler([Task("reset", 1000, reset_at_20ms)], clock=clock)
     sched.run_paced(4.0, ticks=50)
     s = sched.stats()
     assert s.ticks == 30, "the resetting tick itself completes in the new window"
     assert s.paced_ticks == 29 and s.tasks[0].runs == 29
     assert s.sim_time_s == pytest.approx(0.030)
-    assert 0.005 <= s.wall_time_s <= 0.05
+    assert s.wall_time_s == pytest.approx(29 * 0.25e-3, abs=1e-9), "x4: 0.25 ms a tick"

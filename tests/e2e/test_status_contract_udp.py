@@ -1,0 +1,244 @@
+"""The status contract over UDP, in lockstep: the emulator (``hgar_fc.app.Emulator``) on real
+loopback sockets, ticked one scheduler tick at a time. A GCS socket sends a command, ticks until
+its COMMAND_ACK (the immediate one, or a long command's final one) arrives, and at once sends a
+request for the telemetry that shows the promise and the next command; one tick later both
+answers must already reflect what the first command promised. The tick after an ACK is the
+one without a firmware update, so the probe is judged on the status of the ACK's tick -- the
+window where the unfold's ACK used to be followed by a takeoff judged on a stale configuration.
+
+One vehicle per command kind, each case repeated 200 times (the full fold and unfold, 5 s of
+vehicle time each, fewer: see ``FULL_TRANSFORMS``).
+"""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from hgar_fc.app import Emulator, EmulatorConfig
+from hgar_fc.dialect import mavlink as hgar
+from tests.e2e.conftest import INSTANCES
+
+pytestmark = pytest.mark.e2e
+
+REPETITIONS = 200
+FULL_TRANSFORMS = 4
+"""Full folds and unfolds over UDP (each direction): 5 s of vehicle time each; the in-process
+contract test repeats the final ACK of both 200 times from checkpoints."""
+ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
+TRANSFORM = hgar.MAV_CMD_HGAR_TRANSFORM
+GROUND, AIR = hgar.HGAR_CONFIGURATION_GROUND, hgar.HGAR_CONFIGURATION_AIR
+ACCEPTED, IN_PROGRESS = hgar.MAV_RESULT_ACCEPTED, hgar.MAV_RESULT_IN_PROGRESS
+DENIED, TEMPORARILY_REJECTED = hgar.MAV_RESULT_DENIED, hgar.MAV_RESULT_TEMPORARILY_REJECTED
+CANCELLED = 6  # MAV_RESULT_CANCELLED, newer than pymavlink 2.4.50's common.xml
+PX4_AUTO, PX4_TAKEOFF, PX4_LAND, PX4_LOITER, PX4_MISSION = 4, 2, 6, 3, 4
+
+
+class Link:
+    """A ground station on a socket, talking to one in-process emulator it ticks itself."""
+
+    def __init__(self, configuration: str) -> None:
+        self.emu = Emulator(
+            EmulatorConfig(instance=INSTANCES.take(), lockstep=True, configuration=configuration)
+        )
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.vehicle = self.emu.transport.local_addresses()["gcs"]
+        self.mav = hgar.MAVLink(None, 255, 190)
+        self.parser = hgar.MAVLink(None)
+        self.send(hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3))
+        self.ticks(20)
+
+    def close(self) -> None:
+        self.sock.close()
+        self.emu.close()
+
+    def send(self, *msgs) -> None:
+        self.sock.sendto(b"".join(m.pack(self.mav) for m in msgs), self.vehicle)
+        assert self.emu.transport.wait(5.0)
+
+    def _read(self) -> list:
+        out = []
+        while True:
+            try:
+                data = self.sock.recv(65535)
+            except BlockingIOError:
+                return out
+            out += self.parser.parse_buffer(data) or []
+
+    def ticks(self, n: int) -> list:
+        out = []
+        for _ in range(n):
+            self.emu.scheduler.tick()
+            out += self._read()
+        return out
+
+    def until(self, found: Callable[[object], bool], limit_ticks: int) -> list:
+        """Tick until a message satisfies ``found``; every message read in that tick."""
+        for _ in range(limit_ticks):
+            self.emu.scheduler.tick()
+            msgs = self._read()
+            if any(found(m) for m in msgs):
+                return msgs
+        raise AssertionError(f"no answer within {limit_ticks} ticks")
+
+    def command(self, command: int, *params: float) -> hgar.MAVLink_command_long_message:
+        p = [float(v) for v in params] + [0.0] * (7 - len(params))
+        return hgar.MAVLink_command_long_message(self.emu.sysid, 1, command, 0, *p)
+
+    def ack(self, command: int, *params: float, final: bool = False, limit: int = 8000):
+        """Send a command; the ACK (the final one with ``final``)."""
+        self.send(self.command(command, *params))
+        return self.answer(command, final, limit)
+
+    def answer(self, command: int, final: bool = False, limit: int = 8000):
+        def done(m) -> bool:
+            return (
+                m.get_type() == "COMMAND_ACK"
+                and m.command == command
+                and not (final and m.result == IN_PROGRESS)
+            )
+
+        return next(m for m in self.until(done, limit) if done(m))
+
+    def probe(self, command: int, *params: float, ask: int) -> tuple:
+        """In the tick after an ACK: REQUEST_MESSAGE(``ask``), then ``command``, in one datagram;
+        the telemetry (what the ACK left) and the command's answer."""
+        request = self.command(hgar.MAV_CMD_REQUEST_MESSAGE, ask)
+        self.send(request, self.command(command, *params))
+        msgs = self.ticks(1)
+        acks = [m for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == command]
+        shown = [m for m in msgs if m.get_msgId() == ask]
+        assert len(acks) == 1 and len(shown) == 1, [m.get_type() for m in msgs]
+        return acks[0], shown[0]
+
+
+@pytest.fixture
+def link() -> Iterator[Callable[[str], Link]]:
+    made: list[Link] = []
+
+    def make(configuration: str = "air") -> Link:
+        made.append(Link(configuration))
+        return made[-1]
+
+    yield make
+    for lk in made:
+        lk.close()
+
+
+STATUS = hgar.MAVLINK_MSG_ID_HGAR_STATUS
+HEARTBEAT = hgar.MAVLINK_MSG_ID_HEARTBEAT
+
+
+def _armed(hb) -> bool:
+    return bool(hb.base_mode & hgar.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+def _px4(hb) -> tuple[int, int]:
+    return (hb.custom_mode >> 16) & 0xFF, (hb.custom_mode >> 24) & 0xFF
+
+
+def test_arm_and_disarm_then_the_next_command(link) -> None:
+    lk = link("air")
+    for _ in range(REPETITIONS):
+        assert lk.ack(ARM, 1).result == ACCEPTED
+        ack, hb = lk.probe(TRANSFORM, AIR, ask=HEARTBEAT)  # judged armed: already in AIR
+        assert ack.result == ACCEPTED and _armed(hb)
+        assert lk.ack(ARM, 0).result == ACCEPTED
+        ack, hb = lk.probe(TRANSFORM, AIR, ask=HEARTBEAT)  # judged disarmed
+        assert ack.result == DENIED and not _armed(hb)
+
+
+def test_mode_changes_then_the_next_command(link) -> None:
+    lk = link("air")
+    mode_flag = hgar.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    for _ in range(REPETITIONS):
+        assert lk.ack(hgar.MAV_CMD_DO_SET_MODE, mode_flag, PX4_AUTO, PX4_LAND).result == ACCEPTED
+        ack, hb = lk.probe(ARM, 1, ask=HEARTBEAT)  # Land forbids arming
+        assert ack.result == DENIED and _px4(hb) == (PX4_AUTO, PX4_LAND)
+        assert lk.ack(hgar.MAV_CMD_DO_SET_MODE, mode_flag, PX4_AUTO, PX4_LOITER).result == ACCEPTED
+        ack, hb = lk.probe(ARM, 1, ask=HEARTBEAT)  # Hold allows it
+        assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_LOITER)
+        assert lk.ack(ARM, 0).result == ACCEPTED
+
+
+def test_takeoff_and_land_then_the_next_command(link) -> None:
+    lk = link("air")
+    nan = float("nan")
+    for _ in range(REPETITIONS):
+        assert lk.ack(ARM, 1).result == ACCEPTED
+        assert lk.ack(hgar.MAV_CMD_NAV_TAKEOFF, *[nan] * 7).result == ACCEPTED
+        ack, hb = lk.probe(hgar.MAV_CMD_NAV_LAND, ask=HEARTBEAT)  # seen in Takeoff
+        assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_TAKEOFF)
+        ack, hb = lk.probe(ARM, 0, 21196, ask=HEARTBEAT)  # seen in Land
+        assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_LAND)
+        assert lk.ack(hgar.MAV_CMD_DO_SET_MODE, 1, PX4_AUTO, PX4_LOITER).result == ACCEPTED
+
+
+def test_set_payload_then_the_next_telemetry(link) -> None:
+    lk = link("air")
+    for i in range(REPETITIONS):
+        kg = 0.05 + 0.001 * i
+        assert lk.ack(hgar.MAV_CMD_HGAR_SET_PAYLOAD, kg).result == ACCEPTED
+        ack, st = lk.probe(hgar.MAV_CMD_HGAR_SET_PAYLOAD, 1.0, ask=STATUS)
+        assert ack.result == DENIED and st.payload == pytest.approx(kg)
+
+
+def test_mission_start_then_the_next_command(link) -> None:
+    lk = link("air")
+    plan = [
+        hgar.MAVLink_mission_item_int_message(
+            lk.emu.sysid, 1, seq, hgar.MAV_FRAME_MISSION, cmd, 0, 1, *p, 0, 0, 0.0, 0
+        )
+        for seq, (cmd, p) in enumerate(
+            [
+                (hgar.MAV_CMD_NAV_DELAY, (30.0, -1, -1, -1)),
+                (hgar.MAV_CMD_NAV_DELAY, (5.0, -1, -1, -1)),
+            ]
+        )
+    ]
+    lk.send(hgar.MAVLink_mission_count_message(lk.emu.sysid, 1, len(plan), 0))
+    for item in plan:
+        lk.until(lambda m: m.get_type() == "MISSION_REQUEST_INT", 200)
+        lk.send(item)
+    (done,) = [
+        m
+        for m in lk.until(lambda m: m.get_type() == "MISSION_ACK", 200)
+        if m.get_type() == "MISSION_ACK"
+    ]
+    assert done.type == hgar.MAV_MISSION_ACCEPTED
+    for _ in range(REPETITIONS):
+        assert lk.ack(hgar.MAV_CMD_MISSION_START, 0).result == ACCEPTED
+        ack, hb = lk.probe(hgar.MAV_CMD_DO_SET_MODE, 1, PX4_AUTO, PX4_LOITER, ask=HEARTBEAT)
+        assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_MISSION)
+
+
+@pytest.mark.parametrize(("configuration", "target"), [("air", GROUND), ("ground", AIR)])
+def test_transform_cancel_final_ack_then_the_next_command(link, configuration, target) -> None:
+    lk = link(configuration)
+    start = AIR if target == GROUND else GROUND
+    assert lk.ack(ARM, 1).result == ACCEPTED
+    for _ in range(REPETITIONS):
+        assert lk.ack(TRANSFORM, target).result == IN_PROGRESS
+        lk.send(hgar.MAVLink_command_cancel_message(lk.emu.sysid, 1, TRANSFORM))
+        assert lk.answer(TRANSFORM, final=True).result == CANCELLED
+        ack, st = lk.probe(TRANSFORM, start, ask=STATUS)  # already there: done at once
+        assert ack.result == ACCEPTED and st.configuration == start
+
+
+def test_full_transform_final_ack_then_takeoff(link) -> None:
+    lk = link("air")
+    assert lk.ack(ARM, 1).result == ACCEPTED
+    for _ in range(FULL_TRANSFORMS):
+        assert lk.ack(TRANSFORM, GROUND, final=True).result == ACCEPTED
+        ack, st = lk.probe(hgar.MAV_CMD_NAV_TAKEOFF, *[float("nan")] * 7, ask=STATUS)
+        assert ack.result == DENIED and st.configuration == GROUND
+        assert lk.ack(TRANSFORM, AIR, final=True).result == ACCEPTED
+        ack, st = lk.probe(hgar.MAV_CMD_NAV_TAKEOFF, *[float("nan")] * 7, ask=STATUS)
+        assert ack.result == ACCEPTED and st.configuration == AIR
+        ack, _ = lk.probe(ARM, 0, 21196, ask=STATUS)  # stop the takeoff where it began
+        assert ack.result == ACCEPTED
+        assert lk.ack(ARM, 1).result == ACCEPTED
