@@ -6,8 +6,10 @@ answers must already reflect what the first command promised. The tick after an 
 one without a firmware update, so the probe is judged on the status of the ACK's tick -- the
 window where the unfold's ACK used to be followed by a takeoff judged on a stale configuration.
 
-One vehicle per command kind, each case repeated 200 times (the full fold and unfold, 5 s of
-vehicle time each, fewer: see ``FULL_TRANSFORMS``).
+One vehicle per command kind, each case repeated 200 times -- except where one repetition costs
+seconds of vehicle time: the cancelled unfold (its blades park for 0.5 s, ``UNFOLD_CANCELS``) and
+the full fold and unfold (5 s each, ``FULL_TRANSFORMS``); the in-process contract test repeats
+their final ACKs 200 times from checkpoints.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ from tests.e2e.conftest import INSTANCES
 pytestmark = pytest.mark.e2e
 
 REPETITIONS = 200
-FULL_TRANSFORMS = 4
-"""Full folds and unfolds over UDP (each direction): 5 s of vehicle time each; the in-process
-contract test repeats the final ACK of both 200 times from checkpoints."""
+FULL_TRANSFORMS = 2
+"""Full folds and unfolds over UDP (each direction): 5 s of vehicle time each."""
+UNFOLD_CANCELS = 40
+"""Cancelled unfolds over UDP: each parks the blades again (0.5 s of vehicle time)."""
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
 TRANSFORM = hgar.MAV_CMD_HGAR_TRANSFORM
 GROUND, AIR = hgar.HGAR_CONFIGURATION_GROUND, hgar.HGAR_CONFIGURATION_AIR
@@ -221,7 +224,7 @@ def test_transform_cancel_final_ack_then_the_next_command(link, configuration, t
     lk = link(configuration)
     start = AIR if target == GROUND else GROUND
     assert lk.ack(ARM, 1).result == ACCEPTED
-    for _ in range(REPETITIONS):
+    for _ in range(REPETITIONS if target == GROUND else UNFOLD_CANCELS):
         assert lk.ack(TRANSFORM, target).result == IN_PROGRESS
         lk.send(hgar.MAVLink_command_cancel_message(lk.emu.sysid, 1, TRANSFORM))
         assert lk.answer(TRANSFORM, final=True).result == CANCELLED
