@@ -107,12 +107,6 @@ class MassProperties:
         tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
     ]
 
-    @property
-    def inertia_inv_frd(self) -> tuple[tuple[float, ...], ...]:
-        """Inverse of the inertia tensor [1/(kg*m^2)], for Euler's equation."""
-        inv = np.linalg.inv(np.array(self.inertia_frd_kg_m2))
-        return tuple(tuple(float(v) for v in row) for row in inv)
-
 
 def _check_payload(payload_kg: float) -> float:
     value = float(payload_kg)
@@ -454,10 +448,6 @@ class BatteryPack:
     wheel_drive_efficiency: float = 0.70
     low_soc: float = 0.25
     critical_soc: float = 0.10
-
-    @property
-    def energy_wh(self) -> float:
-        return self.capacity_ah * self.cells * 3.7
 
     def open_circuit_voltage_v(self, soc: float) -> float:
         """Pack open-circuit voltage [V] at a state of charge in [0, 1] (linear interpolation)."""

@@ -167,11 +167,6 @@ class ParamRegistry:
         ``prefix`` ("" for all)."""
         self._callbacks.append((prefix, callback))
 
-    def reset_defaults(self) -> None:
-        """Return every parameter to its default, with change callbacks."""
-        for d in self._defs:
-            self.set(d.name, d.default)
-
     def load_text(self, text: str) -> list[str]:
         """Apply a QGC/MAVProxy-style parameter file ("NAME VALUE" or the QGC tab format).
 

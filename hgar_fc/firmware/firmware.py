@@ -25,6 +25,7 @@ from hgar_fc.firmware.core import FirmwareCore
 from hgar_fc.firmware.estimate import estimate_from
 from hgar_fc.firmware.modes.base import HoldRequest, Target
 from hgar_fc.firmware.results import CommandResult, Refusal, RefusalCode
+from hgar_fc.firmware.router import LOCKS_ON, NO_TORQUE, ZERO4
 from hgar_fc.firmware.setpoints import IDLE
 from hgar_fc.firmware.status import VehicleStatus, arming_context
 from hgar_fc.firmware.types import (
@@ -37,10 +38,6 @@ from hgar_fc.firmware.types import (
 )
 from hgar_fc.interfaces import ActuatorCommand, Quad, QuadBool, SensorFrame, Vec3
 from hgar_fc.params import ParamRegistry
-
-ZERO4 = (0.0, 0.0, 0.0, 0.0)
-LOCKS_ON = (True, True, True, True)
-NO_TORQUE = (0.0, 0.0)
 
 
 class ControlReferences(NamedTuple):

@@ -340,11 +340,6 @@ LONG_COMMANDS: dict[int, LongCommand] = {hgar.MAV_CMD_HGAR_TRANSFORM: LongComman
 """Commands that may answer IN_PROGRESS, by the ``LongCommandFinished.command`` that ends them."""
 
 
-def to_facade_command(args: CommandArgs, snap: TelemetrySnapshot | None) -> Command | None:
-    """The facade command of ``args`` (KeyError if the id is not in ``FACADE_COMMANDS``)."""
-    return FACADE_COMMANDS[args.command](args, snap)
-
-
 def ack_message(
     command: int, result: CommandResult, target_system: int, target_component: int
 ) -> Any:

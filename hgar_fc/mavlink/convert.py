@@ -396,10 +396,6 @@ _BY_STANDARD: dict[int, ModeId] = {
 }
 
 
-def mode_wire(mode: ModeId) -> ModeWire:
-    return _BY_MODE[mode]
-
-
 def custom_mode_of(mode: ModeId) -> int:
     """HEARTBEAT / CURRENT_MODE custom_mode of a mode."""
     return _BY_MODE[mode].custom_mode

@@ -97,12 +97,6 @@ class ParamProtocol:
         self._interval_us = interval_us
         self._burst = burst
 
-    def value_message(self, index: int) -> BytewiseParamValue:
-        d = self._registry.by_index(index)
-        if d is None:
-            raise IndexError(index)
-        return self._message(d, index)
-
     def _message(self, d: ParamDef, index: int) -> BytewiseParamValue:
         reg = self._registry
         return BytewiseParamValue(

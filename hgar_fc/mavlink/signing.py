@@ -56,11 +56,6 @@ class SigningConfig:
         if len(self.secret_key) != SECRET_KEY_LEN:
             raise ValueError(f"signing key must be {SECRET_KEY_LEN} bytes")
 
-    @staticmethod
-    def from_passphrase(passphrase: str) -> SigningConfig:
-        """The key MAVProxy's ``signing setup PASSPHRASE`` uses: SHA-256 of the passphrase."""
-        return SigningConfig(hashlib.sha256(passphrase.encode()).digest())
-
 
 def signing_timestamp(t_us: int, epoch_unix_us: int) -> int:
     """Signing timestamp [10 us since 2015-01-01] of simulation time ``t_us`` (never negative)."""
