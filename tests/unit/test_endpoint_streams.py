@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from collections import Counter
 
 import pytest
@@ -343,13 +342,11 @@ def test_legacy_request_data_stream_is_tolerated():
     assert ep.stats.handler_errors == 0
 
 
-def test_pump_at_1khz_is_cheap_and_snapshots_only_when_due():
+def test_pump_at_1khz_snapshots_only_when_due():
+    """What keeps the 1 kHz pump cheap: the snapshot is taken only at due instants (the cost
+    itself is a benchmark figure, tools/bench.py, not a timed test)."""
     ep, fw = endpoint()
-    n = 10_000
-    start = time.perf_counter()
-    for t in range(0, n * 1000, 1000):
+    for t in range(0, 10_000 * 1000, 1000):
         ep.pump(t)
-    per_call_us = (time.perf_counter() - start) / n * 1e6
     # 20 distinct due instants per second with the default table (all rates divide 20 Hz).
     assert fw.snapshot_calls <= 10 * 20 + 1
-    assert per_call_us < 50.0  # measured ~3 us; loose bound for slow CI machines

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import socket
-import statistics
 import time
 from collections.abc import Iterator
 
@@ -172,7 +171,9 @@ def test_wait_times_out_with_sub_millisecond_resolution() -> None:
             t0 = time.perf_counter()
             assert t.wait(0.0002) is False
             elapsed.append(time.perf_counter() - t0)
-        assert statistics.median(elapsed) < 0.0009, "epoll/poll would round up to 1 ms"
+        # The fastest of 20: a loaded machine delays some wake-ups, never all of them, while a
+        # millisecond-granular wait (epoll/poll) could never return sooner than 1 ms.
+        assert min(elapsed) < 0.0009, "epoll/poll would round up to 1 ms"
         assert t.wait(0.0) is False and t.wait(-1.0) is False
 
 
