@@ -31,6 +31,9 @@ INSTANCE_FIRST = 100
 INSTANCE_LAST = 254
 START_TIMEOUT_S = 30.0
 STOP_TIMEOUT_S = 15.0
+EXIT_GUARD_S = 600.0
+"""How long ``wait`` lets a vehicle run to its ``--duration``: a guard against a hang, not a speed
+limit (a lockstep run takes as long as the machine's load makes it)."""
 BANNER_END = RUNNING_LINE
 
 
@@ -113,7 +116,7 @@ class VehicleProcess:
             self.proc.send_signal(sig)
         return self.wait()
 
-    def wait(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
+    def wait(self, timeout_s: float = EXIT_GUARD_S) -> int:
         try:
             out, err = self.proc.communicate(timeout=timeout_s)
         except subprocess.TimeoutExpired:
