@@ -103,11 +103,6 @@ class SigningConfig:
         if len(self.secret_key) != SECRET_KEY_LEN:
             raise ValueError(f"signing key must be {SECRET_KEY_LEN} bytes")
 
-    @staticmethod
-    def from_passphrase(passphrase: str) -> SigningConfig:
-        """The key MAVProxy's ``signing setup PASSPHRASE`` uses: SHA-256 of the passphrase."""
-        return SigningConfig(hashlib.sha256(passphrase.encode()).digest())
-
 
 @dataclass
 class SigningCounters:

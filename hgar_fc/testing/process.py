@@ -45,7 +45,9 @@ INSTANCE_LAST = 253
 """Instances 100..253: sysid 101..254 (255 is the ground stations' own id)."""
 START_TIMEOUT_S = 60.0
 """Wall-clock guard for the banner (a loaded CI machine imports slowly)."""
-STOP_TIMEOUT_S = 15.0
+STOP_TIMEOUT_S = 600.0
+"""Wall-clock guard for an exit (a SIGTERM, or the end of a ``--duration`` run): a guard against
+a hang, not a speed limit, since a lockstep run takes as long as the machine's load makes it."""
 START_ATTEMPTS = 5
 NO_DEFAULT_TARGETS = "--no-default-targets"
 BIND_FAILURE = "cannot bind"
