@@ -21,7 +21,7 @@ Nothing is lost (docs/campaigns.md, "Nothing lost"):
 
 Runs are submitted in a window of a few per worker thread, so a campaign of any size holds a
 bounded number of tasks on the scheduler and an interrupt stops quickly. The engine measures wall
-time (progress, ETA); the runs never read the clock. No MODEL.md equation is implemented here.
+time (progress, ETA); the runs never read the clock. No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations

@@ -9,10 +9,10 @@ mapping of spec keys to values (docs/campaigns.md, "Keys"); each key is one of f
   against the registry that ``Simulation`` itself builds, so a parameter that a later release
   declares (``SIM_WIND_SPD``) is accepted as soon as it exists, and only then;
 * an initial error, ``initial.roll_deg`` / ``initial.pitch_deg`` / ``initial.yaw_deg``: the
-  attitude at the start of a free-hover scenario minus the held attitude (MODEL.md 8);
+  attitude at the start of a free-hover scenario minus the held attitude (docs/model.md 8);
 * a scenario option, ``scenario.NAME`` (checked by the scenario's own table).
 
-Units are those in the key names (kg, deg, Hz). No MODEL.md equation is implemented here.
+Units are those in the key names (kg, deg, Hz). No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations

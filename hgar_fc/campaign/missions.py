@@ -8,7 +8,7 @@ throwaway ``Simulation``, which refuses what the firmware would refuse, before a
 
 Positions in global frames are placed relative to the vehicle's start: the plan's
 ``plannedHomePosition`` (QGC writes it) or the scenario's ``home`` option; its altitude is the
-AMSL reference of GLOBAL (AMSL) items. Local-frame plans need no home. No MODEL.md equation.
+AMSL reference of GLOBAL (AMSL) items. Local-frame plans need no home. No docs/model.md equation.
 """
 
 from __future__ import annotations

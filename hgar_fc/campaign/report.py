@@ -13,7 +13,7 @@ count as 0/1, so their mean is a rate (``completed``: the share of runs that com
 * ``METRIC_heatmap_AXIS1_AXIS2.png``: the mean over the other axes and samples on the grid of the
   first two axes.
 
-No MODEL.md equation is implemented here.
+No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ input columns, which ``hgar-campaign report`` uses to tell inputs from metrics.
 Resuming: a file whose rows are all runs of the spec is continued (its finished runs, failed ones
 included, are skipped); a torn last line (the process died while writing it) is cut off; a file
 with runs of another spec is refused rather than mixed. Every run appears exactly once: the
-writer refuses a second row for a run id. No MODEL.md equation is implemented here.
+writer refuses a second row for a run id. No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations

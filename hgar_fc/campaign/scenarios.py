@@ -7,15 +7,15 @@ wall clock or touches the network: a run is a pure function of its inputs and it
 
 Units are those in the names: metres, degrees, seconds of vehicle time, rad/s. Errors are actual
 minus reference (``alt_err_m`` > 0: above the target). "Tilt" is the angle between the body z
-axis and the vertical, acos(cos(roll) cos(pitch)). The scenarios follow MODEL.md section 8:
+axis and the vertical, acos(cos(roll) cos(pitch)). The scenarios follow docs/model.md section 8:
 
 * ``hover``: free hover held above the origin (``start_hover``), with optional initial attitude
   errors; the station error is the distance from the held point (the unsensed-payload row).
-* ``altitude_step``: hover, then a rest-to-rest quintic climb (MODEL.md 5.1; the Fig. 6 run).
-* ``combined``: hover, then north/east/altitude in one quintic and a yaw quintic (MODEL.md 8
+* ``altitude_step``: hover, then a rest-to-rest quintic climb (docs/model.md 5.1; the Fig. 6 run).
+* ``combined``: hover, then north/east/altitude in one quintic and a yaw quintic (docs/model.md 8
   "combined": 0 -> 2 m north, 1 m east, 2 m up in 8 s, yaw 0 -> 20 deg in 10 s).
-* ``transform``: fold ("ground") or unfold ("air") on the ground (MODEL.md 6.4).
-* ``ground_square``: drive waypoints in the ground configuration (MODEL.md 7.3).
+* ``transform``: fold ("ground") or unfold ("air") on the ground (docs/model.md 6.4).
+* ``ground_square``: drive waypoints in the ground configuration (docs/model.md 7.3).
 * ``mission``: fly a QGroundControl ``.plan`` (or QGC WPL 110) file, as uploaded over MAVLink.
 """
 
@@ -38,7 +38,7 @@ from hgar_fc.simulation import Simulation
 
 QUINTIC_PEAK_ACCEL = 10.0 / math.sqrt(3.0)
 """Peak acceleration of a rest-to-rest quintic of amplitude A and duration T is
-(10/sqrt 3) A / T^2 (MODEL.md 5.1); the firmware sizes a yaw quintic from HGAR_YAW_ACC_MAX."""
+(10/sqrt 3) A / T^2 (docs/model.md 5.1); the firmware sizes a yaw quintic from HGAR_YAW_ACC_MAX."""
 STOP_SPEED_M_S = 0.01
 """Ground speed below which a driven waypoint counts as reached (with the tolerance)."""
 CHECK_EVERY_S = 0.02
@@ -60,11 +60,13 @@ class Option:
 @dataclass(frozen=True)
 class Setup:
     """What ``fly`` gets besides the Simulation: every option (defaults filled in), the initial
-    attitude errors [rad] (roll, pitch, yaw) and the scenario's prepared data (mission items)."""
+    attitude errors [rad] (roll, pitch, yaw), the scenario's prepared data (mission items) and
+    the run's seed (the one the Simulation got)."""
 
     options: Mapping[str, Any]
     initial_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     data: Any = None
+    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,8 @@ class Scenario:
     log_rate_hz: float | None = None
     starts_in_hover: bool = False
     params: Callable[[Mapping[str, Any]], dict[str, float]] = field(default=lambda options: {})
+    params_hint: str = ""
+    """How to leave those parameters to the spec (shown when a spec sets one)."""
     prepare: Callable[[Mapping[str, Any], Path], Prepared] | None = None
     """Reads what the options name (a plan file) on the client, once, before any run."""
 
@@ -190,7 +194,7 @@ def fly_altitude_step(sim: Simulation, setup: Setup) -> Metrics:
 
 def _combined_params(options: Mapping[str, Any]) -> dict[str, float]:
     """HGAR_YAW_ACC_MAX that makes the yaw quintic last ``yaw_duration_s`` (0: the parameter's
-    own value), from the quintic's peak acceleration (MODEL.md 5.1)."""
+    own value), from the quintic's peak acceleration (docs/model.md 5.1)."""
     duration = float(options["yaw_duration_s"])
     dyaw = abs(math.radians(float(options["yaw_deg"])))
     if duration <= 0.0 or dyaw == 0.0:
@@ -267,7 +271,7 @@ def fly_transform(sim: Simulation, setup: Setup) -> Metrics:
 
 
 def fly_ground_square(sim: Simulation, setup: Setup) -> Metrics:
-    """Arm folded and drive to each waypoint in turn, stopping at each (MODEL.md 7.3)."""
+    """Arm folded and drive to each waypoint in turn, stopping at each (docs/model.md 7.3)."""
     o = setup.options
     tolerance = float(o["tolerance_m"])
     sim.arm()
@@ -418,7 +422,7 @@ SCENARIOS: dict[str, Scenario] = {
                 hover_s=Option(2.0, number_in(0.0, 600.0, "s"), "hover before the step [s]"),
                 settle_s=Option(3.0, number_in(0.0, 600.0, "s"), "time after the quintic [s]"),
             ),
-            "hover, then a quintic altitude step (MODEL.md 8, Fig. 6)",
+            "hover, then a quintic altitude step (docs/model.md 8, Fig. 6)",
             configuration=lambda o: "air",
             log_rate_hz=500.0,
             starts_in_hover=True,
@@ -440,11 +444,12 @@ SCENARIOS: dict[str, Scenario] = {
                 hover_s=Option(1.0, number_in(0.0, 600.0, "s"), "hover before the move [s]"),
                 settle_s=Option(4.0, number_in(0.0, 600.0, "s"), "time after the quintics [s]"),
             ),
-            "hover, then position and yaw quintics together (MODEL.md 8 'combined')",
+            "hover, then position and yaw quintics together (docs/model.md 8 'combined')",
             configuration=lambda o: "air",
             log_rate_hz=500.0,
             starts_in_hover=True,
             params=_combined_params,
+            params_hint=", or set yaw_duration_s = 0 to use the parameter",
         ),
         Scenario(
             "transform",
@@ -453,7 +458,7 @@ SCENARIOS: dict[str, Scenario] = {
                 "target": Option("ground", one_of(("ground", "air")), "fold or unfold"),
                 "timeout_s": Option(20.0, _positive("s"), "give up after [s]"),
             },
-            "fold or unfold on the ground (MODEL.md 6.4)",
+            "fold or unfold on the ground (docs/model.md 6.4)",
             configuration=_transform_start,
             log_rate_hz=500.0,
         ),
@@ -467,7 +472,7 @@ SCENARIOS: dict[str, Scenario] = {
                 "tolerance_m": Option(0.1, _positive("m", 10.0), "reached within [m]"),
                 "leg_timeout_s": Option(20.0, _positive("s"), "give up a leg after [s]"),
             },
-            "drive waypoints folded (MODEL.md 7.3)",
+            "drive waypoints folded (docs/model.md 7.3)",
             configuration=lambda o: "ground",
             log_rate_hz=50.0,
         ),
@@ -521,15 +526,35 @@ def resolve(kind: str) -> Scenario:
     func = getattr(module, attr, None)
     if not callable(func):
         raise ValueError(f"{module_name} has no function {attr!r}")
-    return Scenario(kind, lambda sim, setup: func(sim, **setup.options), None, func.__doc__ or "")
+    given = [name for name in ENGINE_ARGUMENTS if name in inspect.signature(func).parameters]
+
+    def fly(sim: Simulation, setup: Setup) -> Mapping[str, Any]:
+        extra = {name: ENGINE_ARGUMENTS[name](setup.seed) for name in given}
+        return func(sim, **setup.options, **extra)
+
+    return Scenario(kind, fly, None, func.__doc__ or "")
+
+
+ENGINE_ARGUMENTS: dict[str, Callable[[int], Any]] = {
+    "seed": lambda seed: seed,
+    "rng": lambda seed: np.random.default_rng([seed, RNG_STREAM]),
+}
+"""Arguments a ``module:function`` scenario gets when its signature names them: the run's seed,
+and a generator of its own seeded from it (a stream apart from the Simulation's)."""
+RNG_STREAM = 0x5CE4A210
 
 
 def check_custom_options(kind: str, options: Mapping[str, Any]) -> str | None:
     """Why ``func(sim, **options)`` cannot be called (None: it can), from the signature."""
+    taken = [name for name in options if name in ENGINE_ARGUMENTS]
+    if taken:
+        return f"{', '.join(taken)}: given to the function by the engine, not an option"
     module_name, _, attr = kind.partition(":")
     func = getattr(importlib.import_module(module_name), attr)
+    parameters = inspect.signature(func).parameters
+    extra = {name: None for name in ENGINE_ARGUMENTS if name in parameters}
     try:
-        inspect.signature(func).bind(None, **options)
+        inspect.signature(func).bind(None, **options, **extra)
     except TypeError as exc:
         return f"{kind}: {exc}"
     return None

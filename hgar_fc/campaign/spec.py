@@ -17,7 +17,7 @@ Layout of a spec::
     [random]    KEY = {dist = "uniform" | "normal" | "loguniform" | "integers" | "choice", ...}
 
 In ``[sweep]`` and ``[random]`` a key is a keyword (``payload_kg``), a parameter
-(``SIM_ARM_J_SCL``), ``initial.NAME`` or ``scenario.NAME`` (TOML dotted keys). No MODEL.md
+(``SIM_ARM_J_SCL``), ``initial.NAME`` or ``scenario.NAME`` (TOML dotted keys). No docs/model.md
 equation is implemented here.
 """
 
@@ -482,7 +482,8 @@ class _Checker:
                 raise self.fail(
                     self.origin[name],
                     name,
-                    f"scenario {scenario.name!r} sets {name} from its options; leave it out",
+                    f"scenario {scenario.name!r} sets {name} from its options; leave it out"
+                    + scenario.params_hint,
                 )
 
     def default_options(self, scenario: scenarios.Scenario) -> dict[str, Any]:

@@ -9,7 +9,7 @@ engine's side of the boundary: nothing inside ``Simulation`` or a scenario reads
 Row columns (docs/campaigns.md, "Results"): ``run_id``, ``index``, ``seed``, ``scenario``, every
 input by its spec key, ``status`` ("ok" | "failed"), ``error``, ``wall_s`` [s of wall time],
 ``sim_s`` [s of vehicle time], ``worker``, then the metrics by name. Non-finite metrics are
-written as null. No MODEL.md equation is implemented here.
+written as null. No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def build_simulation(run: Run) -> tuple[Simulation, Setup]:
     for name, value in params.items():
         sim.set_param(name, value)
     initial = tuple(math.radians(split.initial_deg.get(name, 0.0)) for name in INITIAL_ERRORS)
-    return sim, Setup(split.options, initial, run.data)  # type: ignore[arg-type]
+    return sim, Setup(split.options, initial, run.data, run.seed)  # type: ignore[arg-type]
 
 
 def _metric(name: str, value: Any) -> Any:
