@@ -78,6 +78,39 @@ def test_module_respects_boundaries(path: Path) -> None:
         ), f"{rel} touches sockets ({touches_io})"
 
 
+CAMPAIGN_MAY_IMPORT = (
+    "hgar_fc.campaign",
+    "hgar_fc.simulation",
+    "hgar_fc.params",
+    "hgar_fc.airframe",
+    "hgar_fc.firmware.types",
+    "hgar_fc.mavlink.convert",
+)
+"""The campaign layer builds on Simulation's public surface (and the wire conversion of plans)."""
+CAMPAIGN_CLOCK = ("engine.py", "worker.py", "progress.py")
+"""Where a campaign may read the wall clock: the engine's side, never the runs' scenarios."""
+
+
+@pytest.mark.parametrize("path", _modules(), ids=_rel)
+def test_campaign_layer(path: Path) -> None:
+    rel = _rel(path)
+    imports = _imports(path)
+    if not rel.startswith("hgar_fc/campaign/"):
+        if rel.startswith("hgar_fc/"):
+            assert not any(_starts(n, "hgar_fc.campaign") for n in imports), (
+                f"{rel} imports the campaign layer, which sits above it"
+            )
+        return
+    internal = {n for n in imports if _starts(n, "hgar_fc") and n != "hgar_fc"}
+    bad = {n for n in internal if not any(_starts(n, a) for a in CAMPAIGN_MAY_IMPORT)}
+    assert not bad, f"{rel} (campaign) reaches below Simulation: {bad}"
+    clock = {n for n in imports if n in ("time", "datetime")}
+    if clock:
+        assert path.name in CAMPAIGN_CLOCK, f"{rel} reads the wall clock ({clock})"
+    if any(_starts(n, "distributed") for n in imports):
+        assert path.name in ("engine.py", "cli.py"), f"{rel} imports distributed"
+
+
 def test_scan_sees_the_packages() -> None:
     rels = {_rel(p) for p in _modules()}
     assert "hgar_fc/airframe.py" in rels and "hgar_fc/params.py" in rels
