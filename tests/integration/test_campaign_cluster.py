@@ -33,6 +33,8 @@ distributed = pytest.importorskip("distributed")
 
 ROOT = Path(__file__).resolve().parents[2]
 WAIT_S = 120.0
+RESTART_WAIT_S = 600.0
+"""Hang guards (not speed assumptions): a worker process start imports numpy, scipy and Dask."""
 VOLATILE = ("wall_s", "worker", "pid")
 """Columns that legitimately differ between executions of the same run."""
 
@@ -208,11 +210,11 @@ def test_worker_killed_mid_run_has_its_run_retried(client, tmp_path) -> None:
     assert len(results.path.read_text().splitlines()) == 6
     retried = results.rows[seed]
     assert retried["pid"] != pid  # finished by another process than the one killed
-    client.wait_for_workers(2, timeout=WAIT_S)  # the nanny replaced the killed worker
 
 
 def test_results_do_not_depend_on_the_worker_count(client, tmp_path) -> None:
     spec = load_spec(_hover_spec(tmp_path, "count"))
+    client.wait_for_workers(2, timeout=RESTART_WAIT_S)  # a killed worker may still restart
     two = run(spec, client, results=tmp_path / "two.jsonl")
     cluster = client.cluster
     try:
@@ -221,7 +223,7 @@ def test_results_do_not_depend_on_the_worker_count(client, tmp_path) -> None:
         one = run(spec, client, results=tmp_path / "one.jsonl")
     finally:
         cluster.scale(2)
-        client.wait_for_workers(2, timeout=WAIT_S)
+        client.wait_for_workers(2, timeout=RESTART_WAIT_S)
     assert len({r["worker"] for r in one.rows}) == 1
     assert [_stable(r) for r in one.rows] == [_stable(r) for r in two.rows]
 
