@@ -112,7 +112,7 @@ def stats_by_point(
 ) -> dict[tuple[Any, ...], Stats | None]:
     """Stats of ``metric`` over the finished runs of each grid point."""
     return {
-        point: Stats.of([v for r in rows if (v := _number(r.get(metric))) is not None])
+        point: Stats.of(_values(rows, metric))
         for point, rows in group_rows(results.ok, axes).items()
     }
 
@@ -212,6 +212,18 @@ def plot(results: Results, out_dir: Path, metrics: Sequence[str] | None = None) 
     return written
 
 
+def _save(plt: Any, fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _values(rows: Iterable[Mapping[str, Any]], metric: str) -> list[float]:
+    """The numeric values of ``metric`` in ``rows`` (missing and non-numeric ones left out)."""
+    return [v for r in rows if (v := _number(r.get(metric))) is not None]
+
+
 def _title(results: Results, text: str) -> str:
     name = results.meta.get("name", results.path.stem)
     return f"{name}: {text}"
@@ -226,7 +238,7 @@ def _plot_vs(
     for other_point, rows in series.items():
         xs, means, lows, highs = [], [], [], []
         for (x,), point_rows in group_rows(rows, [axis]).items():
-            values = [v for r in point_rows if (v := _number(r.get(metric))) is not None]
+            values = _values(point_rows, metric)
             if values:
                 xs.append(x if isinstance(x, (int, float)) else str(x))
                 means.append(statistics.fmean(values))
@@ -242,11 +254,7 @@ def _plot_vs(
     ax.grid(True, alpha=0.3)
     if len(series) > 1:
         ax.legend(fontsize=8)
-    path = out_dir / f"{_safe(metric)}_vs_{_safe(axis)}.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / f"{_safe(metric)}_vs_{_safe(axis)}.png")
 
 
 def _plot_hist(plt: Any, results: Results, metric: str, axes: Sequence[str], out_dir: Path) -> Path:
@@ -256,11 +264,11 @@ def _plot_hist(plt: Any, results: Results, metric: str, axes: Sequence[str], out
     if sizes and min(sizes.values()) <= HIST_MAX_GROUPS:
         by = min(sizes, key=lambda a: sizes[a])
     groups = group_rows(results.ok, [by]) if by else {(): list(results.ok)}
-    all_values = [v for r in results.ok if (v := _number(r.get(metric))) is not None]
+    all_values = _values(results.ok, metric)
     lo, hi = min(all_values), max(all_values)
     bins = HIST_BINS if hi > lo else 1
     for key, rows in groups.items():
-        values = [v for r in rows if (v := _number(r.get(metric))) is not None]
+        values = _values(rows, metric)
         label = f"{by}={key[0]}" if by else None
         ax.hist(values, bins=bins, range=(lo, hi) if hi > lo else None, alpha=0.6, label=label)
     ax.set_xlabel(metric)
@@ -268,11 +276,7 @@ def _plot_hist(plt: Any, results: Results, metric: str, axes: Sequence[str], out
     ax.set_title(_title(results, f"{metric}, {len(all_values)} runs"), fontsize=10)
     if by:
         ax.legend(fontsize=8)
-    path = out_dir / f"{_safe(metric)}_hist.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / f"{_safe(metric)}_hist.png")
 
 
 def _plot_heatmap(plt: Any, results: Results, metric: str, x: str, y: str, out_dir: Path) -> Path:
@@ -299,8 +303,4 @@ def _plot_heatmap(plt: Any, results: Results, metric: str, x: str, y: str, out_d
                 ax.text(j, i, f"{value:.3g}", ha="center", va="center", fontsize=7, color=color)
     fig.colorbar(image, ax=ax, label=f"mean {metric}")
     ax.set_title(_title(results, f"mean {metric}"), fontsize=10)
-    path = out_dir / f"{_safe(metric)}_heatmap_{_safe(x)}_{_safe(y)}.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / f"{_safe(metric)}_heatmap_{_safe(x)}_{_safe(y)}.png")

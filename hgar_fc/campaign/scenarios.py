@@ -397,57 +397,68 @@ def _path(value: Any) -> str | None:
 ALTITUDE = Option(10.0, _positive("m", 1000.0), "hover altitude above home [m] (free air)")
 
 
-def _hover_options(**extra: Option) -> dict[str, Option]:
-    return {"altitude_m": ALTITUDE, **extra}
+def _hover_start(
+    name: str,
+    fly: Callable[[Simulation, Setup], Mapping[str, Any]],
+    doc: str,
+    log_rate_hz: float,
+    options: dict[str, Option],
+    **more: Any,
+) -> Scenario:
+    """A scenario that starts in free hover at ``altitude_m`` (and takes initial errors)."""
+    return Scenario(
+        name,
+        fly,
+        {"altitude_m": ALTITUDE, **options},
+        doc,
+        configuration=lambda o: "air",
+        log_rate_hz=log_rate_hz,
+        starts_in_hover=True,
+        **more,
+    )
 
 
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
-        Scenario(
+        _hover_start(
             "hover",
             fly_hover,
-            _hover_options(duration_s=Option(10.0, _positive("s"), "hover time [s]")),
             "free hover above the origin; station error",
-            configuration=lambda o: "air",
-            log_rate_hz=100.0,
-            starts_in_hover=True,
+            100.0,
+            {"duration_s": Option(10.0, _positive("s"), "hover time [s]")},
         ),
-        Scenario(
+        _hover_start(
             "altitude_step",
             fly_altitude_step,
-            _hover_options(
-                step_m=Option(2.0, number_in(-9.0, 100.0, "m"), "climb (negative: descend) [m]"),
-                duration_s=Option(5.0, _positive("s"), "quintic duration [s]"),
-                hover_s=Option(2.0, number_in(0.0, 600.0, "s"), "hover before the step [s]"),
-                settle_s=Option(3.0, number_in(0.0, 600.0, "s"), "time after the quintic [s]"),
-            ),
             "hover, then a quintic altitude step (docs/model.md 8, Fig. 6)",
-            configuration=lambda o: "air",
-            log_rate_hz=500.0,
-            starts_in_hover=True,
+            500.0,
+            {
+                "step_m": Option(2.0, number_in(-9.0, 100.0, "m"), "climb (negative: descend) [m]"),
+                "duration_s": Option(5.0, _positive("s"), "quintic duration [s]"),
+                "hover_s": Option(2.0, number_in(0.0, 600.0, "s"), "hover before the step [s]"),
+                "settle_s": Option(3.0, number_in(0.0, 600.0, "s"), "time after the quintic [s]"),
+            },
         ),
-        Scenario(
+        _hover_start(
             "combined",
             fly_combined,
-            _hover_options(
-                north_m=Option(2.0, number_in(-100.0, 100.0, "m"), "north displacement [m]"),
-                east_m=Option(1.0, number_in(-100.0, 100.0, "m"), "east displacement [m]"),
-                climb_m=Option(2.0, number_in(-9.0, 100.0, "m"), "climb [m]"),
-                yaw_deg=Option(20.0, number_in(-180.0, 180.0, "deg"), "heading change [deg]"),
-                duration_s=Option(8.0, _positive("s"), "position quintic duration [s]"),
-                yaw_duration_s=Option(
+            "hover, then position and yaw quintics together (docs/model.md 8 'combined')",
+            500.0,
+            {
+                "north_m": Option(2.0, number_in(-100.0, 100.0, "m"), "north displacement [m]"),
+                "east_m": Option(1.0, number_in(-100.0, 100.0, "m"), "east displacement [m]"),
+                "climb_m": Option(2.0, number_in(-9.0, 100.0, "m"), "climb [m]"),
+                "yaw_deg": Option(20.0, number_in(-180.0, 180.0, "deg"), "heading change [deg]"),
+                "duration_s": Option(8.0, _positive("s"), "position quintic duration [s]"),
+                "yaw_duration_s": Option(
                     10.0,
                     number_in(0.0, 600.0, "s"),
                     "yaw quintic duration [s], set through HGAR_YAW_ACC_MAX (0: the parameter)",
                 ),
-                hover_s=Option(1.0, number_in(0.0, 600.0, "s"), "hover before the move [s]"),
-                settle_s=Option(4.0, number_in(0.0, 600.0, "s"), "time after the quintics [s]"),
-            ),
-            "hover, then position and yaw quintics together (docs/model.md 8 'combined')",
-            configuration=lambda o: "air",
-            log_rate_hz=500.0,
-            starts_in_hover=True,
+                "hover_s": Option(1.0, number_in(0.0, 600.0, "s"), "hover before the move [s]"),
+                "settle_s": Option(4.0, number_in(0.0, 600.0, "s"), "time after the quintics [s]"),
+            },
             params=_combined_params,
             params_hint=", or set yaw_duration_s = 0 to use the parameter",
         ),
