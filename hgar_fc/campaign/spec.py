@@ -302,12 +302,11 @@ class _Checker:
                     f"unknown option of scenario {scenario.name!r} "
                     f"(options: {', '.join(scenario.options)})",
                 )
-        aliases = [key]
-        if kind is KeyKind.KEYWORD and KEYWORDS[key].param:
-            aliases.append(KEYWORDS[key].param or "")
-        alias_of = {k.param: name for name, k in KEYWORDS.items() if k.param}
-        if key in alias_of:
-            aliases.append(alias_of[key])
+        # a keyword and the parameter it writes (payload_kg, SIM_PAYLOAD_KG) are one key
+        aliases = [key, *(n for n, k in KEYWORDS.items() if key in (n, k.param) and n != key)]
+        keyword = KEYWORDS.get(key)
+        if keyword is not None and keyword.param is not None:
+            aliases.append(keyword.param)
         for alias in aliases:
             if alias in self.origin:
                 other = self.origin[alias]
