@@ -28,9 +28,10 @@ a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock. Pa
 after the runner's wait (made before every tick) saw data: an idle tick costs no syscall.
 Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
 
-The telemetry log records every datagram received and what one dedicated endpoint link (``TLOG``,
-the default streams plus every event and broadcast) sends: one copy of the vehicle's telemetry,
-whatever the number of clients. Its timestamps are ``epoch_unix_us + t_us``.
+The telemetry log records every frame the endpoint accepted (so never one it rejected for its CRC
+or signature) and what one dedicated endpoint link (``TLOG``, the default streams plus every event
+and broadcast) sends: one copy of the vehicle's telemetry, whatever the number of clients. Its
+timestamps are ``epoch_unix_us + t_us``.
 
 Time: nothing here reads the wall clock; the caller passes the UNIX time of ``t_us = 0``
 (``EmulatorConfig.epoch_unix_us``) for SYSTEM_TIME, signing and the log. Units: SI; ``--home``
@@ -40,14 +41,16 @@ initial heading (radians).
 
 from __future__ import annotations
 
+import logging
 import math
+import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
-from hgar_fc.firmware.types import GeoOrigin
+from hgar_fc.firmware.types import GeoOrigin, MissionType, UploadPlan
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
@@ -55,6 +58,7 @@ from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
 from hgar_fc.mavlink.transport import Address, LinkId, PortPlan, UdpTransport
 from hgar_fc.params import ParamRegistry
+from hgar_fc.persist import Persister, atomic_write, check_input_path, check_output_path, plans_path
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
 from hgar_fc.vehicle import (
     CONFIGURATIONS,
@@ -66,6 +70,15 @@ from hgar_fc.vehicle import (
 )
 
 TLOG = "tlog"
+SPEEDUP_MIN = 0.001
+"""Slowest pacing: one 1 ms tick per wall second."""
+SPEEDUP_MAX = 1000.0
+"""Fastest pacing; beyond it every tick is late anyway (use --lockstep)."""
+STOP_LATENCY_S = 0.05
+"""Longest single wait of the paced runner, so a SIGTERM ends any run within about 50 ms."""
+PERSIST_RATE_HZ = 10
+"""Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
+LOG = logging.getLogger("hgar_fc")
 """Endpoint link key whose frames go to the telemetry log instead of a socket."""
 
 DATAGRAM_MAX_BYTES = 1472
@@ -117,6 +130,8 @@ class EmulatorConfig:
     """None: 1 + instance."""
     out: tuple[Address, ...] = ()
     listen: tuple[Address, ...] = ()
+    default_targets: bool = True
+    """False: no 14550 / 14540+N targets, only ``out`` and peers that write first."""
     lockstep: bool = False
     speedup: float = 1.0
     """Paced runs: simulated seconds per wall second (ignored with lockstep)."""
@@ -142,8 +157,11 @@ class EmulatorConfig:
     def __post_init__(self) -> None:
         if self.sysid is not None and not 1 <= self.sysid <= 255:
             raise ValueError(f"sysid {self.sysid} outside 1..255")
-        if not (math.isfinite(self.speedup) and self.speedup > 0.0):
-            raise ValueError(f"speedup must be a positive number, got {self.speedup}")
+        if not (math.isfinite(self.speedup) and SPEEDUP_MIN <= self.speedup <= SPEEDUP_MAX):
+            raise ValueError(
+                f"speedup must be a positive number from {SPEEDUP_MIN:g} to {SPEEDUP_MAX:g} "
+                f"(--lockstep runs as fast as possible), got {self.speedup:g}"
+            )
         if self.duration_s is not None and not (
             math.isfinite(self.duration_s) and self.duration_s >= 0.0
         ):
@@ -179,6 +197,12 @@ class RunSummary:
     frames_out: int
     datagrams_in: int
     datagrams_out: int
+    signing: str | None = None
+    """Signing drops per reason (None: signing off)."""
+    kernel_drops: int | None = None
+    """Datagrams the kernel dropped for a full receive buffer (None: unknown)."""
+    faults: dict[str, int] | None = None
+    """Exceptions contained at the endpoint, by kind (None or empty: none)."""
 
     def line(self) -> str:
         jitter = (
@@ -191,7 +215,18 @@ class RunSummary:
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
             f"frames in {self.frames_in} out {self.frames_out}"
+            + ("" if self.kernel_drops is None else f", kernel drops {self.kernel_drops}")
+            + ("" if self.signing is None else f", {self.signing}")
+            + (
+                ""
+                if not self.faults
+                else ", faults contained: " + ", ".join(f"{k} {n}" for k, n in self.faults.items())
+            )
         )
+
+
+def _unix_clock_us() -> int:
+    return time.time_ns() // 1000
 
 
 def _gain_param_names() -> tuple[str, ...]:
@@ -204,8 +239,11 @@ class Emulator:
     def __init__(self, config: EmulatorConfig = EmulatorConfig()) -> None:
         self.config = cfg = config
         self.warnings: list[str] = []
-        plan = PortPlan.for_instance(cfg.instance, out=cfg.out, listen=cfg.listen)
+        plan = PortPlan.for_instance(
+            cfg.instance, out=cfg.out, listen=cfg.listen, default_targets=cfg.default_targets
+        )
         self.sysid = plan.sysid if cfg.sysid is None else cfg.sysid
+        self._check_paths()
         self.registry = self._build_registry()
         self.vehicle = self._build_vehicle()
         signing = None if cfg.signing_key is None else SigningConfig(cfg.signing_key)
@@ -214,6 +252,9 @@ class Emulator:
             autopilot=AUTOPILOTS[cfg.autopilot],
             epoch_unix_us=cfg.epoch_unix_us,
             signing=signing,
+            # Signing time is UNIX time, as the clients' (docs/mavlink.md 3.8): on vehicle time it
+            # would run ahead of every client in lockstep and --speedup runs.
+            unix_clock_us=_unix_clock_us if signing is not None else None,
         )
         self.warnings.extend(endpoint_config.warnings())
         self.endpoint = MavlinkEndpoint(self.vehicle.firmware, endpoint_config)
@@ -239,10 +280,37 @@ class Emulator:
         self._forgotten = 0
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
+        self.persister = Persister(
+            self.registry, self.params_save_path, cfg.home.origin, self._plans, LOG.warning
+        )
+        plans_file = cfg.params_file or self.params_save_path
+        if plans_file is not None:
+            self.persister.restore_plans(plans_path(plans_file), self._upload_plan)
         self.scheduler = Scheduler(self._tasks(), base_rate_hz=BASE_RATE_HZ)
         self._closed = False
 
     # ------------------------------------------------------------------ construction
+
+    def _check_paths(self) -> None:
+        """Refuse unusable --params / --params-save / --tlog paths now, not at exit."""
+        cfg = self.config
+        if cfg.params_file is not None:
+            check_input_path("--params", cfg.params_file)
+        save = self.params_save_path
+        if save is not None:
+            check_output_path("--params-save" if cfg.params_save else "--params", save)
+        if cfg.tlog is not None:
+            check_output_path("--tlog", Path(cfg.tlog))
+
+    def _plans(self) -> dict[MissionType, tuple] | None:
+        try:
+            return self.vehicle.firmware.snapshot().plans
+        except Exception:  # no state before the firmware's first update
+            return None
+
+    def _upload_plan(self, mission_type: MissionType, items: tuple) -> str | None:
+        result = self.vehicle.firmware.handle_command(UploadPlan(mission_type, items))
+        return None if result.ok else (result.reason or result.result.name)
 
     def _build_registry(self) -> ParamRegistry:
         cfg = self.config
@@ -288,6 +356,7 @@ class Emulator:
             Task("physics", PHYSICS_RATE_HZ, self.vehicle.physics_tick),
             Task("mavlink", BASE_RATE_HZ, self._io, runs_on_io=True),
             Task("links", SLOW_TASK_RATE_HZ, self._reconcile_links),
+            Task("persist", PERSIST_RATE_HZ, self.persister.tick),
         ]
         if self.tlog is not None:
             tasks.append(Task("tlog", SLOW_TASK_RATE_HZ, self._flush_tlog))
@@ -306,7 +375,7 @@ class Emulator:
 
     def _wait(self, timeout_s: float) -> bool:
         """The paced runner's wait: the transport's, remembering that data is there."""
-        if self.transport.wait(timeout_s):
+        if self.transport.wait(min(timeout_s, STOP_LATENCY_S)):
             self._rx_pending = True
             return True
         return False
@@ -333,14 +402,14 @@ class Emulator:
             key = key_of.get(link)
             if key is None:
                 key = self._adopt(link, t_us)
-            receive(data, t_us, key)
-            if tlog is not None:
-                tlog.write(data, self._epoch_us + t_us)
+            accepted = receive(data, t_us, key)
+            if tlog is not None and accepted:
+                tlog.write_frames(accepted, self._epoch_us + t_us)
 
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
         if key is TLOG:
             assert self.tlog is not None
-            self.tlog.write(b"".join(frames), self._epoch_us + t_us)
+            self.tlog.write_frames(frames, self._epoch_us + t_us)
             return
         link = self._link_of[key]  # type: ignore[index]
         send = self.transport.send
@@ -432,6 +501,7 @@ class Emulator:
     def summary(self) -> RunSummary:
         s = self.scheduler.stats()
         counters = self.transport.counters()
+        guard = self.endpoint.signing
         return RunSummary(
             sim_time_s=s.sim_time_s,
             wall_time_s=s.wall_time_s,
@@ -447,6 +517,9 @@ class Emulator:
             frames_out=self.endpoint.stats.frames_out,
             datagrams_in=counters.datagrams_in,
             datagrams_out=counters.datagrams_out,
+            signing=None if guard is None else guard.counters.line(),
+            faults=dict(self.endpoint.stats.faults),
+            kernel_drops=self.transport.kernel_drops(),
         )
 
     def save_params(self) -> Path | None:
@@ -454,9 +527,7 @@ class Emulator:
         path = self.params_save_path
         if path is None:
             return None
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.registry.dump_text())
-        tmp.replace(path)
+        atomic_write(path, self.registry.dump_text())
         return path
 
     def close(self) -> list[str]:
@@ -465,6 +536,7 @@ class Emulator:
             return []
         self._closed = True
         problems: list[str] = []
+        self.persister.flush()
         try:
             self.save_params()
         except OSError as exc:

@@ -23,13 +23,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
-from hgar_fc import __version__
 from hgar_fc.airframe import PRESETS
 from hgar_fc.app import Emulator, EmulatorConfig, Home
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN
 from hgar_fc.mavlink.transport import MAX_INSTANCE, Address, TransportError, parse_address
+from hgar_fc.persist import StorageError
 from hgar_fc.vehicle import CONFIGURATIONS
+from hgar_fc.version import __version__
 
 LOG = logging.getLogger("hgar-fc")
 LOG_LEVELS = ("debug", "info", "warning", "error")
@@ -135,6 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="also send telemetry to HOST:PORT (repeatable)",
     )
     p.add_argument(
+        "--no-default-targets",
+        dest="default_targets",
+        action="store_false",
+        help="do not send to 127.0.0.1:14550 and 14540+N: only to --out targets and to clients "
+        "that write first (test vehicles that a QGroundControl on this machine must not see)",
+    )
+    p.add_argument(
         "--listen",
         type=_address,
         action="append",
@@ -231,6 +239,7 @@ def config_from_args(args: argparse.Namespace, epoch_unix_us: int) -> EmulatorCo
         sysid=args.sysid,
         out=tuple(args.out),
         listen=tuple(args.listen),
+        default_targets=args.default_targets,
         lockstep=args.lockstep,
         speedup=args.speedup,
         home=args.home,
@@ -282,6 +291,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         config = config_from_args(args, epoch_unix_us)
         emulator = Emulator(config)
+    except StorageError as exc:  # one line, no usage text: the options were well-formed
+        print(f"hgar-fc: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except ValueError as exc:
         parser.error(str(exc))
     except (TransportError, OSError) as exc:

@@ -33,6 +33,7 @@ from hgar_fc.firmware.types import (
     Disarm,
     Gripper,
     Land,
+    LongCommand,
     ManualControl,
     OffboardSetpoint,
     Reposition,
@@ -46,7 +47,7 @@ from hgar_fc.firmware.types import (
     TelemetrySnapshot,
     Transform,
 )
-from hgar_fc.mavlink import convert
+from hgar_fc.mavlink import convert, ranges
 from hgar_fc.mavlink.dialect import hgar
 
 ARM_FORCE_MAGIC = 21196
@@ -254,13 +255,24 @@ def _reposition(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     yaw_deg = optional(p[3], "yaw")
     ne = _horizontal_ned_m(a, s)
     alt = optional(p[6], "altitude")
+    height = None if alt is None else _height_above_home_m(alt, a.frame, s)
+    # The range rules of waypoints (docs/mavlink-additions-issue10.md 3.4).
+    if ne is not None:
+        _refuse(ranges.distance_refusal(ne[0], ne[1], state(s).home_ned_m, "Reposition target"))
+    if height is not None:
+        _refuse(ranges.height_refusal(height, -ranges.BELOW_HOME_TOLERANCE_M, "Reposition"))
     return Reposition(
         north_m=None if ne is None else ne[0],
         east_m=None if ne is None else ne[1],
-        altitude_m=None if alt is None else _height_above_home_m(alt, a.frame, s),
+        altitude_m=height,
         yaw_rad=None if yaw_deg is None else convert.deg_to_rad(yaw_deg),
         speed_m_s=speed,
     )
+
+
+def _refuse(reason: str | None) -> None:
+    if reason is not None:
+        raise CommandRefusedError(reason)
 
 
 def _change_altitude(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
@@ -335,7 +347,7 @@ FACADE_COMMANDS: dict[int, Mapper] = {
 }
 """Every MAV_CMD the firmware executes, and how its parameters become a facade Command."""
 
-LONG_COMMANDS: dict[int, str] = {hgar.MAV_CMD_HGAR_TRANSFORM: "transform"}
+LONG_COMMANDS: dict[int, LongCommand] = {hgar.MAV_CMD_HGAR_TRANSFORM: LongCommand.TRANSFORM}
 """Commands that may answer IN_PROGRESS, by the ``LongCommandFinished.command`` that ends them."""
 
 
@@ -416,12 +428,12 @@ class CommandDeduper:
 
 
 @dataclass
-class LongCommand:
+class PendingLongCommand:
     """A command answered IN_PROGRESS whose final ACK is still owed (mutable)."""
 
     link: object
     command: int
-    name: str
+    name: LongCommand
     sender_system: int
     sender_component: int
     key: bytes

@@ -7,11 +7,11 @@ unit is ``convert``'s. Several links (one per peer, as the transport defines the
 own pymavlink ``MAVLink`` object (sequence numbers, signing state), stream intervals, parameter
 list cursor and mission transfers; firmware events fan out to every link.
 
-Receiving: bytes are framed here, not by pymavlink's parser, so that garbage, truncated frames and
-bad CRCs cost at most the bad bytes: a candidate frame whose CRC (with the dialect's CRC extra)
-fails is skipped by one byte and the scan resumes, so the next good frame is never lost. Frames
-that pass are decoded by pymavlink (which checks signatures when signing is on) and dispatched
-through one table of handlers; nothing raises out of ``receive``.
+Receiving: bytes are framed by ``framing.split_frames`` (the one CRC-checked framer, the telemetry
+log's too), not by pymavlink's parser, so garbage, truncated frames and bad CRCs cost at most the
+bad bytes. Frames that pass are decoded by pymavlink (which checks signatures when signing is on)
+and dispatched through one table of handlers; ``receive`` returns the frames it accepted (what a
+log may record) and never raises.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
@@ -22,9 +22,10 @@ No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through 
 
 from __future__ import annotations
 
+import logging
 from collections import deque
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from hgar_fc.firmware.types import (
@@ -33,6 +34,7 @@ from hgar_fc.firmware.types import (
     CommandResult,
     Event,
     GcsHeartbeat,
+    LongCommand,
     LongCommandFinished,
     MissionCurrentChanged,
     MissionItemReached,
@@ -44,21 +46,22 @@ from hgar_fc.firmware.types import (
 from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol
-from hgar_fc.mavlink.signing import SigningConfig, advance_clock, enable_signing
+from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
+
+LOG = logging.getLogger(__name__)
 
 DEFAULT_LINK = "default"
 """Link key of the single-link calls ``receive(data, t_us)`` / ``pump(t_us)``."""
 
-_STX_V2 = 0xFD
-_STX_V1 = 0xFE
-_HEADER_V2 = 10
-_HEADER_V1 = 6
-_SIGNATURE_LEN = 13
-_IFLAG_SIGNED = 0x01
+_MESSAGE_ID_MAX = 0xFFFFFF
+"""MAVLink 2 message ids are 24 bits."""
+_MESSAGE_INTERVAL_ID_MAX = 0xFFFF
+"""MESSAGE_INTERVAL.message_id is a uint16."""
 
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
@@ -91,6 +94,8 @@ class EndpointConfig:
     epoch_unix_us: int | None = None
     """UNIX time [us] at t_us = 0: SYSTEM_TIME and the signing clock. None: unknown."""
     signing: SigningConfig | None = None
+    unix_clock_us: Callable[[], int] | None = field(default=None, compare=False)
+    """UNIX clock [us] of the signing time (docs/mavlink.md 3.8); None: epoch_unix_us + t_us."""
     mission_timeout_us: int = 1_500_000
     mission_retries: int = 5
     mission_max_items: int = 1000
@@ -134,6 +139,9 @@ class EndpointStats:
     frames_rejected: int = 0
     """CRC-valid frames refused by decode: bad or missing signature, undecodable payload."""
     handler_errors: int = 0
+    """Exceptions contained at the endpoint (all kinds; ``faults`` has them by kind)."""
+    faults: dict[str, int] = field(default_factory=dict)
+    """Contained exceptions by kind ("<where>: <ExceptionType>")."""
     encode_errors: int = 0
     snapshot_errors: int = 0
     """``snapshot()`` calls that raised (the firmware had no state yet)."""
@@ -179,109 +187,6 @@ class _Link:
         self.signed = signed
 
 
-def _crc_extras() -> dict[int, int]:
-    return {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
-
-
-_CRC_EXTRAS = _crc_extras()
-
-
-_INCOMPLETE = -1
-_INVALID = 0
-
-
-def _candidate(buf: bytearray, pos: int) -> int:
-    """Length of the CRC-valid frame starting at ``buf[pos]`` (a start marker), or ``_INVALID``
-    (impossible header, unknown message id, bad CRC) or ``_INCOMPLETE`` (needs more bytes)."""
-    n = len(buf) - pos
-    if buf[pos] == _STX_V2:
-        if n < _HEADER_V2:
-            return _INCOMPLETE
-        plen = buf[pos + 1]
-        iflags = buf[pos + 2]
-        if iflags & ~_IFLAG_SIGNED:
-            return _INVALID
-        hdr = _HEADER_V2
-        total = hdr + plen + 2 + (_SIGNATURE_LEN if iflags & _IFLAG_SIGNED else 0)
-        msg_id = buf[pos + 7] | (buf[pos + 8] << 8) | (buf[pos + 9] << 16)
-    else:
-        if n < _HEADER_V1:
-            return _INCOMPLETE
-        plen = buf[pos + 1]
-        hdr = _HEADER_V1
-        total = hdr + plen + 2
-        msg_id = buf[pos + 5]
-    if n < total:
-        return _INCOMPLETE
-    extra = _CRC_EXTRAS.get(msg_id)
-    if extra is None:
-        return _INVALID
-    end = pos + hdr + plen
-    crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
-    crc.accumulate(bytes((extra,)))
-    return total if crc.crc == buf[end] | (buf[end + 1] << 8) else _INVALID
-
-
-def _later_frame(buf: bytearray, pos: int) -> int:
-    """Start of the first complete valid frame after ``pos``, or -1."""
-    q = _next_marker(buf, pos + 1)
-    while q < len(buf):
-        if _candidate(buf, q) > 0:
-            return q
-        q = _next_marker(buf, q + 1)
-    return -1
-
-
-def split_frames(buf: bytearray) -> tuple[list[bytes], int, int]:
-    """Cut CRC-valid MAVLink frames out of ``buf``.
-
-    Returns (frames, bytes consumed, bytes skipped). A candidate that cannot be a frame is skipped
-    by one byte so the scan finds the next real one. An incomplete candidate at the end waits for
-    more bytes -- unless a complete valid frame follows it, which proves it was garbage (a
-    truncated datagram, or noise that looks like a header), so it never stalls later frames.
-    """
-    frames: list[bytes] = []
-    n = len(buf)
-    pos = 0
-    skipped = 0
-    while pos < n:
-        b = buf[pos]
-        if b != _STX_V2 and b != _STX_V1:
-            nxt = _next_marker(buf, pos + 1)
-            skipped += nxt - pos
-            pos = nxt
-            continue
-        size = _candidate(buf, pos)
-        if size > 0:
-            frames.append(bytes(buf[pos : pos + size]))
-            pos += size
-        elif size == _INVALID:
-            pos += 1
-            skipped += 1
-        else:
-            later = _later_frame(buf, pos)
-            if later < 0:
-                break
-            skipped += later - pos
-            pos = later
-    return frames, pos, skipped
-
-
-def _next_marker(buf: bytearray, start: int) -> int:
-    a = buf.find(_STX_V2, start)
-    b = buf.find(_STX_V1, start)
-    if a < 0:
-        return b if b >= 0 else len(buf)
-    return a if b < 0 or a < b else b
-
-
-def _payload(frame: bytes | bytearray, min_len: int) -> bytes:
-    """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
-    hdr = _HEADER_V2 if frame[0] == _STX_V2 else _HEADER_V1
-    body = bytes(frame[hdr : hdr + frame[1]])
-    return body + bytes(max(0, min_len - len(body)))
-
-
 class MavlinkEndpoint:
     """Sans-IO MAVLink endpoint of one vehicle: ``receive`` bytes, ``pump`` bytes, per link."""
 
@@ -300,7 +205,7 @@ class MavlinkEndpoint:
             self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
         )
         self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
-        self._long: dict[str, cmds.LongCommand] = {}
+        self._long: dict[LongCommand, cmds.PendingLongCommand] = {}
         self._links: dict[Hashable, _Link] = {}
         self._link_counter = 0
         self._snap: TelemetrySnapshot | None = None
@@ -308,6 +213,11 @@ class MavlinkEndpoint:
         self._polled_t: int | None = None
         self._rates_dirty = False
         self._chunk_id = 0
+        self.signing: SigningGuard | None = None
+        """Signing clock, replay table and drop counters (None: signing off)."""
+        if cfg.signing is not None:
+            self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
+        self._signing_announced: set[Verdict] = set()
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -330,6 +240,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             hgar.MAVLINK_MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
+            hgar.MAVLINK_MSG_ID_SETUP_SIGNING: self._on_setup_signing,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -361,9 +272,9 @@ class MavlinkEndpoint:
         cfg = self.config
         outbox = _Outbox(cfg.outbox_max)
         mav = hgar.MAVLink(outbox, cfg.sysid, cfg.compid)
-        signed = cfg.signing is not None
-        if cfg.signing is not None:
-            enable_signing(mav, cfg.signing, self._link_counter)
+        signed = self.signing is not None
+        if self.signing is not None:
+            self.signing.attach(mav, self._link_counter)
         self._link_counter += 1
         link = _Link(key, mav, outbox, streams.StreamSchedule(self._registry, t_us), signed)
         self._links[key] = link
@@ -374,15 +285,17 @@ class MavlinkEndpoint:
         return link if link is not None else self._new_link(key, t_us)
 
     def _clock(self, link: _Link, t_us: int) -> None:
-        if link.signed:
-            advance_clock(link.mav, t_us, self.config.epoch_unix_us or 0)
+        if self.signing is not None:
+            self.signing.stamp(link.mav, t_us)
 
     # ------------------------------------------------------------------- receive
 
-    def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> None:
+    def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
         """Feed bytes that arrived on ``link`` at ``t_us``; replies wait for the next ``pump``.
 
-        Never raises: undecodable bytes are skipped and counted in ``stats``.
+        Returns the frames it accepted (CRC-valid and decoded, signature checked when signing is
+        on), which is exactly what a telemetry log of the traffic may hold. Never raises:
+        undecodable bytes are skipped and counted in ``stats``.
         """
         try:
             lk = self._link(link, t_us)
@@ -396,28 +309,80 @@ class MavlinkEndpoint:
             frames, consumed, skipped = split_frames(rx)
             del rx[:consumed]
             self.stats.bytes_skipped += skipped
-        except Exception:
-            self.stats.handler_errors += 1
-            return
-        for frame in frames:
-            self._dispatch(lk, frame, t_us)
+        except Exception as exc:
+            self._fault("receive", exc, t_us)
+            return []
+        return [frame for frame in frames if self._dispatch(lk, frame, t_us)]
 
-    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> None:
+    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> bool:
+        """Decode and handle one frame; False when decoding refused it."""
         stats = self.stats
+        if self.signing is not None:
+            verdict = self.signing.check(frame, t_us)
+            if not verdict.accepted:
+                stats.frames_rejected += 1
+                self._announce_signing_drop(verdict, frame, t_us)
+                return False
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
             stats.frames_rejected += 1
-            return
+            return False
         stats.frames_in += 1
         try:
-            if isinstance(msg, hgar.MAVLink_unknown):
-                return
             handler = self._handlers.get(msg.get_msgId())
             if handler is not None:
                 handler(link, msg, t_us)
-        except Exception:
-            stats.handler_errors += 1
+        except Exception as exc:
+            self._fault(f"{msg.get_type()} handler", exc, t_us)
+        return True
+
+    def _announce_signing_drop(self, verdict: Verdict, frame: bytes, t_us: int) -> None:
+        """The first drop of each reason is announced on every link (docs/mavlink.md 3.8)."""
+        if verdict in self._signing_announced:
+            return
+        self._signing_announced.add(verdict)
+        v2 = frame[0] == STX_V2
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if v2 else frame[5]
+        cls = hgar.mavlink_map.get(msg_id)
+        name = cls.msgname if cls is not None else str(msg_id)
+        sender = f"{frame[5]}/{frame[6]}" if v2 else f"{frame[3]}/{frame[4]}"
+        text = f"Signing: dropped {verdict.value} {name} from {sender}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.WARNING, text)
+
+    def _on_setup_signing(self, link: _Link, msg: Any, t_us: int) -> None:
+        """SETUP_SIGNING (256): a new key from a key holder; never enables signing (3.8)."""
+        if not self._for_us(msg.target_system, msg.target_component):
+            return
+        guard = self.signing
+        if guard is None:
+            self._notify(link, Severity.WARNING, "SETUP_SIGNING ignored: start with --signing-key")
+            return
+        refusal = guard.setup(bytes(msg.secret_key), msg.initial_timestamp)
+        if refusal is not None:
+            self._notify(link, Severity.WARNING, refusal)
+            return
+        sender = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
+        for lk in self._links.values():
+            self._clock(lk, t_us)
+            self._notify(lk, Severity.NOTICE, f"Signing key changed by {sender}")
+
+    def _fault(self, where: str, exc: Exception, t_us: int) -> None:
+        """Contain an exception raised in ``where``: count it by kind, log its traceback at
+        debug level, and announce the first of each kind on every link; the vehicle goes on."""
+        self.stats.handler_errors += 1
+        kind = f"{where}: {type(exc).__name__}"
+        faults = self.stats.faults
+        n = faults.get(kind, 0)
+        faults[kind] = n + 1
+        LOG.debug("contained fault in %s (t_us %d)", where, t_us, exc_info=exc)
+        if n == 0:
+            text = f"Internal error in {kind}; contained, vehicle continues"
+            for lk in self._links.values():
+                self._clock(lk, t_us)
+                self._notify(lk, Severity.ERROR, text)
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         cfg = self.config
@@ -430,7 +395,7 @@ class MavlinkEndpoint:
         try:
             return self._fw.handle_command(cmd)
         except Exception as exc:
-            self.stats.handler_errors += 1
+            self._fault(f"firmware {type(cmd).__name__}", exc, self._polled_t or 0)
             return CommandResult(Result.FAILED, f"internal error: {type(exc).__name__}: {exc}")
 
     def _snapshot(self, t_us: int) -> TelemetrySnapshot | None:
@@ -473,13 +438,16 @@ class MavlinkEndpoint:
             self._poll(t_us)
         self._clock(lk, t_us)
         send = lk.send
-        if lk.missions.upload is not None:
-            self._missions.poll(
-                lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
-            )
-        if lk.param_cursor.next_index >= 0:
-            for m in self._params.pump(lk.param_cursor, t_us):
-                send(m)
+        try:
+            if lk.missions.upload is not None:
+                self._missions.poll(
+                    lk.missions, t_us, send, lambda sev, text: self._notify(lk, sev, text)
+                )
+            if lk.param_cursor.next_index >= 0:
+                for m in self._params.pump(lk.param_cursor, t_us):
+                    send(m)
+        except Exception as exc:
+            self._fault("transfer timers", exc, t_us)
         sched = lk.streams
         if t_us >= sched.earliest_us:
             snap = self._snapshot(t_us)
@@ -512,8 +480,9 @@ class MavlinkEndpoint:
             try:
                 for m in table[i].build(ident, snap, t_us, 0) or ():
                     send(m)
-            except Exception:
+            except Exception as exc:
                 self.stats.encode_errors += 1
+                self._fault(f"{table[i].name} stream", exc, t_us)
         landed = int(snap.landed_state)
         if landed != link.last_landed:
             ess = hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
@@ -531,14 +500,14 @@ class MavlinkEndpoint:
                 lk.streams.refresh_defaults(self._registry, t_us)
         try:
             events = self._fw.drain_events()
-        except Exception:
-            self.stats.handler_errors += 1
+        except Exception as exc:
+            self._fault("firmware events", exc, t_us)
             events = []
         for ev in events:
             try:
                 self._on_event(ev, t_us)
-            except Exception:
-                self.stats.handler_errors += 1
+            except Exception as exc:
+                self._fault(f"{type(ev).__name__} event", exc, t_us)
         interval = self.config.progress_interval_us
         for lc in self._long.values():
             if t_us - lc.last_progress_us >= interval:
@@ -623,7 +592,7 @@ class MavlinkEndpoint:
     def _on_param_set(self, link: _Link, msg: Any, t_us: int) -> None:
         if not self._for_us(msg.target_system, msg.target_component):
             return
-        raw4 = _payload(msg.get_msgbuf(), 4)[:4]
+        raw4 = payload(msg.get_msgbuf(), 4)[:4]
         outcome = self._params.set(msg.param_id, msg.param_type, raw4)
         if outcome.reply is not None:
             link.send(outcome.reply)
@@ -673,7 +642,7 @@ class MavlinkEndpoint:
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
             if name is not None:
-                self._long[name] = cmds.LongCommand(
+                self._long[name] = cmds.PendingLongCommand(
                     link.key,
                     args.command,
                     name,
@@ -720,7 +689,7 @@ class MavlinkEndpoint:
 
     def _message_id(self, value: float) -> int:
         msg_id = cmds.required(value, "message id (param1)")
-        if msg_id != int(msg_id) or msg_id < 0:
+        if msg_id != int(msg_id) or not 0 <= msg_id <= _MESSAGE_ID_MAX:
             raise cmds.CommandRefusedError(f"message id {msg_id!r} invalid")
         return int(msg_id)
 
@@ -752,6 +721,13 @@ class MavlinkEndpoint:
 
     def _cmd_get_message_interval(self, link: _Link, a: cmds.CommandArgs, t_us: int) -> _Answer:
         msg_id = self._message_id(a.params[0])
+        if msg_id > _MESSAGE_INTERVAL_ID_MAX:
+            # MESSAGE_INTERVAL.message_id is 16 bits: refused before any ACK, never ACCEPTED
+            # and then lost in the encoder.
+            raise cmds.CommandRefusedError(
+                f"message {msg_id} cannot be reported: MESSAGE_INTERVAL carries ids up to "
+                f"{_MESSAGE_INTERVAL_ID_MAX}"
+            )
         reply = hgar.MAVLink_message_interval_message(msg_id, link.streams.interval_us(msg_id))
         return _ACCEPTED, (reply,)
 

@@ -24,6 +24,10 @@ and sysid = 1 + N (rcS: ``param set MAV_SYS_ID $((px4_instance+1))``). All vehic
 port 14550; QGC tells them apart by sysid. PX4 clamps the API port at 14549 from instance 10 on so
 that 14540 + N never reaches QGC's 14550; we do the same. Instances 0..254 (sysid 1..255).
 
+``--no-default-targets`` (``default_targets=False``) leaves out the two default targets, 14550 and
+14540+N: the vehicle then sends only to ``--out`` targets and to peers that wrote to it first, so
+a QGroundControl or MAVSDK open on the same machine never sees it (test vehicles, CI).
+
 ``--out HOST:PORT`` adds a target: on a loopback host it is sent from the GCS socket; on any other
 host from an extra socket bound on 0.0.0.0 with an ephemeral port (a loopback-bound socket cannot
 reach another host, and naming a remote host is the user's opt-in). ``--listen HOST:PORT`` binds
@@ -63,6 +67,11 @@ MAX_INSTANCE = 254
 
 MAX_LEARNED_LINKS = 32
 """Peers that wrote to us and are remembered; beyond it the least recently heard is dropped."""
+RX_BUFFER_BYTES = 4 << 20
+"""Socket receive buffer asked for (the kernel caps it at net.core.rmem_max): a burst of
+thousands of commands per second waits there for the next tick instead of being dropped."""
+PROC_NET_UDP = "/proc/net/udp"
+"""Linux: per-socket counters, the last column being datagrams the kernel dropped."""
 MAX_DATAGRAMS_PER_SOCKET = 512
 """Per socket and ``receive()`` call, so that a flooding peer cannot starve the loop."""
 _RECV_BUFFER_BYTES = 65535
@@ -146,8 +155,10 @@ class PortPlan:
         out: Iterable[Address] = (),
         listen: Iterable[Address] = (),
         host: str = LOOPBACK_HOST,
+        default_targets: bool = True,
     ) -> PortPlan:
-        """The PX4-SITL plan for ``--instance N``, plus ``--out`` targets and ``--listen``."""
+        """The PX4-SITL plan for ``--instance N``, plus ``--out`` targets and ``--listen``;
+        ``default_targets=False`` drops the 14550 and 14540+N targets (``--no-default-targets``)."""
         if isinstance(instance, bool) or not isinstance(instance, int):
             raise ValueError(f"instance must be an integer, got {instance!r}")
         if not 0 <= instance <= MAX_INSTANCE:
@@ -160,18 +171,24 @@ class PortPlan:
         out = tuple(out)
         local_out = tuple(a for a in out if is_loopback_host(a.host))
         remote_out = tuple(a for a in out if not is_loopback_host(a.host))
+        if default_targets:
+            gcs_default = (Address(LOOPBACK_HOST, GCS_REMOTE_PORT),)
+            api_default = (Address(LOOPBACK_HOST, api_remote),)
+            gcs_purpose = "QGroundControl autoconnect" + (" and --out targets" if local_out else "")
+            api_purpose = "MAVSDK / offboard API"
+        else:
+            gcs_default = api_default = ()
+            gcs_purpose = ("--out targets; " if local_out else "") + "--no-default-targets"
+            api_purpose = "--no-default-targets"
         endpoints = [
             EndpointSpec(
                 "gcs",
                 Address(host, GCS_LOCAL_PORT_BASE + instance),
-                (Address(LOOPBACK_HOST, GCS_REMOTE_PORT), *local_out),
-                "QGroundControl autoconnect" + (" and --out targets" if local_out else ""),
+                (*gcs_default, *local_out),
+                gcs_purpose,
             ),
             EndpointSpec(
-                "api",
-                Address(host, API_LOCAL_PORT_BASE + instance),
-                (Address(LOOPBACK_HOST, api_remote),),
-                "MAVSDK / offboard API",
+                "api", Address(host, API_LOCAL_PORT_BASE + instance), api_default, api_purpose
             ),
         ]
         endpoints += [
@@ -187,6 +204,20 @@ class PortPlan:
         if clashes:
             raise ValueError(f"two endpoints would bind the same address: {', '.join(clashes)}")
         return cls(instance=instance, sysid=1 + instance, endpoints=tuple(endpoints))
+
+    def can_bind(self) -> bool:
+        """True when every fixed local address of the plan is free to bind right now: a probe
+        (another process may still take one before the vehicle binds it), used to pick an
+        unused instance number."""
+        for spec in self.endpoints:
+            if spec.bind.port == 0:
+                continue
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+                try:
+                    sock.bind(spec.bind)
+                except OSError:
+                    return False
+        return True
 
 
 @dataclass(frozen=True, slots=True)
@@ -268,6 +299,7 @@ class UdpTransport:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.setblocking(False)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RX_BUFFER_BYTES)
             sock.bind(bind)
         except OSError as exc:
             sock.close()
@@ -378,6 +410,31 @@ class UdpTransport:
             return False
         return bool(self._selector.select(timeout_s if timeout_s > 0.0 else 0.0))
 
+    def receive_buffer_bytes(self) -> int:
+        """The smallest receive buffer the kernel granted an endpoint socket [bytes]."""
+        return min(
+            (ep.sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) for ep in self._endpoints),
+            default=0,
+        )
+
+    def kernel_drops(self) -> int | None:
+        """Datagrams the kernel dropped on our sockets (receive buffer full), from
+        /proc/net/udp; None where that is not available. Read at exit, not in the hot loop."""
+        if self._closed:
+            return getattr(self, "_final_drops", None)
+        ports = {ep.local.port for ep in self._endpoints}
+        try:
+            with open(PROC_NET_UDP) as f:
+                lines = f.read().splitlines()[1:]
+        except OSError:
+            return None
+        drops = 0
+        for line in lines:
+            cols = line.split()
+            if len(cols) >= 13 and int(cols[1].rsplit(":", 1)[1], 16) in ports:
+                drops += int(cols[-1])
+        return drops
+
     def counters(self) -> TransportCounters:
         return TransportCounters(
             datagrams_in=self._datagrams_in,
@@ -394,6 +451,7 @@ class UdpTransport:
         """Close every socket; later calls to any method are harmless no-ops."""
         if self._closed:
             return
+        self._final_drops = self.kernel_drops()  # the sockets' counters vanish with them
         self._closed = True
         selector = getattr(self, "_selector", None)
         if selector is not None:
