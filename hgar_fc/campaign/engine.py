@@ -33,13 +33,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from hgar_fc import __version__
 from hgar_fc.campaign.progress import Progress
 from hgar_fc.campaign.results import Results, ResultsWriter
 from hgar_fc.campaign.scenarios import is_custom
 from hgar_fc.campaign.space import Run
 from hgar_fc.campaign.spec import Spec, load_spec
 from hgar_fc.campaign.worker import Status, execute, failed_row
+from hgar_fc.version import __version__
 
 if TYPE_CHECKING:
     from distributed import Client, Future
@@ -70,9 +70,9 @@ def default_workers() -> int:
 
 def _hgar_version() -> str:
     """Run on each worker: the hgar-fc it imports."""
-    import hgar_fc
+    from hgar_fc.version import __version__ as version
 
-    return hgar_fc.__version__
+    return version
 
 
 def _task(run: Run) -> dict[str, Any]:

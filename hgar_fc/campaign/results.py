@@ -22,10 +22,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from hgar_fc import __version__
 from hgar_fc.campaign.space import Run
 from hgar_fc.campaign.spec import Spec
 from hgar_fc.campaign.worker import STANDARD_COLUMNS, Status
+from hgar_fc.version import __version__
 
 FORMAT = "hgar-campaign-results"
 FORMAT_VERSION = 1

@@ -94,6 +94,7 @@ CAMPAIGN_MAY_IMPORT = (
     "hgar_fc.airframe",
     "hgar_fc.firmware.types",
     "hgar_fc.mavlink.convert",
+    "hgar_fc.version",
 )
 """The campaign layer builds on Simulation's public surface (and the wire conversion of plans)."""
 CAMPAIGN_CLOCK = ("engine.py", "worker.py", "progress.py")
