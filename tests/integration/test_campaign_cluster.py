@@ -166,7 +166,7 @@ def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> N
             "the first two rows",
         )
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=WAIT_S)
+        _, err = proc.communicate(timeout=RESTART_WAIT_S)
     finally:
         proc.kill()
     assert proc.returncode == 130, err
