@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("hgar_fc", "ground_station", "tools")
+PACKAGES = ("hgar_fc", "ground_station", "hgar_view", "tools")
 
 
 def _modules() -> list[Path]:
@@ -68,14 +68,22 @@ def test_module_respects_boundaries(path: Path) -> None:
         assert not bad, f"{rel} (mavlink) imports the plant: {bad}"
     uses_pymavlink = any(_starts(n, "pymavlink") for n in imports)
     if uses_pymavlink:
-        assert rel.startswith(("hgar_fc/mavlink/", "ground_station/", "tools/")), (
-            f"{rel} imports pymavlink outside mavlink/, ground_station/ and tools/"
+        assert rel.startswith(("hgar_fc/mavlink/", "ground_station/", "hgar_view/", "tools/")), (
+            f"{rel} imports pymavlink outside mavlink/, ground_station/, hgar_view/ and tools/"
         )
     touches_io = {n for n in imports if n in ("socket", "selectors", "asyncio")}
     if touches_io:
         assert rel in ("hgar_fc/scheduler.py", "hgar_fc/mavlink/transport.py") or rel.startswith(
-            ("ground_station/", "tools/")
+            ("ground_station/", "hgar_view/", "tools/")
         ), f"{rel} touches sockets ({touches_io})"
+    if rel.startswith("hgar_view/"):
+        # A ground-side client: the vehicle only from the wire, the geometry from the airframe,
+        # the dialect through its one adapter module (hgar_view/dialect.py).
+        allowed = ("hgar_fc.airframe",) + (
+            ("hgar_fc.mavlink.mavutil_setup",) if rel == "hgar_view/dialect.py" else ()
+        )
+        bad = {n for n in internal if n not in allowed}
+        assert not bad, f"{rel} (viewer) imports {bad}"
 
 
 def test_scan_sees_the_packages() -> None:

@@ -1,0 +1,353 @@
+"""The 3D scene: one drawn HGAR per vehicle, its trail, target, mission and home, on a grid.
+
+Role: docs/viewer.md 2. ``VehicleView`` builds the viser scene nodes of one vehicle once, from
+``hgar_view.geometry`` (the airframe data), and ``update`` moves them from a ``VehicleTrack``:
+
+* ``/vehicles/<sysid>``: the FRD body frame, at ``ned_to_scene(p)`` with ``body_to_scene(q)``;
+  under it the body box, the four arm frames (``arm_orientation(i, beta_i)`` at the pivots) each
+  with its tube, motor, propeller disk (colour and opacity by rotor speed) and a blade that turns at
+  ``BLADE_VISUAL_GAIN`` x omega (parked along the arm when stopped), the two driven wheels and the
+  two casters, the manipulator with its gripper jaws (open/closed) and the payload cube (edge from
+  the mass), and a label.
+* ``/paths/<sysid>/...``: trail (line through the CG history), target (setpoint or current mission
+  item, with a drop line), mission items (points and their path), home (a ring and "H").
+
+Only what changed is sent: each handle property is compared with the last value written (viser
+sends a message per assignment). Poses go out at every frame; trail, mission and home at
+``PATH_PERIOD_S``. Colours are plain RGB tuples.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hgar_view import geometry as g
+from hgar_view.telemetry import VehicleTrack
+
+PATH_PERIOD_S = 0.5
+BODY_COLOUR = (70, 78, 92)
+ARM_COLOUR = (40, 40, 44)
+MOTOR_COLOUR = (25, 25, 25)
+BLADE_COLOUR = (20, 20, 20)
+WHEEL_COLOUR = (30, 30, 30)
+MANIPULATOR_COLOUR = (200, 140, 30)
+PAYLOAD_COLOUR = (40, 120, 220)
+TRAIL_COLOURS = ((230, 120, 0), (0, 150, 110), (150, 60, 200), (200, 40, 90), (60, 120, 220))
+TARGET_COLOUR = (220, 30, 30)
+MISSION_COLOUR = (40, 90, 230)
+HOME_COLOUR = (20, 160, 60)
+GRID_SIZE_M = 40.0
+
+
+def _round(v: tuple[float, ...], digits: int = 4) -> tuple[float, ...]:
+    return tuple(round(x, digits) if math.isfinite(x) else 0.0 for x in v)
+
+
+class _Cached:
+    """A handle whose properties are written only when their value changes."""
+
+    __slots__ = ("_last", "handle")
+
+    def __init__(self, handle: Any) -> None:
+        self.handle = handle
+        self._last: dict[str, Any] = {}
+
+    def set(self, name: str, value: Any) -> bool:
+        if self._last.get(name) == value:
+            return False
+        self._last[name] = value
+        setattr(self.handle, name, value)
+        return True
+
+
+def add_world(scene: Any) -> None:
+    """Ground grid (1 m cells, 5 m sections) in the scene's x-y plane (east-north), z up."""
+    scene.set_up_direction("+z")
+    # No HDR environment map: viser keeps the canvas nearly transparent until the map is decoded,
+    # which a software renderer (a headless browser, a machine without GPU) may never finish.
+    # The default lights plus a hemisphere light shade the parts plainly.
+    scene.configure_environment_map(None)
+    scene.add_light_hemisphere("/light", sky_color=(255, 255, 255), ground_color=(90, 90, 90))
+    scene.add_grid(
+        "/ground",
+        width=GRID_SIZE_M,
+        height=GRID_SIZE_M,
+        plane="xy",
+        cell_size=1.0,
+        section_size=5.0,
+        cell_color=(190, 190, 190),
+        section_color=(120, 120, 120),
+    )
+    scene.add_label("/ground/north", "N", position=(0.0, 2.0, 0.0))
+    scene.add_label("/ground/east", "E", position=(2.0, 0.0, 0.0))
+
+
+class VehicleView:
+    """The scene nodes of one vehicle (see the module docstring)."""
+
+    def __init__(self, scene: Any, sysid: int) -> None:
+        self.sysid = sysid
+        self.updates = 0
+        root = f"/vehicles/{sysid}"
+        paths = f"/paths/{sysid}"
+        add = scene
+        self.body = _Cached(add.add_frame(root, show_axes=False))
+        add.add_box(
+            f"{root}/body",
+            dimensions=(2.0 * g.PIVOT_RADIUS_M, 2.0 * g.PIVOT_RADIUS_M, g.BODY_HEIGHT_M),
+            color=BODY_COLOUR,
+        )
+        add.add_frame(f"{root}/axes", axes_length=0.12, axes_radius=0.004, origin_radius=0.0)
+        self.arms: list[_Cached] = []
+        self.blades: list[_Cached] = []
+        self.disks: list[_Cached] = []
+        self.blade_phase = [0.0, 0.0, 0.0, 0.0]
+        for i in range(4):
+            arm = f"{root}/arm{i + 1}"
+            self.arms.append(
+                _Cached(
+                    add.add_frame(
+                        arm,
+                        show_axes=False,
+                        position=g.arm_pivot_frd_m(i),
+                        wxyz=g.arm_orientation(i, 0.0),
+                    )
+                )
+            )
+            t = g.TUBE_SECTION_M
+            add.add_box(
+                f"{arm}/tube",
+                dimensions=(g.ARM_TUBE_M, t, t),
+                position=(0.5 * g.ARM_TUBE_M, 0.0, 0.0),
+                color=ARM_COLOUR,
+            )
+            add.add_cylinder(
+                f"{arm}/motor",
+                radius=g.MOTOR_RADIUS_M,
+                height=g.MOTOR_HEIGHT_M,
+                position=(g.ARM_TUBE_M, 0.0, -0.5 * g.MOTOR_HEIGHT_M),
+                color=MOTOR_COLOUR,
+            )
+            hub = (g.ARM_TUBE_M, 0.0, -g.PROP_LIFT_M)
+            self.disks.append(
+                _Cached(
+                    add.add_cylinder(
+                        f"{arm}/disk",
+                        radius=g.PROP_RADIUS_M,
+                        height=0.003,
+                        position=hub,
+                        color=g.rotor_colour(0.0),
+                        opacity=g.rotor_opacity(0.0),
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                )
+            )
+            blade = add.add_frame(f"{arm}/blade", show_axes=False, position=hub)
+            self.blades.append(_Cached(blade))
+            add.add_box(
+                f"{arm}/blade/bar",
+                dimensions=(2.0 * g.PROP_RADIUS_M, 0.025, 0.004),
+                color=BLADE_COLOUR,
+            )
+        for wheel in g.WHEELS:
+            if wheel.driven:
+                add.add_cylinder(
+                    f"{root}/wheel_{wheel.name}",
+                    radius=wheel.radius_m,
+                    height=g.WHEEL_WIDTH_M,
+                    position=wheel.centre_frd_m,
+                    wxyz=g.Q_WHEEL_AXLE,
+                    color=WHEEL_COLOUR,
+                )
+            else:
+                add.add_icosphere(
+                    f"{root}/wheel_{wheel.name}",
+                    radius=wheel.radius_m,
+                    position=wheel.centre_frd_m,
+                    color=WHEEL_COLOUR,
+                )
+        self._add_manipulator(add, root)
+        self.label = _Cached(
+            add.add_label(
+                f"{root}/label",
+                f"sysid {sysid}",
+                position=(0.0, 0.0, -0.25),
+                anchor="bottom-center",
+            )
+        )
+        colour = TRAIL_COLOURS[(sysid - 1) % len(TRAIL_COLOURS)]
+        self._trail_colour = colour
+        self.trail = _Cached(
+            add.add_line_segments(
+                f"{paths}/trail", points=np.zeros((1, 2, 3), np.float32), colors=colour
+            )
+        )
+        self.target = _Cached(
+            add.add_icosphere(f"{paths}/target", radius=0.06, color=TARGET_COLOUR, visible=False)
+        )
+        self.target_drop = _Cached(
+            add.add_line_segments(
+                f"{paths}/target_drop",
+                points=np.zeros((1, 2, 3), np.float32),
+                colors=TARGET_COLOUR,
+                visible=False,
+            )
+        )
+        self.mission_points = _Cached(
+            add.add_point_cloud(
+                f"{paths}/mission_points",
+                points=np.zeros((1, 3), np.float32),
+                colors=MISSION_COLOUR,
+                point_size=0.12,
+                point_shape="circle",
+                visible=False,
+            )
+        )
+        self.mission_path = _Cached(
+            add.add_line_segments(
+                f"{paths}/mission_path",
+                points=np.zeros((1, 2, 3), np.float32),
+                colors=MISSION_COLOUR,
+                visible=False,
+            )
+        )
+        self.home = _Cached(add.add_frame(f"{paths}/home", show_axes=False, visible=False))
+        add.add_cylinder(
+            f"{paths}/home/pad", radius=0.3, height=0.004, color=HOME_COLOUR, opacity=0.5
+        )
+        add.add_label(f"{paths}/home/h", "H", position=(0.0, 0.0, 0.02), anchor="center-center")
+        self._paths_due_s = -math.inf
+        self._trail_len = -1
+        self._trail_last: tuple[float, float, float] | None = None
+        self._mission_key: tuple[Any, ...] = ()
+        self._target_last: tuple[float, ...] | None = None
+
+    def _add_manipulator(self, add: Any, root: str) -> None:
+        bx, _, bz = g.MANIPULATOR_BASE_FRD_M
+        gx, _, gz = g.GRIPPER_FRD_M
+        length = math.hypot(gx - bx, gz - bz)
+        pitch = math.atan2(gz - bz, gx - bx)  # the link slopes forward and down (+z)
+        add.add_box(
+            f"{root}/manipulator",
+            dimensions=(length, 0.018, 0.018),
+            position=(0.5 * (bx + gx), 0.0, 0.5 * (bz + gz)),
+            wxyz=g.q_axis("y", -pitch),
+            color=MANIPULATOR_COLOUR,
+        )
+        self.jaws = []
+        for side, name in ((-1.0, "left"), (1.0, "right")):
+            self.jaws.append(
+                (
+                    side,
+                    _Cached(
+                        add.add_box(
+                            f"{root}/gripper_{name}",
+                            dimensions=(0.05, 0.008, 0.03),
+                            position=(gx + 0.02, side * 0.5 * g.JAW_GAP_OPEN_M, gz),
+                            color=MANIPULATOR_COLOUR,
+                        )
+                    ),
+                )
+            )
+        self.payload = _Cached(
+            add.add_box(
+                f"{root}/payload",
+                dimensions=(1.0, 1.0, 1.0),
+                position=(gx + 0.02, 0.0, gz),
+                color=PAYLOAD_COLOUR,
+                visible=False,
+            )
+        )
+
+    # ------------------------------------------------------------------ per frame
+
+    def update(self, track: VehicleTrack, now_s: float, dt_s: float, alive: bool) -> None:
+        """Move the nodes to the track's state; paths at most every ``PATH_PERIOD_S``."""
+        self.updates += 1
+        visible = track.has_position
+        self.body.set("visible", visible)
+        if not visible:
+            return
+        self.body.set("position", _round(g.ned_to_scene(track.pos_ned_m)))
+        self.body.set("wxyz", _round(g.body_to_scene(track.q_body_ned), 5))
+        for i in range(4):
+            beta = track.arm_angle_rad[i]
+            beta = beta if math.isfinite(beta) else 0.0
+            self.arms[i].set("wxyz", _round(g.arm_orientation(i, beta), 5))
+            omega = track.rotor_rad_s[i]
+            step = g.blade_phase_step(omega, g.ROTOR_SPINS[i], dt_s)
+            self.blade_phase[i] = (self.blade_phase[i] + step) % (2.0 * math.pi) if step else 0.0
+            self.blades[i].set("wxyz", _round(g.q_axis("z", self.blade_phase[i]), 4))
+            level = round(omega / 10.0) * 10.0 if math.isfinite(omega) else 0.0
+            self.disks[i].set("color", g.rotor_colour(level))
+            self.disks[i].set("opacity", round(g.rotor_opacity(level), 3))
+        gap = g.jaw_gap_m(track.gripper_closed)
+        gx, _, gz = g.GRIPPER_FRD_M
+        for side, jaw in self.jaws:
+            jaw.set("position", (gx + 0.02, round(side * 0.5 * gap, 4), gz))
+        edge = round(g.payload_cube_m(track.payload_kg), 3)
+        self.payload.set("visible", edge > 0.0)
+        if edge > 0.0:
+            self.payload.set("scale", (edge, edge, edge))
+        text = f"sysid {track.sysid}" + ("" if alive else " (lost)")
+        self.label.set("text", text)
+        if now_s >= self._paths_due_s:
+            self._paths_due_s = now_s + PATH_PERIOD_S
+            self._update_paths(track)
+
+    def _update_paths(self, track: VehicleTrack) -> None:
+        trail = track.trail_ned_m
+        last = trail[-1] if trail else None
+        if len(trail) >= 2 and (len(trail) != self._trail_len or last != self._trail_last):
+            self._trail_len = len(trail)
+            self._trail_last = last
+            pts = np.array([g.ned_to_scene(p) for p in trail], dtype=np.float32)
+            seg = np.stack([pts[:-1], pts[1:]], axis=1)
+            self.trail.handle.points = seg
+        target = track.target_ned_m()
+        self.target.set("visible", target is not None)
+        self.target_drop.set("visible", target is not None)
+        if target is not None:
+            p = _round(g.ned_to_scene(target), 3)
+            self.target.set("position", p)
+            if p != self._target_last:
+                self._target_last = p
+                drop = np.array([[p, (p[0], p[1], 0.0)]], dtype=np.float32)
+                self.target_drop.handle.points = drop
+        items = track.mission_ned_m()
+        key = (tuple(items), track.mission_seq)
+        if key != self._mission_key:
+            self._mission_key = key
+            shown = len(items) > 0
+            self.mission_points.set("visible", shown)
+            self.mission_path.set("visible", len(items) > 1)
+            if shown:
+                pts = np.array([g.ned_to_scene(p) for _, p in items], dtype=np.float32)
+                self.mission_points.handle.points = pts
+                colours = np.array(
+                    [TARGET_COLOUR if s == track.mission_seq else MISSION_COLOUR for s, _ in items],
+                    dtype=np.uint8,
+                )
+                self.mission_points.handle.colors = colours
+                if len(items) > 1:
+                    self.mission_path.handle.points = np.stack([pts[:-1], pts[1:]], axis=1)
+        home = track.home
+        self.home.set("visible", home is not None)
+        if home is not None:
+            self.home.set("position", _round(g.ned_to_scene_ground(home.ned_m), 3))
+
+    def remove(self) -> None:
+        for h in (
+            self.body,
+            self.trail,
+            self.target,
+            self.target_drop,
+            self.mission_points,
+            self.mission_path,
+            self.home,
+        ):
+            h.handle.remove()
