@@ -3,7 +3,7 @@
 Role: every other module of ``hgar_view`` imports the generated dialect module (message classes,
 enums, ``MAVLink`` parser) from here, so that moving to another home of the dialect is a one-line
 change below. The viewer reads the vehicle only from the wire: the dialect is the whole contract
-it shares with the emulator (docs/mavlink.md 1). No units here.
+it shares with the emulator (docs/mavlink.md 5). No units here.
 """
 
 from __future__ import annotations

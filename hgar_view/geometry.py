@@ -1,23 +1,25 @@
 """The HGAR as the viewer draws it: parts and kinematics from the airframe data, NED -> scene.
 
-Role: docs/viewer.md 2. Everything that has a number in ``hgar_fc.airframe`` comes from there: the
-arm length L and pivot radius r_p = L - L1, the pivot-to-rotor length L1, the rotor layout and spin
-directions (MODEL.md 2.1: 1 left, 2 front, 3 right, 4 rear), the fold lock angle, the wheel radius,
-the track width and the caster positions (MODEL.md 7.1), the payload range. What the airframe does
-not describe (body height, tube and motor sizes, the manipulator's links) is drawn with the visual
-constants below, which are not physics.
+Role: docs/viewer.md 2. Everything that has a number in ``hgar_fc.airframe`` comes from
+there: the arm length L and pivot radius r_p = L - L1, the pivot-to-rotor length L1, the rotor
+layout and spin directions (docs/model.md 2.1: 1 left, 2 front, 3 right, 4 rear), the fold lock
+angle, the wheel radius, the track width and the caster positions (docs/model.md 7.1), the payload
+range. What the airframe does not describe (body height, tube and motor sizes, the manipulator's
+links) is drawn with the visual constants below, which are not physics.
 
 Frames. The vehicle reports NED positions of its CG and body-to-NED quaternions of the FRD body
-(MODEL.md 1.1). The scene is ENU, z up: scene = P ned with P = [[0,1,0],[1,0,0],[0,0,-1]], a proper
-rotation (180 deg about (1,1,0)/sqrt 2), so a body part at r_frd is drawn at P (p_ned + R r_frd)
-and the body node's orientation is q_P (x) q_body. MODEL.md 1.1 puts the landed CG at h = 0; the
-scene lifts every vehicle by ``CG_HEIGHT_M`` so that its wheels stand on the grid at z = 0.
+(docs/model.md 1.1). The scene is ENU, z up: scene = P ned with P = [[0,1,0],[1,0,0],[0,0,-1]],
+a proper rotation (180 deg about (1,1,0)/sqrt 2), so a body part at r_frd is drawn at
+P (p_ned + R r_frd) and the body node's orientation is q_P (x) q_body. docs/model.md 1.1 puts the
+landed CG at h = 0; the scene lifts every vehicle by ``CG_HEIGHT_M`` so that its wheels stand on
+the grid at z = 0.
 
-Arm i pivots at r_p (u_i, 0) in FRD about the horizontal axis perpendicular to it; beta = 0 is flat
-(flight) and beta = 85 deg folded upright (MODEL.md 6.1). Its frame is q_z(psi_i) (x) q_y(beta_i),
-psi_i = atan2(u_y, u_x): local x runs along the arm to the rotor, and a positive beta lifts the tip
-towards -z (up). The rotor hub sits at L1 on local x: at r_p + L1 cos(beta) from the centre and
-L1 sin(beta) above the pivot. Plain floats throughout (this runs at the render rate).
+Arm i pivots at r_p (u_i, 0) in FRD about the horizontal axis perpendicular to it; beta = 0 is
+flat (flight) and beta = 85 deg folded upright (docs/model.md 6.1). Its frame is
+q_z(psi_i) (x) q_y(beta_i), psi_i = atan2(u_y, u_x): local x runs along the arm to the rotor, and
+a positive beta lifts the tip towards -z (up). The rotor hub sits at L1 on local x: at
+r_p + L1 cos(beta) from the centre and L1 sin(beta) above the pivot. Plain floats throughout
+(this runs at the render rate).
 """
 
 from __future__ import annotations
@@ -43,12 +45,12 @@ IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)
 ARM_LENGTH_M = HGAR.arm_length_m
 """L: centre to rotor axis with the arms flat (Table I)."""
 PIVOT_RADIUS_M = ARM.pivot_radius_m
-"""r_p = L - L1 (MODEL.md 6.1)."""
+"""r_p = L - L1 (docs/model.md 6.1)."""
 ARM_TUBE_M = ARM.l1_m
 """L1: pivot to rotor axis."""
 FOLDED_RAD = ARM.beta_lock_rad
 PROP_RADIUS_M = 0.1524
-"""12-inch propeller (MODEL.md 3.4: disk area 0.0730 m^2 = pi 0.1524^2)."""
+"""12-inch propeller (docs/model.md 3.4: disk area 0.0730 m^2 = pi 0.1524^2)."""
 WHEEL_RADIUS_M = GROUND.wheel_radius_m
 TRACK_WIDTH_M = GROUND.track_width_m
 CASTER_X_M = GROUND.caster_x_m
@@ -57,7 +59,7 @@ ROTOR_SPEED_MAX_RAD_S = HGAR.rotor.omega_max_rad_s
 # Visual constants: sizes the airframe data do not give (not used by any physics).
 BODY_HEIGHT_M = 0.08
 TUBE_SECTION_M = 0.02
-"""20 x 20 mm square tube (MODEL.md 6.2)."""
+"""20 x 20 mm square tube (docs/model.md 6.2)."""
 MOTOR_RADIUS_M = 0.022
 MOTOR_HEIGHT_M = 0.035
 PROP_LIFT_M = 0.03
@@ -73,7 +75,7 @@ PAYLOAD_DENSITY_KG_M3 = 1500.0
 MANIPULATOR_BASE_FRD_M: Vec3 = (0.07, 0.0, 0.045)
 GRIPPER_FRD_M: Vec3 = (0.16, 0.0, 0.075)
 """The 3-DOF manipulator in its home pose (the only pose it has on the wire), front, under the
-body (MODEL.md 1.1: x_b points to the manipulator side)."""
+body (docs/model.md 1.1: x_b points to the manipulator side)."""
 JAW_GAP_OPEN_M = 0.07
 JAW_GAP_CLOSED_M = 0.03
 
@@ -81,7 +83,7 @@ BLADE_VISUAL_GAIN = 0.08
 """Drawn blade rate per model rad/s: 140 rad/s (omega_max) turns at 1.8 rev/s on screen, slow
 enough not to alias at 20 frames/s, so rotor speed differences stay visible."""
 BLADE_PARKED_RAD_S = 1.0
-"""Below this the rotor is drawn stopped, its blade parked along the arm (MODEL.md 6.4)."""
+"""Below this the rotor is drawn stopped, its blade parked along the arm (docs/model.md 6.4)."""
 
 
 # --------------------------------------------------------------------------- quaternions
@@ -160,7 +162,7 @@ def body_to_scene(q_body_ned: Quat) -> Quat:
 
 
 def arm_heading_rad(i: int) -> float:
-    """psi_i: direction of arm i (0-based) in the FRD x-y plane (MODEL.md 2.1)."""
+    """psi_i: direction of arm i (0-based) in the FRD x-y plane (docs/model.md 2.1)."""
     ux, uy = ROTOR_POSITION_UNIT_FRD[i]
     return math.atan2(uy, ux)
 
@@ -228,7 +230,7 @@ WHEELS: tuple[Wheel, ...] = (
     Wheel("front_caster", (CASTER_X_M, 0.0, CG_HEIGHT_M - CASTER_RADIUS_M), CASTER_RADIUS_M, False),
     Wheel("rear_caster", (-CASTER_X_M, 0.0, CG_HEIGHT_M - CASTER_RADIUS_M), CASTER_RADIUS_M, False),
 )
-"""MODEL.md 7.1: driven wheels on an axle along y_b through the GC at y = -+b/2, casters at
+"""docs/model.md 7.1: driven wheels on an axle along y_b through the GC at y = -+b/2, casters at
 x = +-0.15 m; every contact point lies CG_HEIGHT_M below the CG."""
 
 Q_WHEEL_AXLE: Quat = q_axis("x", 0.5 * math.pi)

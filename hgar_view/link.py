@@ -3,8 +3,8 @@
 Role: docs/viewer.md 4. A ``Connection`` is one UDP socket:
 
 * ``udpout:HOST:PORT`` sends to a vehicle's port (``hgar-fc`` instance N listens for ground
-  stations on 18570+N, MAVLINK.md 2); the vehicle learns the viewer from its first heartbeat and
-  streams to it, exactly as it does for pymavlink and MAVSDK clients.
+  stations on 18570+N, docs/mavlink.md 2); the vehicle learns the viewer from its first heartbeat
+  and streams to it, exactly as it does for pymavlink and MAVSDK clients.
 * ``udpin:HOST:PORT`` binds and receives what vehicles send there (``hgar-fc --out HOST:PORT``);
   every sender address becomes a peer that gets heartbeats and requests.
 
@@ -46,7 +46,7 @@ RECV_BYTES = 65535
 _ACTIVE = hgar.MAV_STATE_ACTIVE
 DEFAULT_HOST = "127.0.0.1"
 VEHICLE_GCS_PORT_BASE = 18570
-"""``hgar-fc --instance N`` receives ground stations on 18570 + N (MAVLINK.md 2)."""
+"""``hgar-fc --instance N`` receives ground stations on 18570 + N (docs/mavlink.md 2)."""
 
 
 class LinkError(ValueError):

@@ -20,7 +20,7 @@ from hgar_view.telemetry import VehicleTrack
 
 PLOT_WINDOW_S = 30.0
 ROTOR_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd")
-"""Rotor/arm 1 left, 2 front, 3 right, 4 rear (MODEL.md 2.1)."""
+"""Rotor/arm 1 left, 2 front, 3 right, 4 rear (docs/model.md 2.1)."""
 SPEEDS = ("0.25", "0.5", "1", "2", "5", "10")
 _SCALES = {"x": {"time": False}}
 """x is vehicle time in seconds, not a date."""

@@ -81,8 +81,8 @@ def add_world(scene: Any) -> None:
         cell_color=(190, 190, 190),
         section_color=(120, 120, 120),
     )
-    scene.add_label("/ground/north", "N", position=(0.0, 2.0, 0.0))
-    scene.add_label("/ground/east", "E", position=(2.0, 0.0, 0.0))
+    scene.add_label("ground_north", "N", position=(0.0, 2.0, 0.0))
+    scene.add_label("ground_east", "E", position=(2.0, 0.0, 0.0))
 
 
 class VehicleView:

@@ -2,7 +2,7 @@
 
 Role: docs/viewer.md 3. ``Fleet.feed(msg, now_s)`` routes one decoded message to the
 ``VehicleTrack`` of its sysid; a table maps each message type to the handler that turns its wire
-units into SI/NED fields (MAVLINK.md 5 and 6, docs/mavlink.md 4): LOCAL_POSITION_NED (m, m/s),
+units into SI/NED fields (docs/mavlink.md 5.3, 6.1 and 6.2): LOCAL_POSITION_NED (m, m/s),
 ATTITUDE_QUATERNION (body FRD -> NED; ATTITUDE's ZYX Euler angles when no quaternion comes),
 HGAR_STATUS (rad, rad/s, kg, SI already), ESC_STATUS (rpm -> rad/s, for vehicles without
 HGAR_STATUS), BATTERY_STATUS (mV, cA, %), EXTENDED_SYS_STATE, HEARTBEAT (armed bit, PX4 custom
@@ -37,7 +37,7 @@ LOST_AFTER_S = 3.0
 """No message for this long: the vehicle is shown as lost."""
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 EARTH_RADIUS_M = 6378137.0
-"""The flat-earth map of docs/mavlink.md 4 (MODEL.md 1.4), used about the home position."""
+"""The flat-earth map of docs/mavlink.md 4 (docs/model.md 1.4), used about the home position."""
 UINT16_MAX = 65535
 INT32_MAX = 2**31 - 1
 
@@ -63,7 +63,7 @@ PX4_MODES: dict[tuple[int, int], str] = {
     (7, 0): "Stabilized",
 }
 """PX4 custom_mode = main << 16 | sub << 24 (px4_custom_mode.h), named as QGroundControl names
-them; the names of docs/mavlink.md's mode table. Sub modes count only for AUTO (main 4)."""
+them; the names of docs/mavlink.md 4.1. Sub modes count only for AUTO (main 4)."""
 
 _GLOBAL_FRAMES = frozenset(
     (
@@ -77,7 +77,7 @@ _RELATIVE_FRAMES = frozenset(
     (hgar.MAV_FRAME_GLOBAL_RELATIVE_ALT, hgar.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 )
 LOCAL_FRAME_SCALE = 1e4
-"""MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED carries x, y in metres x 1e4 (docs/mavlink.md 4)."""
+"""MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED carries x, y in metres x 1e4 (docs/mavlink.md 6.2)."""
 _POSITION_MASK = (
     hgar.POSITION_TARGET_TYPEMASK_X_IGNORE
     | hgar.POSITION_TARGET_TYPEMASK_Y_IGNORE
@@ -138,7 +138,7 @@ class MissionPoint:
         if self.frame not in _GLOBAL_FRAMES or home is None:
             return None
         if (self.x == 0 and self.y == 0) or INT32_MAX in (self.x, self.y):
-            return None  # "lat/lon unset" (docs/mavlink.md 4): the item acts where it is
+            return None  # "lat/lon unset" (docs/mavlink.md 6.2): the item acts where it is
         return home.ned_of(self.frame, self.x, self.y, self.z)
 
     @classmethod
@@ -251,7 +251,7 @@ class VehicleTrack:
 
     @property
     def altitude_m(self) -> float:
-        """Height above home [m] (h = -z, MODEL.md 1.1)."""
+        """Height above home [m] (h = -z, docs/model.md 1.1)."""
         return -self.pos_ned_m[2]
 
     @property
@@ -333,7 +333,7 @@ def _hgar_status(track: VehicleTrack, msg: Any) -> None:
 
 def _esc_status(track: VehicleTrack, msg: Any) -> None:
     if track.hgar_seen:
-        return  # HGAR_STATUS carries the model rad/s directly (docs/mavlink.md 1)
+        return  # HGAR_STATUS carries the model rad/s directly (docs/mavlink.md 5.3)
     track.rotor_rad_s = tuple(float(r) * RPM_TO_RAD_S for r in msg.rpm[:4])  # type: ignore[assignment]
 
 
@@ -360,7 +360,7 @@ def _attitude_quaternion(track: VehicleTrack, msg: Any) -> None:
 
 
 def _attitude(track: VehicleTrack, msg: Any) -> None:
-    """ZYX Euler angles (MODEL.md 1.2) -> quaternion, only while no quaternion arrives."""
+    """ZYX Euler angles (docs/model.md 1.2) -> quaternion, only while no quaternion arrives."""
     if track.quaternion_seen:
         return
     _time(track, msg)
@@ -417,7 +417,7 @@ def _statustext(track: VehicleTrack, msg: Any) -> None:
         return
     parts = track._chunks.setdefault(chunk_id, [])
     parts.append(text)
-    if len(text) < 50:  # the last chunk is shorter (NUL-terminated), MAVLINK.md 3
+    if len(text) < 50:  # the last chunk is shorter (NUL-terminated), docs/mavlink.md 6.1
         track.texts.append(StatusText(track.t_boot_s, msg.severity, "".join(parts)))
         del track._chunks[chunk_id]
 
