@@ -105,6 +105,7 @@ class Replay:
                 self._keys.append((log.t_s[k - 1], k, copy.deepcopy(self.fleet)))
                 due = t + keyframe_s
             self._apply(k)
+        self._next = len(log.frames)
         self.seek(0.0)
 
     @property
