@@ -15,8 +15,10 @@ line: degrees and metres AMSL (``--home``), kg (``--payload``), simulated second
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import logging
 import signal
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -28,7 +30,13 @@ from hgar_fc.airframe import PRESETS
 from hgar_fc.app import Emulator, EmulatorConfig, Home
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN
-from hgar_fc.mavlink.transport import MAX_INSTANCE, Address, TransportError, parse_address
+from hgar_fc.mavlink.transport import (
+    GCS_LOCAL_PORT_BASE,
+    MAX_INSTANCE,
+    Address,
+    TransportError,
+    parse_address,
+)
 from hgar_fc.vehicle import CONFIGURATIONS
 
 LOG = logging.getLogger("hgar-fc")
@@ -38,6 +46,9 @@ RUNNING_LINE = "hgar-fc: running; Ctrl-C (SIGINT) or SIGTERM stops it"
 EXIT_OK = 0
 EXIT_RUNTIME_ERROR = 1
 EXIT_USAGE = 2
+VIEW_PORT = 8080
+VIEW_INSTALL = "pip install 'viser>=1.1.1,<1.2'"
+"""What ``--view`` needs when viser is missing (it is a dependency of the package)."""
 
 
 def _address(text: str) -> Address:
@@ -221,6 +232,15 @@ def build_parser() -> argparse.ArgumentParser:
         "input other than HEARTBEAT/RADIO_STATUS is then dropped",
     )
     p.add_argument("--log-level", choices=LOG_LEVELS, default="info")
+    p.add_argument(
+        "--view",
+        nargs="?",
+        type=int,
+        const=VIEW_PORT,
+        metavar="PORT",
+        help=f"also start hgar-view beside the vehicle: its 3D page on http://127.0.0.1:PORT "
+        f"(default {VIEW_PORT}); see docs/viewer.md",
+    )
     return p
 
 
@@ -270,6 +290,32 @@ def _print(line: str) -> None:
     print(line, flush=True)
 
 
+# --------------------------------------------------------------------------- --view
+
+
+def _start_view(args: argparse.Namespace) -> subprocess.Popen[bytes] | None:
+    """``--view``: run ``hgar-view`` as a child process talking to this vehicle's ground-station
+    port (docs/mavlink.md 2); None without --view. The vehicle does not depend on it."""
+    if args.view is None:
+        return None
+    if importlib.util.find_spec("viser") is None:
+        LOG.error("--view needs the viser package: %s", VIEW_INSTALL)
+        return None
+    gcs_port = GCS_LOCAL_PORT_BASE + args.instance
+    cmd = [sys.executable, "-m", "hgar_view", "--port", str(args.view)]
+    return subprocess.Popen([*cmd, f"udpout:127.0.0.1:{gcs_port}"])
+
+
+def _stop_view(view: subprocess.Popen[bytes] | None) -> None:
+    if view is None or view.poll() is not None:
+        return
+    view.terminate()
+    try:
+        view.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        view.kill()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -290,6 +336,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     stopper = _StopOnSignal(emulator)
     stopper.install()
     status = EXIT_OK
+    view: subprocess.Popen[bytes] | None = None
     try:
         for warning in emulator.warnings:
             LOG.warning("%s", warning)
@@ -298,6 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for line in emulator.scheduler.table_description():
             LOG.debug("task %s", line)
         _print(RUNNING_LINE)
+        view = _start_view(args)
         emulator.run()
     except KeyboardInterrupt:
         stopper.received = stopper.received or "SIGINT"
@@ -305,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         LOG.exception("emulator stopped by an internal error")
         status = EXIT_RUNTIME_ERROR
     finally:
+        _stop_view(view)
         for problem in emulator.close():
             LOG.error("%s", problem)
     why = f"on {stopper.received}" if stopper.received else "after --duration"

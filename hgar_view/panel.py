@@ -225,7 +225,8 @@ class Panel:
 
 
 class ReplayControls:
-    """Time slider, play/pause and speed of a replay; callbacks run on viser's thread."""
+    """Time slider, a typed time ("go to", to the millisecond), play/pause and speed of a replay;
+    callbacks run on viser's thread."""
 
     def __init__(
         self,
@@ -241,6 +242,9 @@ class ReplayControls:
             self.slider = gui.add_slider(
                 "time [s]", min=0.0, max=max(duration_s, step), step=step, initial_value=0.0
             )
+            self.goto = gui.add_number(
+                "go to [s]", initial_value=0.0, min=0.0, max=max(duration_s, step), step=0.001
+            )
             self.play = gui.add_button("Play")
             self.speed = gui.add_dropdown("speed", SPEEDS, initial_value="1")
         self._playing = False
@@ -249,6 +253,11 @@ class ReplayControls:
         def _(event: Any) -> None:
             if event.client is not None:  # a person moved it (not show_time below)
                 on_seek(float(self.slider.value))
+
+        @self.goto.on_update
+        def _(event: Any) -> None:
+            if event.client is not None:  # a typed time: seek there exactly
+                on_seek(float(self.goto.value))
 
         @self.play.on_click
         def _(_event: Any) -> None:
@@ -265,7 +274,7 @@ class ReplayControls:
         value = round(t_s, 2)
         if abs(float(self.slider.value) - value) >= 0.005:
             self.slider.value = value
-        text = f"log time **{t_s:.2f}** of {duration_s:.2f} s"
+        text = f"log time **{t_s:.3f}** of {duration_s:.3f} s"
         if self.info.content != text:
             self.info.content = text
         if not playing and self._playing:

@@ -1,0 +1,183 @@
+"""Helpers of the viewer's browser tests: an ``hgar-view`` subprocess, headless Chromium through
+Playwright, reading the panel as a person reads it, comparing screenshots by region.
+
+Chromium is Debian's (``chromium`` on PATH, installed by ``.ci/run``), driven by the Playwright
+package with that executable (no browser download). Where either is missing the tests skip and
+say why. WebGL runs on Chromium's software rasteriser (SwiftShader), hence
+``--enable-unsafe-swiftshader``: a trusted local page, no GPU.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from hgar_view.cli import RUNNING_LINE
+
+CHROMIUM = Path(shutil.which("chromium") or "chromium")
+"""Debian's chromium, found on PATH."""
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+)
+VIEWPORT = {"width": 1280, "height": 800}
+START_TIMEOUT_S = 60.0
+PAGE_TIMEOUT_S = 120.0
+"""Generous waits: the page renders in software on a shared machine; nothing is timed."""
+ARM_REGION = (slice(120, 560), slice(420, 860))
+"""(rows, columns) of the screenshot around the followed vehicle: the camera looks at it from
+``hgar_view.app.CAMERA_OFFSET_M``, so the folded arms rise into this box; the panel (right) and
+the notifications (top left) are outside it."""
+
+
+def chromium_or_skip() -> Any:
+    """The Playwright module, or skip with the reason."""
+    if not CHROMIUM.exists():
+        pytest.skip(f"{CHROMIUM} is missing (.ci/run installs Debian's chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        pytest.skip(f"playwright is not installed ({exc}); pip install -e '.[test]'")
+    return sync_playwright
+
+
+@contextlib.contextmanager
+def browser() -> Iterator[Any]:
+    """A headless Chromium with a fresh profile, closed afterwards."""
+    sync_playwright = chromium_or_skip()
+    with sync_playwright() as p:
+        try:
+            b = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_FLAGS))
+        except Exception as exc:  # a broken browser install is a reason to skip, not to fail
+            pytest.skip(f"chromium does not start here: {exc}")
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@dataclass
+class ViewerProcess:
+    proc: subprocess.Popen[str]
+    url: str
+    lines: list[str]
+
+    def stop(self) -> str:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        try:
+            out, _ = self.proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            out, _ = self.proc.communicate()
+        return "\n".join(self.lines) + (out or "")
+
+
+def start_viewer(*args: str) -> ViewerProcess:
+    """``hgar-view --port 0 *args``; returns once it printed the URL it serves."""
+    cmd = [sys.executable, "-m", "hgar_view", "--port", "0", *args]
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    assert proc.stdout is not None
+    timer = threading.Timer(START_TIMEOUT_S, proc.kill)
+    timer.start()
+    lines: list[str] = []
+    try:
+        for line in proc.stdout:
+            lines.append(line.rstrip("\n"))
+            if line.startswith(RUNNING_LINE):
+                url = line[len(RUNNING_LINE) :].split()[0]
+                return ViewerProcess(proc, url, lines)
+    finally:
+        timer.cancel()
+    raise RuntimeError("hgar-view did not start:\n" + "\n".join(lines))
+
+
+def open_page(b: Any, url: str) -> Any:
+    page = b.new_page(viewport=VIEWPORT)
+    page.set_default_timeout(PAGE_TIMEOUT_S * 1000)
+    page.goto(url)
+    page.get_by_text("follow vehicle").first.wait_for()
+    return page
+
+
+_PANEL_JS = """(label) => {
+  for (const td of document.querySelectorAll('td')) {
+    if (td.innerText.trim() === label && td.nextElementSibling)
+      return td.nextElementSibling.innerText.trim();
+  }
+  return null;
+}"""
+
+
+def panel_value(page: Any, label: str) -> str | None:
+    """The value cell of a row of the status table, as rendered."""
+    return page.evaluate(_PANEL_JS, label)
+
+
+def wait_panel(
+    page: Any, label: str, ok: Callable[[str], bool], timeout_s: float = PAGE_TIMEOUT_S
+) -> str:
+    """Poll the panel until ``ok(value)``; fail with the last value seen."""
+    deadline = time.monotonic() + timeout_s
+    value = None
+    while time.monotonic() < deadline:
+        value = panel_value(page, label)
+        if value is not None and ok(value):
+            return value
+        page.wait_for_timeout(200)
+    raise AssertionError(f"panel {label!r} never satisfied the condition; last {value!r}")
+
+
+def screenshot(page: Any) -> np.ndarray:
+    from PIL import Image
+
+    png = page.screenshot(timeout=PAGE_TIMEOUT_S * 1000)
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.float32)
+
+
+def settled_screenshot(page: Any, tries: int = 10) -> np.ndarray:
+    """A screenshot of the arm region once two in a row agree (the scene has caught up)."""
+    last = screenshot(page)
+    for _ in range(tries):
+        page.wait_for_timeout(400)
+        now = screenshot(page)
+        if region_distance(now, last) < 0.5:
+            return now
+        last = now
+    return last
+
+
+def region(img: np.ndarray) -> np.ndarray:
+    return img[ARM_REGION]
+
+
+def region_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean absolute difference of the arm regions, in grey levels (0..255)."""
+    return float(np.mean(np.abs(region(a) - region(b))))
