@@ -22,6 +22,8 @@ PLOT_WINDOW_S = 30.0
 ROTOR_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd")
 """Rotor/arm 1 left, 2 front, 3 right, 4 rear (docs/model.md 2.1)."""
 SPEEDS = ("0.25", "0.5", "1", "2", "5", "10")
+ALTITUDE_LABELS = ("altitude [m]", "setpoint [m]")
+ALTITUDE_COLOURS = ("#222222", "#d62728")
 _SCALES = {"x": {"time": False}}
 """x is vehicle time in seconds, not a date."""
 _PAYLOAD_SOURCES = (0, 1, 2)
@@ -104,7 +106,7 @@ def _window(t: Sequence[float], now: float) -> int:
 
 
 def plot_data(track: VehicleTrack) -> dict[str, tuple[np.ndarray, ...]]:
-    """The three plots' arrays (x = vehicle time [s]); NaN is shown as a gap."""
+    """The three plots' arrays (x = vehicle time [s]); NaN where a value was not reported."""
     p = track.plots
     now = track.t_boot_s if math.isfinite(track.t_boot_s) else 0.0
     out: dict[str, tuple[np.ndarray, ...]] = {}
@@ -123,20 +125,26 @@ def plot_data(track: VehicleTrack) -> dict[str, tuple[np.ndarray, ...]]:
     return out
 
 
-def y_range_scales(ys: Sequence[np.ndarray]) -> dict[str, Any]:
-    """uPlot scales with the y range given: uPlot's own auto-range turns NaN (a setpoint not
-    reported, shown as a gap) into an empty plot."""
-    finite = [y[np.isfinite(y)] for y in ys]
-    values = np.concatenate(finite) if finite else np.zeros(0)
-    if values.size == 0:
-        lo, hi = 0.0, 1.0
-    else:
-        lo, hi = float(values.min()), float(values.max())
-    pad = max(0.1 * (hi - lo), 0.5)
-    return {**_SCALES, "y": {"auto": False, "range": [round(lo - pad, 1), round(hi + pad, 1)]}}
+def fill_gaps(y: np.ndarray) -> np.ndarray:
+    """NaN samples take the last finite value before them (the first finite one at the start);
+    all NaN gives zeros. uPlot draws nothing at all for a series holding NaN, and the setpoint is
+    unknown only where the vehicle did not report one (the series is then hidden)."""
+    finite = np.isfinite(y)
+    if finite.all():
+        return y
+    if not finite.any():
+        return np.zeros_like(y)
+    idx = np.where(finite, np.arange(y.size), 0)
+    np.maximum.accumulate(idx, out=idx)
+    out = y[idx]
+    first = int(np.argmax(finite))
+    out[:first] = y[first]
+    return out
 
 
-def _series(labels: Sequence[str], colours: Sequence[str], dashed: Sequence[bool] = ()) -> tuple:
+def _series(
+    labels: Sequence[str], colours: Sequence[str], dashed: Sequence[bool] = ()
+) -> tuple[dict[str, Any], ...]:
     series: list[dict[str, Any]] = [{"label": "t [s]"}]
     for i, (label, colour) in enumerate(zip(labels, colours, strict=True)):
         s: dict[str, Any] = {"label": label, "stroke": colour, "width": 1.5, "spanGaps": False}
@@ -162,9 +170,7 @@ class Panel:
             self.plots = {
                 "altitude": gui.add_uplot(
                     (empty, empty, empty),
-                    _series(
-                        ("altitude [m]", "setpoint [m]"), ("#222222", "#d62728"), (False, True)
-                    ),
+                    _series(ALTITUDE_LABELS, ALTITUDE_COLOURS, (False, True)),
                     title="altitude and setpoint [m]",
                     scales=_SCALES,
                     aspect=2.2,
@@ -215,13 +221,17 @@ class Panel:
         if self._last.get("plots") == key:
             return
         self._last["plots"] = key
-        for name, data in plot_data(track).items():
-            plot = self.plots[name]
-            scales = y_range_scales(data[1:])
-            if self._last.get(f"scales_{name}") != scales:
-                self._last[f"scales_{name}"] = scales
-                plot.scales = scales
-            plot.data = data
+        data = plot_data(track)
+        shown = bool(np.isfinite(data["altitude"][2]).any())
+        if self._last.get("setpoint_shown") != shown:
+            self._last["setpoint_shown"] = shown
+            series = _series(ALTITUDE_LABELS, ALTITUDE_COLOURS, (False, True))
+            series[2]["show"] = shown  # hidden: out of the y range too
+            self.plots["altitude"].series = series
+        t, alt, setpoint = data["altitude"]
+        data["altitude"] = (t, alt, fill_gaps(setpoint))
+        for name, arrays in data.items():
+            self.plots[name].data = arrays
 
 
 class ReplayControls:

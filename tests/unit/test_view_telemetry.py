@@ -195,3 +195,15 @@ def test_panel_rows_name_what_a_person_reads() -> None:
     assert rows["vehicle"].endswith("**LOST**")
     assert rows["arm angles"].startswith("0.0 0.0 0.0 0.0 deg")
     assert "measured (gripper) **0.200 kg**" in rows["payload"]
+
+
+def test_plot_gaps_are_filled_for_uplot() -> None:
+    import numpy as np
+
+    from hgar_view.panel import fill_gaps
+
+    nan = math.nan
+    got = fill_gaps(np.array([nan, nan, 2.0, nan, 3.0, nan]))
+    assert got.tolist() == [2.0, 2.0, 2.0, 2.0, 3.0, 3.0]
+    assert fill_gaps(np.array([nan, nan])).tolist() == [0.0, 0.0]
+    assert fill_gaps(np.array([1.0, 2.0])).tolist() == [1.0, 2.0]
