@@ -3,11 +3,9 @@
 Figures (printed by ``tools/bench.py``, not asserted; the issue's targets in brackets):
 
 * ``view_frames_hz_1v`` [>= 20], ``view_frames_hz_10v`` [>= 5]: render frames per wall second of
-  the viewer (each frame re-sends every vehicle's pose, arm angles and rotor state that changed),
-  from its exit summary, while ``VEHICLES`` hgar-fc instances run at real time and one headless
-  Chromium shows the page.
-* ``view_browser_msgs_hz_1v``, ``view_browser_msgs_hz_10v``: websocket messages per second that
-  the page received (counted in the page), i.e. updates that reached the browser.
+  the viewer (each frame re-sends every vehicle's pose, arm angles and rotor state that changed:
+  the page shows state at this rate), from its exit summary, while 1 or 10 hgar-fc instances run
+  at real time and one headless Chromium shows the page.
 * ``view_cpu_share_1v`` [<= 0.05, of one core], ``view_cpu_share_10v``: the viewer process's CPU
   (all its threads: MAVLink receive, render loop, web server) per wall second, from /proc.
 * ``view_browser_cpu_share_1v``: the headless browser's CPU (all its processes) per wall second,
@@ -44,19 +42,6 @@ CHROMIUM_FLAGS = [
     "--disable-sync",
     "--enable-unsafe-swiftshader",
 ]
-_COUNT_WS = """
-(() => {
-  window.__wsMessages = 0;
-  const Native = window.WebSocket;
-  window.WebSocket = function (...args) {
-    const ws = new Native(...args);
-    ws.addEventListener('message', () => { window.__wsMessages += 1; });
-    return ws;
-  };
-  window.WebSocket.prototype = Native.prototype;
-  Object.assign(window.WebSocket, Native);
-})();
-"""
 _SUMMARY = re.compile(r"\((?P<hz>[0-9.]+) Hz\), (?P<n>\d+) vehicle\(s\)")
 _TICKS = os.sysconf("SC_CLK_TCK")
 
@@ -149,24 +134,18 @@ def _with_browser(
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_FLAGS)
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
-            page.add_init_script(_COUNT_WS)
             page.goto(url)
             page.get_by_text("vehicle time").first.wait_for(timeout=120_000)
             time.sleep(WARMUP_S)
             me = os.getpid()
             browser_pids = [p for p in _descendants(me) if p not in others]
-            m0 = page.evaluate("window.__wsMessages")
             c0, b0, t0 = _cpu_s([viewer.pid]), _cpu_s(browser_pids), time.perf_counter()
             time.sleep(MEASURE_S)
             wall = time.perf_counter() - t0
             c1, b1 = _cpu_s([viewer.pid]), _cpu_s(browser_pids)
-            m1 = page.evaluate("window.__wsMessages")
         finally:
             browser.close()
-    figures = {
-        f"view_cpu_share_{tag}": (c1 - c0) / wall,
-        f"view_browser_msgs_hz_{tag}": (m1 - m0) / wall,
-    }
+    figures = {f"view_cpu_share_{tag}": (c1 - c0) / wall}
     if tag == "1v":
         figures[f"view_browser_cpu_share_{tag}"] = (b1 - b0) / wall
     return figures
