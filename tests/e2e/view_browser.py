@@ -162,13 +162,22 @@ def screenshot(page: Any) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.float32)
 
 
-def settled_screenshot(page: Any, tries: int = 10) -> np.ndarray:
-    """A screenshot of the arm region once two in a row agree (the scene has caught up)."""
+VEHICLE_PIXELS = 2000
+"""Dark pixels (the body, tubes, wheels) in the arm region once the vehicle is drawn."""
+
+
+def drawn(img: np.ndarray) -> bool:
+    return int(np.count_nonzero(region(img).max(axis=2) < 110)) >= VEHICLE_PIXELS
+
+
+def settled_screenshot(page: Any, tries: int = 8) -> np.ndarray:
+    """A screenshot once the vehicle is drawn in the arm region and two shots in a row agree
+    there (the software renderer has caught up with the scene); after ``tries`` the last one."""
     last = screenshot(page)
     for _ in range(tries):
-        page.wait_for_timeout(400)
+        page.wait_for_timeout(500)
         now = screenshot(page)
-        if region_distance(now, last) < 0.5:
+        if drawn(now) and region_distance(now, last) < 0.5:
             return now
         last = now
     return last
