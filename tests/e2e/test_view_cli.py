@@ -32,8 +32,7 @@ def test_viewer_serves_its_page_and_stops_on_sigterm(launch) -> None:
         assert "<html" in _get(viewer.url).lower()
     finally:
         out = viewer.stop()
-    assert "hgar-view stopped on SIGTERM" in out
-    assert "1 vehicle(s)" in out.splitlines()[-1]  # it saw the vehicle's heartbeat
+    assert "hgar-view stopped on SIGTERM" in out  # seeing the vehicle: test_view_browser.py
 
 
 def test_fc_view_starts_the_viewer_and_stops_it_with_the_vehicle(launch) -> None:
