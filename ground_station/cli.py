@@ -1,11 +1,11 @@
 """``hgar-gcs``: a few ground-station verbs on the command line, over ``ground_station.client``.
 
-Role: one command per verb for shell use and CI (MAVLINK.md 3-5): ``status``, ``arm``,
+Role: one command per verb for shell use and CI (docs/mavlink.md 3-5): ``status``, ``arm``,
 ``disarm``, ``takeoff [ALT]``, ``land``, ``mode NAME``, ``transform ground|air``, ``payload KG``,
 ``param get|set|list``, ``mission upload FILE [--start]``. It connects to the vehicle's own GCS
 port by default (``udpout:127.0.0.1:18570+N``), so it works while QGroundControl holds 14550.
 Timeouts are in vehicle seconds. Exit status: 0 done, 1 refused/timed out (the vehicle's reason
-is printed), 2 usage. Units: metres above home, kg. No MODEL.md equation applies.
+is printed), 2 usage. Units: metres above home, kg. No docs/model.md equation applies.
 """
 
 from __future__ import annotations

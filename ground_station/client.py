@@ -1,12 +1,12 @@
 """A small typed ground-station client for hgar-fc over pymavlink, timed by the vehicle's clock.
 
-Role: the verbs a test, a script or ``hgar-gcs`` needs (MAVLINK.md 3-5): connect, wait_ready,
+Role: the verbs a test, a script or ``hgar-gcs`` needs (docs/mavlink.md 3-5): connect, wait_ready,
 arm/disarm, takeoff, set_altitude, goto, land, set_mode, transform (IN_PROGRESS..ACCEPTED),
 set_payload, missions, parameters, Offboard setpoints, plain ``command_long``/``command_int`` that
 return the COMMAND_ACK, and the STATUSTEXTs seen.
 
 Vehicle time. Every timeout is in VEHICLE seconds, read from the ``time_boot_ms`` of the
-vehicle's telemetry (ARCHITECTURE.md style 9, ArduPilot autotest's ``get_sim_time``), so the same
+vehicle's telemetry (docs/architecture.md 2, ArduPilot autotest's ``get_sim_time``), so the same
 script works at real time, at ``--speedup N`` and in lockstep. For the same reason the GCS
 HEARTBEAT (link-loss failsafe, ``COM_DL_LOSS_T``) and a streamed Offboard setpoint are sent every
 period of vehicle time (or of wall time, whichever comes first). A wall-clock guard only catches
@@ -97,7 +97,7 @@ NO_YAW_RATE_TYPE_MASK = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 
 STATUSTEXT_CHUNK_LEN = 50
 MISSION_TIMEOUT_S = 1.5
-"""MISSION_COUNT / ITEM resend interval [vehicle s] (MAVLINK.md 3: 1500 ms)."""
+"""MISSION_COUNT / ITEM resend interval [vehicle s] (docs/mavlink.md 3: 1500 ms)."""
 MISSION_RETRIES = 5
 COMMAND_RESEND_S = 0.5
 """Resend a COMMAND_* that has no ACK after this long [vehicle s] (MAVSDK's interval)."""

@@ -1,9 +1,9 @@
 """Mission files for ``hgar-gcs mission upload FILE``: QGroundControl ``.plan`` and QGC WPL 110.
 
-Role: turn a plan file into the client's ``WireItem`` rows (MAVLINK.md 3 mission protocol); the
+Role: turn a plan file into the client's ``WireItem`` rows (docs/mavlink.md 3 mission protocol); the
 vehicle validates the items (its wire conversion ``mission_item_from_wire``) and refuses what
 it cannot fly with a MAV_MISSION_RESULT. Units as in the files: latitude/longitude in degrees
-(sent as degE7), altitude in metres in the item's frame. No MODEL.md equation applies.
+(sent as degE7), altitude in metres in the item's frame. No docs/model.md equation applies.
 
 * ``.plan`` (JSON, QGC's own format): ``mission.items`` of ``"type": "SimpleItem"`` with
   ``command``, ``frame``, ``params`` (7 values, ``null`` for NaN) and ``autoContinue``. Complex

@@ -3,7 +3,8 @@
 Role: the single description of the robot that both the simulated plant (``hgar_fc.sim``) and the
 firmware (``hgar_fc.firmware``) build from. It imports nothing internal.
 
-Every value is the one of ``MODEL.md`` (sections 2, 3, 4.3, 6.2, 7.1), with the corrections of its
+Every value is the one of ``docs/model.md`` (sections 2, 3, 4.3, 6.2, 7.1), with the corrections of
+its
 section 9 applied:
 
 * Table I inertia: the garbled I_yx, I_zx entries are the column-shifted I_xz, I_yz; the tensor is
@@ -12,7 +13,7 @@ section 9 applied:
   I_xx constant's lost exponent sign is restored (9.2e7) (item 3). Outside 0..0.25 kg they are not
   evaluated at all: ``mass_properties`` raises ``ValueError``.
 * K_t, K_d units are N*s^2/rad^2, N*m*s^2/rad^2; omega_max = sqrt(T_max / K_t) (item 4).
-* The paper's Z-up frame is mapped to FRD exactly once, in ``_paper_to_frd`` (MODEL.md 1.4):
+* The paper's Z-up frame is mapped to FRD exactly once, in ``_paper_to_frd`` (docs/model.md 1.4):
   C = diag(1, -1, -1), so r_cg = (X, -Y, -Z) and I_FRD = C I_paper C.
 
 Inside this module the Table II polynomials work in grams, millimetres and g*mm^2, because that is
@@ -32,7 +33,8 @@ GRAVITY_M_S2 = 9.8
 
 PAYLOAD_MIN_KG = 0.0
 PAYLOAD_MAX_KG = 0.25
-"""The range over which the Table II fits were made. They are not extrapolated (MODEL.md 10)."""
+"""The range over which the Table II fits were made. They are not extrapolated
+(docs/model.md 10)."""
 
 NUM_ROTORS = 4
 
@@ -42,10 +44,10 @@ NUM_ROTORS = 4
 
 @dataclass(frozen=True)
 class TableI:
-    """Table I of the paper, in the paper's Z-up body frame, SI units (MODEL.md 3.1).
+    """Table I of the paper, in the paper's Z-up body frame, SI units (docs/model.md 3.1).
 
     ``p_xy``, ``p_xz``, ``p_yz`` are the CAD products of inertia +integral(ab dm); the tensor
-    off-diagonals are their negatives (MODEL.md 3.1, section 9 item 2).
+    off-diagonals are their negatives (docs/model.md 3.1, section 9 item 2).
     """
 
     robot_mass_kg: float = 3.653
@@ -64,7 +66,8 @@ class TableI:
 TABLE_I = TableI()
 
 # Table II polynomial fits, highest power first; payload in grams, CG in mm, inertia in g*mm^2
-# (MODEL.md 3.2). Only the change from the constant term is used: q = q_TableI + (p(m) - p[-1]).
+# (docs/model.md 3.2). Only the change from the constant term is used: q = q_TableI + (p(m) -
+# p[-1]).
 _TABLE_II: dict[str, tuple[float, ...]] = {
     "x_cg": (7.05e-8, -3.8e-5, 0.035, 31.43),
     "y_cg": (-6.9e-11, 1.7e-6, -0.0071, 0.55),
@@ -94,7 +97,8 @@ def _fit_delta(name: str, payload_g: float) -> float:
 
 @dataclass(frozen=True)
 class MassProperties:
-    """Mass, CG and inertia of the HGAR for one payload, in FRD at the shifted CG (MODEL.md 3.2).
+    """Mass, CG and inertia of the HGAR for one payload, in FRD at the shifted CG
+    (docs/model.md 3.2).
 
     ``cg_frd_m`` is the offset of the CG from the geometric centre (GC), FRD axes [m].
     ``inertia_frd_kg_m2`` is the symmetric 3x3 tensor about the CG, FRD axes [kg*m^2].
@@ -129,7 +133,7 @@ def _paper_to_frd(
     p_xz: float,
     p_yz: float,
 ) -> tuple[tuple[float, float, float], tuple[tuple[float, float, float], ...]]:
-    """Map paper-frame CG and CAD inertia to FRD (MODEL.md 1.4 and 3.1).
+    """Map paper-frame CG and CAD inertia to FRD (docs/model.md 1.4 and 3.1).
 
     r_FRD = (X, -Y, -Z); I_FRD = C I_paper C with I_paper off-diagonals = -P, which gives
     [[Ixx, Pxy, Pxz], [Pxy, Iyy, -Pyz], [Pxz, -Pyz, Izz]].
@@ -176,7 +180,7 @@ def _mass_properties_cached(payload_kg: float) -> MassProperties:
 def mass_properties(payload_kg: float) -> MassProperties:
     """Mass, CG offset (FRD, from the GC) and inertia about the CG for a payload in kg.
 
-    Implements MODEL.md 3.2: Table I anchor plus the Table II fitted change, mapped to FRD.
+    Implements docs/model.md 3.2: Table I anchor plus the Table II fitted change, mapped to FRD.
     Raises ``ValueError`` naming the valid range outside 0..0.25 kg or for NaN.
     """
     return _mass_properties_cached(_check_payload(payload_kg))
@@ -187,7 +191,7 @@ def mass_properties(payload_kg: float) -> MassProperties:
 
 @dataclass(frozen=True)
 class RotorConstants:
-    """Rotor aerodynamic constants and speed limits (MODEL.md 3.1, 3.4).
+    """Rotor aerodynamic constants and speed limits (docs/model.md 3.1, 3.4).
 
     Thrust T = k_t * omega^2 [N]; reaction torque magnitude Q = k_d * omega^2 [N*m].
     """
@@ -204,7 +208,7 @@ class RotorConstants:
 
 
 THRUST_MAX_N = 21.56
-"""2200 g per motor, the rated maximum thrust (MODEL.md 3.1)."""
+"""2200 g per motor, the rated maximum thrust (docs/model.md 3.1)."""
 
 TABLE_I_ROTOR = RotorConstants(
     k_t_n_s2=1.08e-3,
@@ -222,7 +226,7 @@ PHYSICAL_ROTOR_CONSTANTS = RotorConstants(
     omega_idle_rad_s=0.1 * math.sqrt(THRUST_MAX_N / 2.736e-5),
 )
 
-# Rotor positions from the GC (FRD, metres, scaled by L) and spin about +z_b (MODEL.md 2.1):
+# Rotor positions from the GC (FRD, metres, scaled by L) and spin about +z_b (docs/model.md 2.1):
 # 1 left, 2 front, 3 right, 4 rear; s = +1 is CW seen from above.
 ROTOR_POSITION_UNIT_FRD: tuple[tuple[float, float], ...] = (
     (0.0, -1.0),
@@ -232,11 +236,11 @@ ROTOR_POSITION_UNIT_FRD: tuple[tuple[float, float], ...] = (
 )
 ROTOR_SPIN: tuple[int, int, int, int] = (1, -1, 1, -1)
 ROTOR_DISK_AREA_M2 = 0.0730
-"""12-inch propeller disk area (MODEL.md 3.4)."""
+"""12-inch propeller disk area (docs/model.md 3.4)."""
 
 
 def rotor_positions_frd_m(mp: MassProperties) -> tuple[tuple[float, float], ...]:
-    """Rotor hub positions relative to the CG, FRD (x, y) [m] (MODEL.md 2.1, table)."""
+    """Rotor hub positions relative to the CG, FRD (x, y) [m] (docs/model.md 2.1, table)."""
     length = TABLE_I.arm_length_m
     xc, yc, _ = mp.cg_frd_m
     return tuple((ux * length - xc, uy * length - yc) for ux, uy in ROTOR_POSITION_UNIT_FRD)
@@ -245,7 +249,8 @@ def rotor_positions_frd_m(mp: MassProperties) -> tuple[tuple[float, float], ...]
 def allocation_matrix(
     mp: MassProperties, rotor: RotorConstants
 ) -> tuple[tuple[float, float, float, float], ...]:
-    """The 4x4 map A from rotor omega^2 to (T, tau_x, tau_y, tau_z) about the CG (MODEL.md 2.2).
+    """The 4x4 map A from rotor omega^2 to (T, tau_x, tau_y, tau_z) about the CG
+    (docs/model.md 2.2).
 
     Thrust acts along -z_b, so tau_x = -sum(y_rel T_i), tau_y = +sum(x_rel T_i) and
     tau_z = -sum(s_i K_d omega_i^2).
@@ -265,7 +270,7 @@ def hover_rotor_speeds(
 ) -> tuple[float, float, float, float]:
     """Rotor speeds [rad/s] that hold the HGAR level in hover: T = m g, zero torque about the CG.
 
-    Solves A omega^2 = (m g, 0, 0, 0) (MODEL.md 2.2, 3.5); at 0 g this gives
+    Solves A omega^2 = (m g, 0, 0, 0) (docs/model.md 2.2, 3.5); at 0 g this gives
     (91.15, 97.74, 90.91, 83.79) rad/s with the Table I constants.
     """
     mp = mass_properties(payload_kg)
@@ -279,7 +284,8 @@ def hover_rotor_speeds(
 
 @dataclass(frozen=True)
 class Drag:
-    """Linear drag at the CG (MODEL.md 4.3). Forces -K_f v (earth), torques -K_fa omega (body)."""
+    """Linear drag at the CG (docs/model.md 4.3). Forces -K_f v (earth), torques -K_fa omega
+    (body)."""
 
     k_f_n_s_m: tuple[float, float, float] = (0.5, 0.5, 1.5)
     k_fa_n_m_s_rad: tuple[float, float, float] = (0.10, 0.10, 0.005)
@@ -299,7 +305,7 @@ class PdGains:
 
 @dataclass(frozen=True)
 class Gains:
-    """Controller gains of Table III plus the loops the paper lacks (MODEL.md 3.3)."""
+    """Controller gains of Table III plus the loops the paper lacks (docs/model.md 3.3)."""
 
     roll: PdGains
     pitch: PdGains
@@ -311,7 +317,7 @@ class Gains:
 
 @dataclass(frozen=True)
 class Preset:
-    """A selectable set of gains and rotor constants (MODEL.md 3.3, 3.4)."""
+    """A selectable set of gains and rotor constants (docs/model.md 3.3, 3.4)."""
 
     name: str
     gains: Gains
@@ -350,7 +356,7 @@ def preset(name: str) -> Preset:
 
 
 TILT_LIMIT_RAD = math.radians(30.0)
-"""Controller tilt limit (MODEL.md 3.1, 5.3)."""
+"""Controller tilt limit (docs/model.md 3.1, 5.3)."""
 
 
 # --------------------------------------------------------------------------- arm mechanism
@@ -358,7 +364,7 @@ TILT_LIMIT_RAD = math.radians(30.0)
 
 @dataclass(frozen=True)
 class ArmMechanism:
-    """One folding arm (all four identical), MODEL.md 6.1-6.4.
+    """One folding arm (all four identical), docs/model.md 6.1-6.4.
 
     J_arm beta'' = T L1 - M_g cos(beta); beta = 0 flight, beta = beta_lock folded.
     The weights W_i act at L_i from the pivot; M_g = sum(W_i L_i).
@@ -402,7 +408,7 @@ ARM = ArmMechanism()
 
 @dataclass(frozen=True)
 class GroundParams:
-    """Differential-drive ground platform (MODEL.md 7.1)."""
+    """Differential-drive ground platform (docs/model.md 7.1)."""
 
     wheel_radius_m: float = 0.05
     track_width_m: float = 0.30
@@ -432,7 +438,7 @@ class BatteryPack:
     """Proposed flight pack: 6S 5.0 Ah LiPo (not in the paper).
 
     Open-circuit cell voltage is a piecewise-linear curve of state of charge; the terminal voltage
-    drops by I * R_internal. Electrical power from momentum theory (MODEL.md 3.4):
+    drops by I * R_internal. Electrical power from momentum theory (docs/model.md 3.4):
     P_rotor = T^1.5 / (FM sqrt(2 rho A)), divided by the ESC/motor efficiency.
     """
 

@@ -1,15 +1,17 @@
 """The emulator's composition root: one vehicle, its MAVLink endpoint, UDP sockets and the loop.
 
 Role: the only module that imports the plant side (through ``hgar_fc.vehicle``), the firmware and
-the MAVLink layer together (ARCHITECTURE.md boundaries). ``Emulator`` builds, from an
+the MAVLink layer together (docs/architecture.md 5). ``Emulator`` builds, from an
 ``EmulatorConfig``:
 
 * the parameter registry (plant ``SIM_*``, firmware, MAVLink ``SR_*``), loaded from a parameter
-  file when one is given, and the ``Vehicle`` (1 kHz RK4 physics, MODEL.md 4.5; 500 Hz firmware);
-* the sans-IO ``MavlinkEndpoint`` and the ``UdpTransport`` of the PX4-SITL port plan (MAVLINK.md 2);
+  file when one is given, and the ``Vehicle`` (1 kHz RK4 physics, docs/model.md 4.5; 500 Hz
+  firmware);
+* the sans-IO ``MavlinkEndpoint`` and the ``UdpTransport`` of the PX4-SITL port plan
+(docs/mavlink.md 2);
 * the scheduler task table below, run in real time (``speedup`` x) or in lockstep.
 
-Task table (base 1 kHz, table order within a tick, ARCHITECTURE.md "Data flow"):
+Task table (base 1 kHz, table order within a tick, docs/architecture.md 2):
 
   ==========  =======  ===========================================================================
   task        rate     job

@@ -1,7 +1,8 @@
 """The ``hgar-fc`` command: parse the options, build the ``Emulator``, run it, summarise on exit.
 
-Role: the emulator's entry point (ARCHITECTURE.md layout: ``cli.py``). It turns the command line
-into an ``EmulatorConfig`` (MAVLINK.md 1 and 2: sysid, instance ports, --out/--listen, autopilot
+Role: the emulator's entry point (docs/architecture.md 1: ``cli.py``). It turns the command line
+into an ``EmulatorConfig`` (docs/mavlink.md 1 and 2: sysid, instance ports, --out/--listen,
+autopilot
 personality, signing), prints the endpoints one line each, runs in real time (``--speedup``) or in
 lockstep, and stops cleanly on SIGINT/SIGTERM or after ``--duration`` simulated seconds with a
 one-line summary (simulated and wall time, real-time factor, jitter, overruns, frames in/out).
@@ -9,7 +10,7 @@ one-line summary (simulated and wall time, real-time factor, jitter, overruns, f
 The UNIX epoch of ``t_us = 0`` is read here, once, and passed down (SYSTEM_TIME, signing, tlog);
 nothing below reads the wall clock except the scheduler and the transport. Units on the command
 line: degrees and metres AMSL (``--home``), kg (``--payload``), simulated seconds
-(``--duration``). No MODEL.md equation is implemented here.
+(``--duration``). No docs/model.md equation is implemented here.
 """
 
 from __future__ import annotations

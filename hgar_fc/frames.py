@@ -2,7 +2,7 @@
 
 Role: a leaf (it imports nothing of the project) shared by the plant, the firmware and the MAVLink
 edge, so that a heading wraps the same way everywhere (docs/architecture.md, "One copy of each
-rule"). Conventions (MODEL.md 1.2): radians; eta = (roll, pitch, yaw) in ZYX order with
+rule"). Conventions (docs/model.md 1.2): radians; eta = (roll, pitch, yaw) in ZYX order with
 R = Rz(yaw) Ry(pitch) Rx(roll) mapping FRD body components to NED earth components; quaternions
 w-x-y-z with the same meaning; a heading is wrapped to (-pi, pi], or to [0, 2 pi) where a wire
 field is unsigned.

@@ -3,7 +3,7 @@
 Role: the only vocabulary shared by ``hgar_fc.sim`` (which produces ``SensorFrame`` and consumes
 ``ActuatorCommand``) and ``hgar_fc.firmware`` (the reverse). Imports nothing internal.
 
-Conventions (MODEL.md 1): SI units, NED earth frame, FRD body frame at the CG, quaternions
+Conventions (docs/model.md 1): SI units, NED earth frame, FRD body frame at the CG, quaternions
 w-x-y-z, radians; the unit and frame are part of every field name. Rotor tuples are indexed
 rotor 1..4 = left, front, right, rear; arm tuples likewise (arm i carries rotor i).
 """
@@ -56,7 +56,7 @@ class ImuSample:
 
 @dataclass(frozen=True, slots=True)
 class GpsSample:
-    """GNSS fix, from a flat-earth map about the home location (MODEL.md 1.4)."""
+    """GNSS fix, from a flat-earth map about the home location (docs/model.md 1.4)."""
 
     lat_deg: float
     lon_deg: float

@@ -13,7 +13,7 @@ Role: issue 10 item 5 and docs/mavlink-additions-issue10.md "Persistence". Three
   reboots), and restores the plans at start. Plans are kept in NED metres from the origin
   (``MissionItem``), so the file records that origin and is restored only onto the same one.
 
-Time is the scheduler's ``t_us``; nothing here reads a clock. No MODEL.md equation applies.
+Time is the scheduler's ``t_us``; nothing here reads a clock. No docs/model.md equation applies.
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ Role: the only module that decides *when* things run. Tasks are registered once,
 the tasks due at that tick in table order, then advances the simulation clock by one base period.
 Nothing below the scheduler reads the wall clock: every task gets the simulation time ``t_us``.
 
-Time (MODEL.md 4.5): fixed step, base rate 1000 Hz (the plant's RK4 step dt = 1 ms); the firmware
+Time (docs/model.md 4.5): fixed step, base rate 1000 Hz (the plant's RK4 step dt = 1 ms); the
+firmware
 runs at 500 Hz; slower tasks at any divisor of the base rate. ``t_us`` is an integer count of
 microseconds, so long runs do not drift.
 
@@ -38,7 +39,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 BASE_RATE_HZ = 1000
-"""Physics rate: RK4 with dt = 1 ms (MODEL.md 4.5); every task rate must divide it."""
+"""Physics rate: RK4 with dt = 1 ms (docs/model.md 4.5); every task rate must divide it."""
 
 DEFAULT_MAX_LAG_S = 0.1
 """Paced runs further behind than this re-anchor rather than run a burst of catch-up ticks."""

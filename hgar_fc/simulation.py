@@ -330,7 +330,7 @@ class Simulation:
         """Research start: put the plant in free hover at ``altitude_m`` (attitude ``euler_rad``,
         hover rotor speeds of the true payload), arm, and hold the point above the origin with
         heading ``hold_yaw_rad``: any difference to ``euler_rad`` is an initial error, as in the
-        paper's step runs (MODEL.md 8)."""
+        paper's step runs (docs/model.md 8)."""
         v = self.vehicle
         hover = hover_rotor_speeds(v.state.payload_kg, v.airframe.rotor)
         v.state = dataclasses.replace(
@@ -355,7 +355,7 @@ class Simulation:
         yaw_rad: float,
         duration_s: float | None = None,
     ) -> None:
-        """Reference mode (b) of MODEL.md 5.1: quintics for altitude, roll, pitch and yaw.
+        """Reference mode (b) of docs/model.md 5.1: quintics for altitude, roll, pitch and yaw.
 
         The position loop is off while it runs (the paper's Fig. 6 and 10-12), so a held tilt
         moves the vehicle; ``goto`` or ``set_altitude`` return to position control."""

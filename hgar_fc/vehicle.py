@@ -4,7 +4,8 @@ Role: the part of the composition root shared by the in-process ``Simulation`` a
 (``hgar_fc.app``): it builds the parameter registry (plant ``SIM_*`` + firmware + any extra
 definitions such as the MAVLink layer's), the plant from ``SIM_*`` values, the sensor model with a
 seeded generator, and the firmware; it reacts to ``SIM_*`` parameter changes by reconfiguring the
-plant. Physics runs at 1 kHz (RK4, MODEL.md 4.5), the firmware at 500 Hz with its actuator command
+plant. Physics runs at 1 kHz (RK4, docs/model.md 4.5), the firmware at 500 Hz with its actuator
+command
 held in between; the two tick functions are what a scheduler's task table calls.
 """
 

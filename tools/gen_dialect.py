@@ -1,6 +1,7 @@
 """Regenerate hgar_fc/mavlink/dialect/hgar.py from hgar.xml with pymavlink's mavgen.
 
-Role: the one way the generated dialect module is made (MAVLINK.md 5 and 8). Python output, MAVLink
+Role: the one way the generated dialect module is made (docs/mavlink.md 5 and 8). Python output,
+MAVLink
 wire protocol 2.0, XML validated against mavgen's schema when lxml is installed.
 
 Includes: hgar.xml includes development.xml, which pulls in common.xml, standard.xml and

@@ -1,9 +1,9 @@
 """Regenerate the paper's figures 6-14 from the in-process closed loop, and print the errors.
 
-Role: fly the MODEL.md section 8 runs through ``hgar_fc.Simulation`` (the firmware's own
+Role: fly the docs/model.md section 8 runs through ``hgar_fc.Simulation`` (the firmware's own
 controllers on the plant) with the PAPER gains (Table III) at payloads 0 and 250 g, plot desired
 against actual as PNG files with matplotlib (Agg backend, no display), and print the maximum
-tracking error of every figure and payload, plus the MODEL.md 8 checks of runs whose axis is
+tracking error of every figure and payload, plus the docs/model.md 8 checks of runs whose axis is
 not plotted: an aligned table, then one JSON object on the last line (flat, like tools/bench.py)
 for tests and CI.
 
@@ -17,21 +17,21 @@ Paper figure -> what is plotted (the captions of section VI):
     12 roll                   phi_paper = phi                 attitude run
     13 arm angle              beta (paper phi), arms 1, 2     fold 0 -> 85 deg, unfold 85 -> 0
     14 arm rate               beta' (paper phi')              same runs
-The sign flips are MODEL.md 1.4 (NED/FRD inside, the paper's Z-up frame in the plots, stated in
+The sign flips are docs/model.md 1.4 (NED/FRD inside, the paper's Z-up frame in the plots, stated in
 each axis label).
 
-Runs (MODEL.md 8; the recipes of tests/integration/test_model_section8.py):
-* altitude: free hover at ``START_ALT_M`` for 2 s, then a rest-to-rest quintic (MODEL.md 5.1)
-  of +2 m in exactly 5 s (``goto(..., duration_s=5)``); MODEL.md 8: max |e_h| = 5.5e-5 m.
+Runs (docs/model.md 8; the recipes of tests/integration/test_model_section8.py):
+* altitude: free hover at ``START_ALT_M`` for 2 s, then a rest-to-rest quintic (docs/model.md 5.1)
+  of +2 m in exactly 5 s (``goto(..., duration_s=5)``); docs/model.md 8: max |e_h| = 5.5e-5 m.
 * combined: north 0 -> 2 m, east 0 -> 1 m, altitude +2 m in 8 s and yaw 0 -> 20 deg in 10 s
   (HGAR_YAW_ACC_MAX = 5.774 dpsi / T^2 makes the yaw quintic 10 s long), reference mode (a) of
-  MODEL.md 5.1: the position loop makes the tilt references, so only x and y are plotted; its
-  altitude and yaw errors are printed as the ``combined_*`` checks of MODEL.md 8.
-* attitude: reference mode (b) of MODEL.md 5.1, as the paper flies Fig. 10-12
+  docs/model.md 5.1: the position loop makes the tilt references, so only x and y are plotted; its
+  altitude and yaw errors are printed as the ``combined_*`` checks of docs/model.md 8.
+* attitude: reference mode (b) of docs/model.md 5.1, as the paper flies Fig. 10-12
   (``Simulation.fly_attitude``): quintics of altitude +2 m and, in the paper's frame, phi +3 deg,
   theta +4 deg and psi +20 deg together in 10 s, then 4 s of hold: the yaw error peaks 1.8 s
-  after the quintic ends, on the barely damped 8.9 s swing of the PAPER yaw loop (MODEL.md 8),
-  and keeps that amplitude after. The duration keeps the yaw quintic within MODEL.md 3.5
+  after the quintic ends, on the barely damped 8.9 s swing of the PAPER yaw loop (docs/model.md 8),
+  and keeps that amplitude after. The duration keeps the yaw quintic within docs/model.md 3.5
   (|psi''| <= HGAR_YAW_ACC_MAX, so T >= sqrt(5.774 |dpsi| / 0.025) = 9.0 s; checked before
   flying); a few degrees of tilt keep the drift it causes (the position loop is off) modest.
   Its altitude error is the ``attitude_*`` check.
@@ -43,7 +43,7 @@ and for the arms over the samples where the sequencer tracks a reference.
 
 Usage:
     .venv/bin/python tools/paper_figures.py [--out DIR] [--gains paper|default] [--quick]
-``--quick`` keeps the altitude run (the MODEL.md 8 figure) exact and shortens the hover, logs
+``--quick`` keeps the altitude run (the docs/model.md 8 figure) exact and shortens the hover, logs
 the combined, attitude and transform runs at 100 Hz and skips the unfold: for tests, seconds.
 """
 
@@ -89,13 +89,13 @@ DPI = 100
 
 
 PAPER_EULER_SIGN = (1.0, -1.0, -1.0)
-"""MODEL.md 1.4: phi_paper = phi, theta_paper = -theta, psi_paper = -psi."""
+"""docs/model.md 1.4: phi_paper = phi, theta_paper = -theta, psi_paper = -psi."""
 PAPER_EULER_NAMES = ("phi", "theta", "psi")
 
 
 @dataclass(frozen=True)
 class Manoeuvre:
-    """A hover start and one Reposition, relative to the hover point (MODEL.md 8)."""
+    """A hover start and one Reposition, relative to the hover point (docs/model.md 8)."""
 
     hover_s: float
     north_m: float
@@ -122,7 +122,7 @@ class Manoeuvre:
 
 @dataclass(frozen=True)
 class AttitudeManoeuvre:
-    """A hover start and one AttitudeTarget (reference mode b, MODEL.md 5.1): quintics of the
+    """A hover start and one AttitudeTarget (reference mode b, docs/model.md 5.1): quintics of the
     altitude (relative to the hover point), roll, pitch and yaw (NED/FRD), all over duration_s."""
 
     hover_s: float
@@ -147,14 +147,14 @@ class AttitudeManoeuvre:
         )
 
     def yaw_refusal(self, yaw_accel_max_rad_s2: float) -> str | None:
-        """Why the yaw quintic would outrun the yaw authority (MODEL.md 3.5), or None."""
+        """Why the yaw quintic would outrun the yaw authority (docs/model.md 3.5), or None."""
         shortest_s = yaw_duration(self.yaw_rad, yaw_accel_max_rad_s2)
         if self.duration_s >= shortest_s:
             return None
         return (
             f"attitude run: yaw {math.degrees(self.yaw_rad):+g} deg in {self.duration_s:g} s "
             f"exceeds HGAR_YAW_ACC_MAX = {yaw_accel_max_rad_s2:g} rad/s^2 "
-            f"(MODEL.md 3.5 needs at least {shortest_s:.2f} s)"
+            f"(docs/model.md 3.5 needs at least {shortest_s:.2f} s)"
         )
 
 
@@ -305,7 +305,7 @@ Series = tuple[np.ndarray, np.ndarray]
 
 @dataclass(frozen=True)
 class FlightFigure:
-    """A desired-vs-actual figure of a flight run, in the paper's frame (MODEL.md 1.4)."""
+    """A desired-vs-actual figure of a flight run, in the paper's frame (docs/model.md 1.4)."""
 
     number: int
     slug: str
@@ -349,7 +349,7 @@ FLIGHT_FIGURES: tuple[FlightFigure, ...] = (
 
 @dataclass(frozen=True)
 class Check:
-    """A MODEL.md 8 error of a run whose axis no figure shows: key RUN_slug_err_max_UNIT_Pg."""
+    """A docs/model.md 8 error of a run whose axis no figure shows: key RUN_slug_err_max_UNIT_Pg."""
 
     run: str
     slug: str

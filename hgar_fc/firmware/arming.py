@@ -1,4 +1,5 @@
-"""Arming and disarming checks as a pure function over a table (MAVLINK.md 7, MODEL.md 6.4).
+"""Arming and disarming checks as a pure function over a table (docs/mavlink.md 7,
+docs/model.md 6.4).
 
 Role: decide whether ARM or DISARM may happen and say why not. Each check is one row of
 ``ARMING_CHECKS``: a name, the ``RefusalCode`` it gives, and functions of the frozen

@@ -125,7 +125,7 @@ def _disarm(core: FirmwareCore, s: VehicleStatus, cmd: Disarm) -> CommandResult:
 
 
 def takeoff_refusal(s: VehicleStatus) -> Refusal | None:
-    """Why a takeoff cannot start in ``s`` (MODEL.md 6.4: every arm locked at 0), or None."""
+    """Why a takeoff cannot start in ``s`` (docs/model.md 6.4: every arm locked at 0), or None."""
     what = "Takeoff refused"
     tf = s.transform
     if tf.active:

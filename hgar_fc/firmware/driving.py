@@ -1,4 +1,4 @@
-"""Ground driving: speed/yaw-rate tracking and waypoint following (MODEL.md 7.3).
+"""Ground driving: speed/yaw-rate tracking and waypoint following (docs/model.md 7.3).
 
 Role: turn a ground setpoint (Drive, DriveTo) into the two wheel torques, in either configuration.
 The waypoint loop steers the axle midpoint P (the reference point of the 7.2 model), recovered from

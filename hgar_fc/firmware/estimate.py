@@ -1,8 +1,8 @@
 """The vehicle state the firmware acts on, derived from one SensorFrame.
 
-Role: the firmware's state estimate. It uses the ideal attitude/position source of ARCHITECTURE.md
+Role: the firmware's state estimate. It uses the ideal attitude/position source of docs/model.md 4.7
 (the paper's full-state feedback, like ArduPilot's SITL external AHRS) and derives the ground-mode
-speed and yaw rate from wheel odometry (MODEL.md 7.3). Units: SI, NED/FRD.
+speed and yaw rate from wheel odometry (docs/model.md 7.3). Units: SI, NED/FRD.
 """
 
 from __future__ import annotations

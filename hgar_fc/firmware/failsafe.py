@@ -1,4 +1,5 @@
-"""Failsafe decision as a pure function over health flags (MAVLINK.md 7; PX4 failsafe framework).
+"""Failsafe decision as a pure function over health flags (docs/mavlink.md 7; PX4 failsafe
+framework).
 
 Role: map the health flags (False == healthy) and the configured actions to one ordered action.
 Every triggered row proposes an action; the most severe wins (``FailsafeAction`` is ordered).

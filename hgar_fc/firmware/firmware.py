@@ -172,7 +172,8 @@ class Firmware:
         """Research hook: hold ``pos_ned_m``/``yaw_rad`` with the reference stepped there at once.
 
         The vehicle must be armed and flying. Used to reproduce the paper's initial-error runs
-        (e.g. yaw released 3 deg off its reference, MODEL.md 8), where a quintic hides the step.
+        (e.g. yaw released 3 deg off its reference, docs/model.md 8), where a quintic hides the
+        step.
         """
         c = self._core
         if not (c.status.armed and c.status.flying):

@@ -1,13 +1,15 @@
 """Flight controller: references, the paper's feedback-linearising loops and the mixer, per update.
 
 Role: turn a flight setpoint (HoverAt, FlyVelocity, FlyAttitude) into four rotor speeds at 500 Hz.
-The chain is MODEL.md 5: rest-to-rest quintic references (5.1) -> x/y PD outer loop and corrected
+The chain is docs/model.md 5: rest-to-rest quintic references (5.1) -> x/y PD outer loop and
+corrected
 nonholonomic mapping with the tilt reference filter (5.3) -> altitude feedback linearisation (5.2)
 -> exact attitude feedback linearisation (5.4) -> mixer with yaw-last saturation (5.6).
 
 Each new HoverAt target starts quintics from the current reference (``PositionReference``):
 north/east/altitude share one duration (a straight path) set by the speed and acceleration limits,
-yaw has its own from the yaw-authority rule of MODEL.md 3.5. Velocity setpoints ramp the reference
+yaw has its own from the yaw-authority rule of docs/model.md 3.5. Velocity setpoints ramp the
+reference
 rates. Attitude setpoints (Altitude mode) replace the position loop's tilt by the sticks' tilt.
 """
 
@@ -37,7 +39,7 @@ YAW_RATE_REPLAN_RAD_S = 0.002
 TILT_RATE_MAX_RAD_S = 1.0
 TILT_ACCEL_MAX_RAD_S2 = 4.0
 """Limits of attitude-mode (b) quintics when no duration is given: far inside the roll/pitch
-authority (about 70 rad/s^2, MODEL.md 3.5), so the tracking stays exact."""
+authority (about 70 rad/s^2, docs/model.md 3.5), so the tracking stays exact."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +57,7 @@ class FlightLimits:
 
 @dataclass(frozen=True, slots=True)
 class FlightGains:
-    """(Kp, Kd) per loop, and the drag the controller cancels (MODEL.md 3.3, 4.3)."""
+    """(Kp, Kd) per loop, and the drag the controller cancels (docs/model.md 3.3, 4.3)."""
 
     kp_att: Vec3
     kd_att: Vec3
@@ -104,7 +106,8 @@ class FlightController:
 
     # -- configuration
     def set_mass(self, mass: MassProperties) -> None:
-        """The believed payload changed: re-derive inertia and rebuild the mixer (MODEL.md 5.6)."""
+        """The believed payload changed: re-derive inertia and rebuild the mixer
+        (docs/model.md 5.6)."""
         self.mass = mass
         self._inertia = mass.inertia_frd_kg_m2
         self.mixer.rebuild(mass)
@@ -134,7 +137,7 @@ class FlightController:
         )
 
     def set_filter_bandwidth(self, omega_f_rad_s: float) -> None:
-        """Tilt reference filter bandwidth (MODEL.md 5.3: 15 rad/s)."""
+        """Tilt reference filter bandwidth (docs/model.md 5.3: 15 rad/s)."""
         self._roll_f.set_bandwidth(omega_f_rad_s)
         self._pitch_f.set_bandwidth(omega_f_rad_s)
 
@@ -319,7 +322,7 @@ class FlightController:
         return self._mix(thrust, tau, omega_lo_rad_s)
 
     def _mix(self, thrust: float, tau: Vec3, omega_lo_rad_s: float) -> Quad:
-        """Mixer (MODEL.md 5.6), and the rotor momentum h_r the next attitude update uses."""
+        """Mixer (docs/model.md 5.6), and the rotor momentum h_r the next attitude update uses."""
         omegas = self.mixer.mix(
             thrust, tau[0], tau[1], tau[2], omega_lo_rad_s, self.rotor.omega_max_rad_s
         )

@@ -1,4 +1,5 @@
-"""Mixer: thrust and body torques to four rotor speeds, yaw sacrificed first (MODEL.md 5.6, 2.2).
+"""Mixer: thrust and body torques to four rotor speeds, yaw sacrificed first (docs/model.md 5.6,
+2.2).
 
     [T, tau_x, tau_y, tau_z] = A [w1^2, w2^2, w3^2, w4^2]      (A about the current CG, 2.2)
     b = A^-1 [T, tau_x, tau_y, 0],   y = A^-1 [0, 0, 0, tau_z]

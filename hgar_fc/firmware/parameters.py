@@ -2,9 +2,10 @@
 
 Role: the firmware's part of the parameter table (the plant declares ``SIM_*`` in
 ``hgar_fc.sim.params``; the MAVLink layer its stream rates). PX4 names are used where stock clients
-read or write them (MAVLINK.md 7: MIS_TAKEOFF_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, RTL_RETURN_ALT,
+read or write them (docs/mavlink.md 7: MIS_TAKEOFF_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, RTL_RETURN_ALT,
 COM_DISARM_LAND, MPC_* limits, battery thresholds); HGAR-specific values use the ``HGAR_`` prefix.
-Gain defaults come from the DEFAULT preset of MODEL.md 3.3; ``apply_preset`` writes a whole preset.
+Gain defaults come from the DEFAULT preset of docs/model.md 3.3; ``apply_preset`` writes a whole
+preset.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ LOW_BATTERY_CHOICES = (
 PRESET_CHOICES = ((0, "default"), (1, "paper"))
 PRESET_NAMES = {0: "default", 1: "paper"}
 
-# (loop, MODEL.md 3.3 gains attribute): parameter names are HGAR_<LOOP>_KP / _KD.
+# (loop, docs/model.md 3.3 gains attribute): parameter names are HGAR_<LOOP>_KP / _KD.
 GAIN_LOOPS = (
     ("ROLL", "roll"),
     ("PITCH", "pitch"),
@@ -48,7 +49,7 @@ def _gain_defs() -> list[ParamDef]:
                 0.0,
                 1000.0,
                 "1/s^2",
-                f"{attr} loop proportional gain (MODEL.md 3.3)",
+                f"{attr} loop proportional gain (docs/model.md 3.3)",
             )
         )
         defs.append(
@@ -59,7 +60,7 @@ def _gain_defs() -> list[ParamDef]:
                 0.0,
                 1000.0,
                 "1/s",
-                f"{attr} loop derivative gain (MODEL.md 3.3)",
+                f"{attr} loop derivative gain (docs/model.md 3.3)",
             )
         )
     return defs
@@ -91,7 +92,7 @@ FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
         0.001,
         1.0,
         "rad/s^2",
-        "yaw reference acceleration limit: half the yaw authority (MODEL.md 3.5)",
+        "yaw reference acceleration limit: half the yaw authority (docs/model.md 3.5)",
     ),
     ParamDef("HGAR_TILT_MAX", R, 30.0, 5.0, 45.0, "deg", "tilt limit of the position loop"),
     ParamDef("HGAR_TILT_FILT", R, 15.0, 1.0, 100.0, "rad/s", "tilt reference filter bandwidth"),
@@ -142,7 +143,7 @@ FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
         0,
         1,
         "",
-        "cancel the modelled drag K_f, K_fa (MODEL.md 4.3)",
+        "cancel the modelled drag K_f, K_fa (docs/model.md 4.3)",
         choices=((0, "off"), (1, "on")),
     ),
     ParamDef("HGAR_TF_TILT_MAX", R, 10.0, 1.0, 30.0, "deg", "max tilt allowed to transform"),

@@ -1,9 +1,10 @@
-"""Payload belief: the mass the controllers and mixer assume (MODEL.md 3.2, 5.5).
+"""Payload belief: the mass the controllers and mixer assume (docs/model.md 3.2, 5.5).
 
 Role: keeps what the firmware *believes* the payload to be, and where that belief comes from:
 commanded (MAV_CMD_HGAR_SET_PAYLOAD or the Simulation API), or measured by the gripper's force
 sensor after a grab. The plant keeps the true payload (``SIM_PAYLOAD_KG``), so the two can differ,
-which is exactly the paper's "unsensed payload" case (MODEL.md 8). Any change re-derives the mass
+which is exactly the paper's "unsensed payload" case (docs/model.md 8). Any change re-derives the
+mass
 properties; the mixer is rebuilt by the firmware when ``version`` changes.
 """
 

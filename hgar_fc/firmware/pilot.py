@@ -4,7 +4,7 @@ Role: one small store with one writer -- the command handlers (``ManualControl``
 ``OffboardSetpoint``, ``ChangeSpeed`` / a reposition's speed) -- and readers that only read: the
 modes (through ``ModeInputs``) and the supervisor (manual-control loss). Times are the firmware's
 vehicle time [s] of the last sample; "fresh" means younger than the loss time parameter
-(COM_RC_LOSS_T, COM_OF_LOSS_T). No MODEL.md equation.
+(COM_RC_LOSS_T, COM_OF_LOSS_T). No docs/model.md equation.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The stored plans (mission, fence, rally), free of MAVLink types (MAVLINK.md 3, 5).
+"""The stored plans (mission, fence, rally), free of MAVLink types (docs/mavlink.md 3, 5).
 
 Role: keep the three plans, each replaced atomically and only when valid: items numbered 0..n-1,
 of a kind that belongs to the plan type, with finite values. The mission executor

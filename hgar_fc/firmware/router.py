@@ -4,7 +4,8 @@ Role: flight setpoints (HoverAt, FlyVelocity, FlyAttitude, AttitudeTo) go to the
 in AIR configuration -- which starts holding exactly where the vehicle is the first time flight
 control takes over -- ground setpoints (Drive, DriveTo) to the ground driver while on the wheels,
 anything else (Idle, or a setpoint the configuration cannot serve) idles: rotors at idle when
-armed in AIR configuration, stopped otherwise, wheels braked (MODEL.md 5, 7.3). The result is the
+armed in AIR configuration, stopped otherwise, wheels braked (docs/model.md 5, 7.3). The result is
+the
 tick's ``ActuatorCommand``.
 """
 

@@ -14,7 +14,7 @@ from hgar_fc.interfaces import Vec3
 
 @dataclass(frozen=True, slots=True)
 class HoverAt:
-    """Fly to ``pos_ned_m`` along a rest-to-rest quintic (MODEL.md 5.1) and hold there."""
+    """Fly to ``pos_ned_m`` along a rest-to-rest quintic (docs/model.md 5.1) and hold there."""
 
     pos_ned_m: Vec3
     yaw_rad: float
@@ -53,7 +53,7 @@ class AttitudeTo:
 
 @dataclass(frozen=True, slots=True)
 class Drive:
-    """Ground mode: forward speed and yaw rate references (MODEL.md 7.3 command mode)."""
+    """Ground mode: forward speed and yaw rate references (docs/model.md 7.3 command mode)."""
 
     speed_m_s: float
     yaw_rate_rad_s: float

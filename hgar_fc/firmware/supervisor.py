@@ -18,7 +18,7 @@ runs at the end of each firmware tick, right after the status is published; each
 
 It acts only through ``SupervisorActions`` (switch mode, disarm, say something) and reports
 whether what it publishes (health, failsafe) changed, so the firmware republishes the status only
-then. No MODEL.md equation; thresholds are the parameters of MAVLINK.md 7.
+then. No docs/model.md equation; thresholds are the parameters of docs/mavlink.md 7.
 """
 
 from __future__ import annotations

@@ -3,16 +3,16 @@
 Role: turn a target (a point, a velocity, an attitude) into smooth references (q, q_dot, q_ddot)
 that the control laws track with feedforward. Units SI; altitude h = -z [m]; angles in radians.
 
-MODEL.md 5.1, the rest-to-rest quintic over duration T starting at t0:
+docs/model.md 5.1, the rest-to-rest quintic over duration T starting at t0:
     tau = clip((t - t0)/T, 0, 1),  s = 10 tau^3 - 15 tau^4 + 6 tau^5,  q = q0 + (q1 - q0) s
     peak |q_dot| = 1.875 |dq|/T at tau = 0.5, peak |q_ddot| = 5.774 |dq|/T^2 at tau = 0.211, 0.789
 ``Quintic`` also accepts an initial rate and acceleration (v0, a0): a new target given while the
 reference moves then continues it with q, q_dot and q_ddot continuous (the classic quintic with
 the boundary conditions (q0, v0, a0) -> (q1, 0, 0)); with v0 = a0 = 0 it is exactly 5.1.
 
-Two reference modes (MODEL.md 5.1):
+Two reference modes (docs/model.md 5.1):
 * ``PositionReference`` (a): north, east and altitude share one duration, so the path from rest is
-  a straight line; yaw has its own duration from the authority rule of MODEL.md 3.5
+  a straight line; yaw has its own duration from the authority rule of docs/model.md 3.5
   (T_yaw >= sqrt(5.774 |dpsi| / yaw_accel_max), 19 s for 90 deg at 0.025 rad/s^2).
 * ``AttitudeReference`` (b): quintics for h, roll, pitch and yaw directly (paper Fig. 6, 10-12).
 Both can also follow a commanded rate (``VelocityRamp``: the rate changes along the same smooth
@@ -168,7 +168,7 @@ def quintic_duration(delta: float, speed_max: float, accel_max: float, min_s: fl
 
 
 def yaw_duration(delta_rad: float, yaw_accel_max_rad_s2: float) -> float:
-    """Yaw quintic duration of MODEL.md 3.5: T = sqrt(5.774 |dpsi| / yaw_accel_max)."""
+    """Yaw quintic duration of docs/model.md 3.5: T = sqrt(5.774 |dpsi| / yaw_accel_max)."""
     return quintic_duration(delta_rad, math.inf, yaw_accel_max_rad_s2)
 
 
@@ -302,7 +302,7 @@ class ReferenceLimits:
     descent_speed_max_m_s: float
     vert_accel_max_m_s2: float
     yaw_accel_max_rad_s2: float
-    """Yaw reference acceleration, half the yaw authority (MODEL.md 3.5)."""
+    """Yaw reference acceleration, half the yaw authority (docs/model.md 3.5)."""
     yaw_rate_max_rad_s: float = math.inf
 
 

@@ -1,6 +1,6 @@
 """Transformation sequencer: folds the arms for driving and unfolds them for flight.
 
-Role: the fold/unfold state machine of MODEL.md 6.4 with the arm law of 6.1 (eq. 47 corrected).
+Role: the fold/unfold state machine of docs/model.md 6.4 with the arm law of 6.1 (eq. 47 corrected).
 It reads the arm encoders and lock switches (``ArmSample``) and commands the four rotor speeds and
 lock solenoids (``TransformOutput``); the firmware runs it instead of the flight controllers.
 
@@ -8,7 +8,7 @@ Per moving arm (eq. 46-47, L1 not L):
     J_arm beta'' = T L1 - M_g cos(beta)
     T = (J_arm U + M_g cos(beta)) / L1,  U = beta_d'' + Kp (beta_d - beta) + Kd (beta_d' - beta')
     T in [0, T_max],  omega = sqrt(T / K_t)      (the idle floor does not apply while transforming)
-The reference is the quintic of MODEL.md 5.1, 0 <-> beta_lock in ``ARM.reference_duration_s``.
+The reference is the quintic of docs/model.md 5.1, 0 <-> beta_lock in ``ARM.reference_duration_s``.
 Thrust cannot pull an arm down: from 90 deg gravity gives no moment and the clamped law gives
 T = 0, so the arm never comes down (6.3); hence the lock at 85 deg.
 

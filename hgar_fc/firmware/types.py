@@ -56,7 +56,8 @@ class LandedState(IntEnum):
 
 
 class ModeId(IntEnum):
-    """Flight/drive modes (MAVLINK.md 4). The PX4 custom_mode mapping lives in mavlink/convert."""
+    """Flight/drive modes (docs/mavlink.md 4). The PX4 custom_mode mapping lives in
+    mavlink/convert."""
 
     POSITION = 1
     ALTITUDE = 2
@@ -145,12 +146,12 @@ class Reposition:
     yaw_rad: float | None = None
     speed_m_s: float | None = None
     duration_s: float | None = None
-    """Research use: stretch the quintic to at least this duration (MODEL.md 8 manoeuvres)."""
+    """Research use: stretch the quintic to at least this duration (docs/model.md 8 manoeuvres)."""
 
 
 @dataclass(frozen=True)
 class AttitudeTarget:
-    """Reference mode (b) of MODEL.md 5.1: quintics for altitude, roll, pitch and yaw directly.
+    """Reference mode (b) of docs/model.md 5.1: quintics for altitude, roll, pitch and yaw directly.
 
     Research use (the paper's Fig. 6 and 10-12): the position loop is off, so a held tilt
     accelerates the vehicle horizontally. ``duration_s`` None lets the limits set the durations.
@@ -324,7 +325,7 @@ class MissionItem:
 
 @dataclass(frozen=True)
 class GeoOrigin:
-    """Flat-earth origin of the NED frame (MODEL.md 1.4)."""
+    """Flat-earth origin of the NED frame (docs/model.md 1.4)."""
 
     lat_deg: float
     lon_deg: float
@@ -333,7 +334,7 @@ class GeoOrigin:
 
 @dataclass(frozen=True)
 class Health:
-    """Health flags: False == healthy (ARCHITECTURE.md style 7)."""
+    """Health flags: False == healthy (docs/architecture.md 3)."""
 
     gps_unhealthy: bool = False
     baro_unhealthy: bool = False

@@ -1,18 +1,19 @@
 """Command protocol: COMMAND_LONG / COMMAND_INT -> facade commands, ACKs, resends, long commands.
 
-Role: MAVLINK.md 3 "Command protocol" and 4 (which MAV_CMD means what). One table,
+Role: docs/mavlink.md 3 "Command protocol" and 4 (which MAV_CMD means what). One table,
 ``FACADE_COMMANDS``, maps each MAV_CMD id the firmware executes to a function that builds the
 facade ``Command`` from the parameters (the commands the endpoint answers itself -- REQUEST_MESSAGE,
 intervals, capabilities -- live in the endpoint's own table because they need its state). A
 parameter that cannot be used raises ``CommandRefusedError`` and becomes DENIED with its reason.
 
-Conventions taken from the clients (MAVLINK.md 3): NaN in a parameter means "use the default"
+Conventions taken from the clients (docs/mavlink.md 3): NaN in a parameter means "use the default"
 (MAVSDK sends unset parameters as NaN); a resend of the same command with the same parameters
 from the same sender within the dedupe window is answered again with the same result and executed
 once, whatever its ``confirmation`` (MAVSDK increments it, QGC does not); COMMAND_INT carries
 positions as degE7 integers in ``x``/``y`` with INT32_MAX meaning "not set".
 
-Units: altitudes in metres above home (h = -z, home at the NED origin, MODEL.md 1.4), speeds m/s,
+Units: altitudes in metres above home (h = -z, home at the NED origin, docs/model.md 1.4), speeds
+m/s,
 yaw from degrees to radians and all lat/lon through ``hgar_fc.mavlink.convert``.
 """
 

@@ -2,22 +2,24 @@
 
 Role: plain functions (numbers in, numbers out; no pymavlink message objects in any signature) used
 by the endpoint and the ground station alike. Inside the project everything is SI, NED earth frame,
-FRD body frame, radians (MODEL.md 1); here it becomes degE7, mm, cm/s, cdeg, mV, cA, %, PX4
+FRD body frame, radians (docs/model.md 1); here it becomes degE7, mm, cm/s, cdeg, mV, cA, %, PX4
 custom_mode words and MISSION_ITEM_INT fields, and back.
 
-Equations (MODEL.md 1.4, flat earth about the GeoOrigin (lat0, lon0, h0_AMSL), R_E = 6 378 137 m):
+Equations (docs/model.md 1.4, flat earth about the GeoOrigin (lat0, lon0, h0_AMSL), R_E = 6 378 137
+m):
     lat = lat0 + deg(x / R_E),  lon = lon0 + deg(y / (R_E cos lat0))   [degE7 on the wire]
     alt = (h0 - z) * 1000 [mm AMSL],  relative_alt = -z * 1000 [mm],  vx, vy, vz in cm/s
     hdg = round(100 deg(psi mod 2 pi)) mod 36000 [cdeg],  ATTITUDE yaw = wrap_pi(psi) in (-pi, pi]
-"Relative" altitudes are relative to the NED origin, which is home (MODEL.md 1.1: origin at the
-take-off point). Rotor speeds are the model's rad/s (MODEL.md 3.4): ``rotor_rad_s_to_rpm`` is the
+"Relative" altitudes are relative to the NED origin, which is home (docs/model.md 1.1: origin at the
+take-off point). Rotor speeds are the model's rad/s (docs/model.md 3.4): ``rotor_rad_s_to_rpm`` is
+the
 plain unit change of that number, not a physical propeller rpm.
 
 Encoders saturate to the field's integer range and map NaN to the field's "unknown" value, so bad
 telemetry never raises while packing. Decoders of client input return a ``Refusal`` or
 ``MissionRefusal`` carrying a human-readable reason instead of raising.
 
-PX4 personality (MAVLINK.md 4): custom_mode = main_mode << 16 | sub_mode << 24, values from PX4
+PX4 personality (docs/mavlink.md 4): custom_mode = main_mode << 16 | sub_mode << 24, values from PX4
 ``src/modules/commander/px4_custom_mode.h``; base_mode flags as PX4's
 ``get_mavlink_navigation_mode`` sets them; MAV_STANDARD_MODE as PX4's ``standard_modes.hpp`` maps
 its multicopter modes (Hold and Offboard have no standard mode).
@@ -43,7 +45,7 @@ from hgar_fc.interfaces import QuadBool, Vec3
 from hgar_fc.mavlink.dialect import hgar as mav
 
 EARTH_RADIUS_M = 6_378_137.0
-"""Flat-earth radius of MODEL.md 1.4 (WGS-84 equatorial radius)."""
+"""Flat-earth radius of docs/model.md 1.4 (WGS-84 equatorial radius)."""
 
 INT16_MIN, INT16_MAX = -(2**15), 2**15 - 1
 UINT16_MAX = 2**16 - 1
@@ -131,7 +133,7 @@ def e7_to_deg(angle_e7: float) -> float:
 
 
 def ned_to_lat_lon_deg(north_m: float, east_m: float, origin: GeoOrigin) -> tuple[float, float]:
-    """Flat-earth latitude and longitude in degrees of a NED point (MODEL.md 1.4)."""
+    """Flat-earth latitude and longitude in degrees of a NED point (docs/model.md 1.4)."""
     lat0 = origin.lat_deg
     lat = lat0 + _DEG_PER_RAD * (north_m / EARTH_RADIUS_M)
     lon = origin.lon_deg + _DEG_PER_RAD * (
@@ -141,7 +143,7 @@ def ned_to_lat_lon_deg(north_m: float, east_m: float, origin: GeoOrigin) -> tupl
 
 
 def ned_to_lat_lon_e7(north_m: float, east_m: float, origin: GeoOrigin) -> tuple[int, int]:
-    """Flat-earth latitude and longitude in int degE7 of a NED point (MODEL.md 1.4)."""
+    """Flat-earth latitude and longitude in int degE7 of a NED point (docs/model.md 1.4)."""
     lat, lon = ned_to_lat_lon_deg(north_m, east_m, origin)
     return deg_to_e7(lat), deg_to_e7(lon)
 
@@ -217,7 +219,8 @@ def cm_s_to_m_s(speed_cm_s: float) -> float:
 
 
 def rotor_rad_s_to_rpm(omega_rad_s: float) -> int:
-    """ESC_STATUS.rpm, int32: the model's rad/s (MODEL.md 3.4) as rev/min, not a physical rpm."""
+    """ESC_STATUS.rpm, int32: the model's rad/s (docs/model.md 3.4) as rev/min, not a physical
+    rpm."""
     return _sat(omega_rad_s * _RPM_PER_RAD_S, INT32_MIN, INT32_MAX, 0)
 
 

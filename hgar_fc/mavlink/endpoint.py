@@ -1,7 +1,9 @@
 """The sans-IO MAVLink endpoint: bytes in, bytes out, time passed in, one firmware facade.
 
-Role: ARCHITECTURE.md "MavlinkEndpoint.receive(data, t_us) / pump(t_us) -> list[bytes]" and the
-whole wire contract of MAVLINK.md. It translates and never decides: every vehicle decision is the
+Role: docs/architecture.md 1, "MavlinkEndpoint.receive(data, t_us) / pump(t_us) -> list[bytes]",
+and the
+whole wire contract of docs/mavlink.md. It translates and never decides: every vehicle decision is
+the
 firmware facade's (``FirmwareFacade``, the surface of ``hgar_fc.firmware.Firmware``); every wire
 unit is ``convert``'s. Several links (one per peer, as the transport defines them) each have their
 own pymavlink ``MAVLink`` object (sequence numbers, signing state), stream intervals, parameter
@@ -15,9 +17,10 @@ log may record) and never raises.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
-comparison per link. Time only ever comes from the ``t_us`` arguments (MAVLINK.md 3 "Time").
+comparison per link. Time only ever comes from the ``t_us`` arguments (docs/mavlink.md 3 "Time").
 REQUEST_DATA_STREAM is tolerated and ignored, as PX4 does (rates are per message here).
-No MODEL.md equation is implemented here; MODEL.md 1.4 conventions hold through ``convert``.
+No docs/model.md equation is implemented here; docs/model.md 1.4 conventions hold through
+``convert``.
 """
 
 from __future__ import annotations
@@ -69,7 +72,7 @@ _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
 _REFUSALS = frozenset({Result.DENIED, Result.TEMPORARILY_REJECTED, Result.FAILED})
-"""Results whose reason is also announced by STATUSTEXT (MAVLINK.md 3)."""
+"""Results whose reason is also announced by STATUSTEXT (docs/mavlink.md 3)."""
 
 
 class FirmwareFacade(Protocol):
@@ -86,7 +89,7 @@ class FirmwareFacade(Protocol):
 
 @dataclass(frozen=True)
 class EndpointConfig:
-    """Identity and protocol tuning of the endpoint (MAVLINK.md 1, 3)."""
+    """Identity and protocol tuning of the endpoint (docs/mavlink.md 1, 3)."""
 
     sysid: int = 1
     compid: int = hgar.MAV_COMP_ID_AUTOPILOT1
@@ -119,7 +122,7 @@ class EndpointConfig:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
 
     def warnings(self) -> list[str]:
-        """Start-up warnings for an identity clients will mistake (MAVLINK.md 1)."""
+        """Start-up warnings for an identity clients will mistake (docs/mavlink.md 1)."""
         out = []
         if self.sysid in _GCS_SYSIDS:
             out.append(

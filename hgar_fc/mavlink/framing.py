@@ -1,4 +1,4 @@
-"""The one MAVLink framer: CRC-checked frames cut out of a byte stream (MAVLINK.md 1).
+"""The one MAVLink framer: CRC-checked frames cut out of a byte stream (docs/mavlink.md 1).
 
 Role: every place that turns bytes into frames uses ``split_frames`` -- the endpoint for what it
 receives, the telemetry log for whatever it is given -- so a frame the endpoint would reject for
@@ -7,7 +7,7 @@ their start marker and length fields and kept only when the X.25 CRC over header
 with the dialect's CRC_EXTRA of the message id, matches; an unknown message id has no CRC_EXTRA
 and is no frame. Garbage, truncated frames and bad CRCs cost at most the bad bytes: a candidate
 that fails is skipped by one byte and the scan resumes, so the next good frame is never lost.
-No units; no MODEL.md equation.
+No units; no docs/model.md equation.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Identity and connection: HEARTBEAT, AUTOPILOT_VERSION, PROTOCOL_VERSION, GCS heartbeats.
 
-Role: MAVLINK.md 1 (framing and identity) and 3 (heartbeat/connection). The vehicle's HEARTBEAT
+Role: docs/mavlink.md 1 (framing and identity) and 3 (heartbeat/connection). The vehicle's HEARTBEAT
 has the constant type MAV_TYPE_QUADROTOR (clients fix the type from the first one; ground/air
 state is mirrored elsewhere), ``autopilot`` MAV_AUTOPILOT_PX4 by default (the PX4-compatible
 personality) or MAV_AUTOPILOT_GENERIC by configuration, and base_mode/custom_mode/system_status
@@ -8,7 +8,7 @@ from ``convert``. A HEARTBEAT from a MAV_TYPE_GCS sender keeps the GCS link aliv
 COM_DL_LOSS_T failsafe); other senders (companion computers, cameras) do not count.
 
 AUTOPILOT_VERSION reports what the endpoint really serves, a flight_sw_version PX4-aware clients
-accept and the project version in flight_custom_version. No MODEL.md equation applies.
+accept and the project version in flight_custom_version. No docs/model.md equation applies.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ AUTOPILOTS: dict[str, int] = {
     "px4": hgar.MAV_AUTOPILOT_PX4,
     "generic": hgar.MAV_AUTOPILOT_GENERIC,
 }
-"""``--autopilot`` choices: the HEARTBEAT.autopilot field only (MAVLINK.md 1)."""
+"""``--autopilot`` choices: the HEARTBEAT.autopilot field only (docs/mavlink.md 1)."""
 
 MAVLINK_WIRE_VERSION = 3
 """HEARTBEAT.mavlink_version, fixed by the protocol."""
@@ -73,7 +73,7 @@ def is_gcs_heartbeat(msg: Any) -> bool:
 
 
 def heartbeat(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tuple[Any, ...]:
-    """HEARTBEAT of the vehicle (MAVLINK.md 1)."""
+    """HEARTBEAT of the vehicle (docs/mavlink.md 1)."""
     mode = s.mode
     return (
         hgar.MAVLink_heartbeat_message(

@@ -1,11 +1,12 @@
 """Parameters of the MAVLink layer: the default rate of every telemetry stream, and the switch of
 MAV_CMD_INJECT_FAILURE (``SYS_FAILURE_EN``, PX4's name; ``hgar_fc.mavlink.failure_injection``).
 
-Role: MAVLINK.md 6 ("rates are parameters and SET_MESSAGE_INTERVAL can change them"). Each
+Role: docs/mavlink.md 6 ("rates are parameters and SET_MESSAGE_INTERVAL can change them"). Each
 stream of ``hgar_fc.mavlink.streams`` takes its default rate from one ``SR_*`` parameter here;
 MAV_CMD_SET_MESSAGE_INTERVAL overrides it per link and interval 0 returns to it. The composition
 root registers ``LINK_PARAMS`` in the vehicle's one ``ParamRegistry`` together with the firmware's
-and the plant's parameters. Units: Hz; 0 switches a stream off. No equation of MODEL.md applies.
+and the plant's parameters. Units: Hz; 0 switches a stream off. No equation of
+docs/model.md applies.
 """
 
 from __future__ import annotations

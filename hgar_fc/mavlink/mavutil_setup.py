@@ -1,6 +1,7 @@
 """Make pymavlink's ``mavutil`` (and MAVProxy) decode the HGAR dialect, in MAVLink 2.
 
-Role: MAVLINK.md 1 and 8. ``mavutil.set_dialect`` / ``mavlink_connection(dialect=...)`` only find
+Role: docs/mavlink.md 1 and 8. ``mavutil.set_dialect`` / ``mavlink_connection(dialect=...)`` only
+find
 modules named ``pymavlink.dialects.v20.<name>`` (with MAVLINK20 set) or ``...v10.<name>``.
 ``register_hgar_dialect`` registers the generated MAVLink 2 module under both names (in
 ``sys.modules`` only; pymavlink's installed files and the environment are not touched), so a

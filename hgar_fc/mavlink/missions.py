@@ -1,6 +1,7 @@
 """Mission protocol for plans of type 0 (mission), 1 (fence) and 2 (rally).
 
-Role: MAVLINK.md 3 "Mission protocol". Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each seq ->
+Role: docs/mavlink.md 3 "Mission protocol". Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each
+seq ->
 MISSION_ITEM_INT -> MISSION_ACK; download: MISSION_REQUEST_LIST -> MISSION_COUNT ->
 MISSION_REQUEST_INT -> MISSION_ITEM_INT -> the client's MISSION_ACK. Also MISSION_CLEAR_ALL and
 MISSION_SET_CURRENT.
@@ -23,8 +24,9 @@ with MISSION_ACK OPERATION_CANCELLED. A resent item is answered again (the next 
 final ACK when it was the last one, for as long as no new transfer started: a client whose
 final MISSION_ACK was lost resends its last item until it hears it). Converted items are checked
 against the range rules of the commands they mirror (``ranges``). The wire items of an accepted
-upload are kept so a download returns exactly what was uploaded. No MODEL.md equation; positions
-via ``convert`` (MODEL.md 1.4).
+upload are kept so a download returns exactly what was uploaded. No docs/model.md equation;
+positions
+via ``convert`` (docs/model.md 1.4).
 """
 
 from __future__ import annotations

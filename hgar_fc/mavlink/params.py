@@ -1,6 +1,6 @@
 """Parameter protocol: PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET -> PARAM_VALUE.
 
-Role: MAVLINK.md 3 "Parameter protocol", served from the vehicle's one ``ParamRegistry``.
+Role: docs/mavlink.md 3 "Parameter protocol", served from the vehicle's one ``ParamRegistry``.
 Encoding is byte-wise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE, as PX4): an INT32 value
 travels as its own four bytes in the float field, a REAL32 value as itself. PARAM_VALUE frames are
 packed from those bytes directly, because a round trip through a Python float would quiet the
@@ -14,7 +14,7 @@ also answered as the parameter protocol's PARAM_ERROR (development.xml) says -- 
 for a value the registry refuses, DOES_NOT_EXIST for an unknown name or index -- so a client that
 knows PARAM_ERROR (MAVSDK) fails at once instead of retrying to a timeout, and by a STATUSTEXT
 with the registry's reason for the operator. An unknown name or index gets no PARAM_VALUE (there
-is no value to echo). No MODEL.md equation applies; units are the parameters' own.
+is no value to echo). No docs/model.md equation applies; units are the parameters' own.
 """
 
 from __future__ import annotations

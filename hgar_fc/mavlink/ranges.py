@@ -5,7 +5,7 @@ against the rule of the command it corresponds to (a NAV_TAKEOFF item as MAV_CMD
 waypoint as DO_REPOSITION), so a plan the vehicle would refuse to fly is refused with a
 MISSION_ACK INVALID_PARAMn and a reason instead of leaving the vehicle armed on the ground in
 Mission. Heights are metres above home (up positive), from NED ``pos_ned_m``:
-``h = home_d - d`` (MODEL.md 1.4: NED, d down).
+``h = home_d - d`` (docs/model.md 1.4: NED, d down).
 
 The altitude limits are the firmware's (``Firmware._cmd_takeoff``: 0.5..100 m,
 ``_cmd_change_altitude``: 0..100 m); they are restated here because the MAVLink edge must refuse a

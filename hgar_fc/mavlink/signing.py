@@ -24,7 +24,7 @@ vehicle time would run ahead of every client in ``--lockstep`` or ``--speedup 20
 client streams look stale. The vehicle's signing time never goes back and is raised to the newest
 accepted stamp (only key holders produce those). A new stream is accepted only with a timestamp
 no older than the vehicle's signing time minus one minute (``NEW_STREAM_TOLERANCE_TICKS``).
-No MODEL.md equation applies.
+No docs/model.md equation applies.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Telemetry messages built from the firmware snapshot, the one table of them, per-link timing.
 
-Role: MAVLINK.md 6 (default telemetry) and 3 (message intervals, REQUEST_MESSAGE). ``MESSAGES``
+Role: docs/mavlink.md 6 (default telemetry) and 3 (message intervals, REQUEST_MESSAGE). ``MESSAGES``
 registers every message the vehicle can produce: its name, id, builder and, for the default
 streams, the ``SR_*`` rate parameter of ``link_params``. A message without a rate parameter is
 sent on request (MAV_CMD_REQUEST_MESSAGE) or when a client sets an interval for it.
@@ -8,7 +8,8 @@ sent on request (MAV_CMD_REQUEST_MESSAGE) or when a client sets an interval for 
 link (-1 off, 0 back to the parameter's default).
 
 Builders read only ``TelemetrySnapshot`` and the time passed in; every wire unit comes from
-``hgar_fc.mavlink.convert`` (MODEL.md 1.4: LOCAL_POSITION_NED = (x, y, z, vx, vy, vz), ATTITUDE =
+``hgar_fc.mavlink.convert`` (docs/model.md 1.4: LOCAL_POSITION_NED = (x, y, z, vx, vy, vz),
+ATTITUDE =
 (phi, theta, wrap_pi(psi), p, q, r), GLOBAL_POSITION_INT by the flat-earth map). Encoding is a hot
 path (about a hundred messages a second per link): builders are plain functions over floats and
 tuples, and the schedule answers "nothing due" with one integer comparison.
@@ -344,7 +345,7 @@ def home_position(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) 
 
 
 def esc_status(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tuple[Any, ...]:
-    """ESC_STATUS: rotor speeds as rpm of the model's rad/s (MODEL.md 3.4); the ESCs sit on the
+    """ESC_STATUS: rotor speeds as rpm of the model's rad/s (docs/model.md 3.4); the ESCs sit on the
     pack, so each reports its voltage; per-ESC current is not modelled (0)."""
     rpm = convert.rotor_rad_s_to_rpm
     o1, o2, o3, o4 = s.rotor_omega_rad_s
@@ -357,7 +358,7 @@ def esc_status(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> 
 
 
 def hgar_status(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tuple[Any, ...]:
-    """HGAR_STATUS (MAVLINK.md 5): SI units, as the dialect declares them."""
+    """HGAR_STATUS (docs/mavlink.md 5): SI units, as the dialect declares them."""
     return (
         hgar.MAVLink_hgar_status_message(
             convert.time_boot_ms(t_us),

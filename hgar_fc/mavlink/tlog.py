@@ -1,6 +1,6 @@
 """Telemetry log writer: the standard ``.tlog`` format that mavlogdump.py and MAVExplorer read.
 
-Role: records MAVLink frames of both directions to a file, for ``--tlog FILE``. No MODEL.md
+Role: records MAVLink frames of both directions to a file, for ``--tlog FILE``. No docs/model.md
 equation; the format is pymavlink's ``mavlogfile``: each frame preceded by its time as a
 big-endian uint64 count of microseconds since the UNIX epoch. ``write_frames`` logs whole frames
 (the composition root gives it what the endpoint accepted and what it sent); ``write`` cuts a

@@ -1,8 +1,9 @@
 """Non-blocking UDP transport: the vehicle's sockets, its links, and the PX4-SITL port plan.
 
 Role: moves datagrams between the MAVLink endpoint (sans-IO bytes) and the network, and nothing
-more: it does not parse MAVLink. It implements MAVLINK.md section 2 (links and ports); no MODEL.md
-equation. Sockets live here and in the scheduler only (ARCHITECTURE.md boundaries). IPv4 only.
+more: it does not parse MAVLink. It implements docs/mavlink.md section 2 (links and ports); no
+docs/model.md
+equation. Sockets live here and in the scheduler only (docs/architecture.md 5). IPv4 only.
 
 Links. A link is (local socket, remote address). Configured targets are links from the start;
 every new peer that writes to one of our sockets becomes a link, and its replies go back to its

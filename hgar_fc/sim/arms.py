@@ -1,6 +1,6 @@
 """Folding-arm mechanism: eq. 46 per arm, inelastic stops and the solenoid locks.
 
-Role: MODEL.md 6.1-6.3 for the plant. Each arm obeys
+Role: docs/model.md 6.1-6.3 for the plant. Each arm obeys
 
     J_arm beta'' = T_i L1 - M_g cos(beta)                 (eq. 46, T_i = K_t w_i^2 of rotor i)
 
@@ -11,7 +11,8 @@ is engaged and the arm is within the seat tolerance (0.5 deg) of a stop: beta' =
 whatever the thrust. A pin engaged away from a stop holds nothing until the arm arrives.
 
 The cosine is evaluated as sin(pi/2 - beta), which is exactly zero for an arm at exactly 90 deg,
-so the 90-deg case of MODEL.md 6.3 (no gravity moment, thrust >= 0 only pushes up) is reproduced
+so the 90-deg case of docs/model.md 6.3 (no gravity moment, thrust >= 0 only pushes up) is
+reproduced
 without a round-off moment pulling the arm off its stop.
 
 Model error: the true J_arm and M_g are the airframe's scaled by SIM_ARM_J_SCL and SIM_ARM_MG_SCL,

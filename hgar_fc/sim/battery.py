@@ -1,8 +1,8 @@
 """Flight pack: electrical load from momentum theory, terminal voltage, state of charge.
 
-Role: MODEL.md 3.4 for the plant, with the 6S 5 Ah pack of ``airframe.BATTERY``.
+Role: docs/model.md 3.4 for the plant, with the 6S 5 Ah pack of ``airframe.BATTERY``.
 
-    P_rotor,i = T_i^1.5 / (FM sqrt(2 rho A)) / drive_efficiency   (never K_d w^3, MODEL.md 3.4)
+    P_rotor,i = T_i^1.5 / (FM sqrt(2 rho A)) / drive_efficiency   (never K_d w^3, docs/model.md 3.4)
     P_wheels  = sum |tau_w w_w| / wheel_drive_efficiency
     P = sum P_rotor,i + P_wheels + P_avionics
     V = OCV(soc) - I R,  P = V I   =>   I = (OCV - sqrt(OCV^2 - 4 R P)) / (2 R)

@@ -1,4 +1,4 @@
-"""Minimal ground contact of the flight model: lift-off and touchdown (MODEL.md 4.4).
+"""Minimal ground contact of the flight model: lift-off and touchdown (docs/model.md 4.4).
 
 Role: decides when the plant switches between the ground model (landed, ``wheels.py``) and the
 flight model (``rigid_body.py``). While LANDED the body is held at z = 0, level, with no vertical
@@ -17,7 +17,8 @@ from hgar_fc.sim.rigid_body import Body
 
 
 def lifts_off(vertical_thrust_n: float, mass_kg: float, gravity_m_s2: float) -> bool:
-    """True when the rotors carry more than the weight (MODEL.md 4.4: T cos(phi) cos(theta) > m g,
+    """True when the rotors carry more than the weight (docs/model.md 4.4: T cos(phi) cos(theta) >
+    m g,
     level while landed)."""
     return vertical_thrust_n > mass_kg * gravity_m_s2
 

@@ -5,7 +5,8 @@ description, so that the composition root can put them in the MAVLink parameter 
 firmware's own. ``PlantConfig.from_params`` turns a registry (or a plain mapping, for tests) into
 a frozen, typed configuration; the plant and the sensors read only that.
 
-Defaults follow MODEL.md: payload 0 (3.2), algebraic rotors (4, tau_m = 0), linear drag on (4.3),
+Defaults follow docs/model.md: payload 0 (3.2), algebraic rotors (4, tau_m = 0), linear drag on
+(4.3),
 the 6S 5 Ah pack of ``airframe.BATTERY``, no noise, still air, no model error, no fault. The
 noise values are those of typical small-UAV parts (docs/estimator.md 2).
 """
@@ -33,7 +34,7 @@ SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
     ),
     ParamDef(
         "SIM_DRAG_EN", _I, 1, 0, 1, "",
-        "Linear translational and rotational drag of MODEL.md 4.3; 0 = paper-ideal",
+        "Linear translational and rotational drag of docs/model.md 4.3; 0 = paper-ideal",
         _OFF_ON,
     ),
     ParamDef(
@@ -171,7 +172,7 @@ class PlantConfig:
     motor_tau_s: float
     """SIM_MOTOR_TAU_S: rotor lag [s]; 0 = algebraic."""
     drag_enabled: bool
-    """SIM_DRAG_EN: linear drag of MODEL.md 4.3 on."""
+    """SIM_DRAG_EN: linear drag of docs/model.md 4.3 on."""
     noise_enabled: bool
     """SIM_NOISE_EN: sensor noise and biases on."""
     accel_noise_m_s2: float

@@ -1,10 +1,10 @@
-"""The carried payload and the jump of the CG state when it changes (MODEL.md 3.2).
+"""The carried payload and the jump of the CG state when it changes (docs/model.md 3.2).
 
 Role: the true payload is the SIM_PAYLOAD_KG object while the gripper is closed and 0 while it is
 open (the object was set down). The state's position is that of the CG, which sits at r_cg(m_l)
 from the geometric centre; when m_l changes, the body does not move but its CG does, so the CG
 position state moves by R * delta_r_cg (R body to NED). While landed the CG stays at z = 0 by
-definition (MODEL.md 1.1), so only the horizontal part of the shift applies there.
+definition (docs/model.md 1.1), so only the horizontal part of the shift applies there.
 """
 
 from __future__ import annotations

@@ -1,19 +1,20 @@
 """The simulated HGAR: composes rotors, arms, rigid body, contact, wheels, battery and payload.
 
 Role: ``Plant.step(state, cmd, dt_s)`` advances the true state by one fixed step (RK4, 1 ms by
-default, MODEL.md 4.5). It is pure given the plant's configuration: no clock, no random numbers,
+default, docs/model.md 4.5). It is pure given the plant's configuration: no clock, no random
+numbers,
 no I/O, and the input state is a frozen value. Order within one step:
 
 1. payload: the carried mass follows SIM_PAYLOAD_KG while the gripper is closed, 0 while open;
-   a change moves the CG state by R * delta_r_cg (MODEL.md 3.2, ``payload.py``);
+   a change moves the CG state by R * delta_r_cg (docs/model.md 3.2, ``payload.py``);
 2. rotors: clamp, optional lag solved exactly, sampled at the RK4 nodes (``rotors.py``);
 3. arms: eq. 46 with stops and locks (``arms.py``), giving beta at the nodes;
 4. body: while landed, lift-off if the vertical thrust exceeds m g, otherwise the ground model
-   (``wheels.py``, MODEL.md 7.2); in flight, the 6-DOF RK4 of MODEL.md 4.1-4.2
-   (``rigid_body.py``) and touchdown (``contact.py``, MODEL.md 4.4); the wind (``wind.py``,
+   (``wheels.py``, docs/model.md 7.2); in flight, the 6-DOF RK4 of docs/model.md 4.1-4.2
+   (``rigid_body.py``) and touchdown (``contact.py``, docs/model.md 4.4); the wind (``wind.py``,
    passed in, so the step stays pure) enters the drag on the airspeed in flight, and on the
    wheels as the along-track force K_f,x (w . e_heading) (docs/estimator.md 3);
-5. battery: momentum-theory load at mid-step (``battery.py``, MODEL.md 3.4).
+5. battery: momentum-theory load at mid-step (``battery.py``, docs/model.md 3.4).
 
 Mass properties, the rotor geometry relative to the CG and the ground constants are cached per
 payload value; the Table II polynomials are never evaluated in the step.
@@ -46,7 +47,7 @@ from hgar_fc.sim.state import PlantState
 from hgar_fc.sim.wheels import GroundModel
 
 DEFAULT_DT_S = 1e-3
-"""Integration step of MODEL.md 4.5 [s]."""
+"""Integration step of docs/model.md 4.5 [s]."""
 
 CONFIGURATIONS = ("ground", "air")
 """Names accepted by ``Plant.initial_state``: arms folded and locked, or locked flat."""
@@ -201,7 +202,7 @@ class Plant:
         wind: Vec3,
         k_fx: float,
     ) -> tuple[Body, Vec3, tuple[float, float, tuple[float, float], tuple[float, float]], float]:
-        """One landed step (MODEL.md 7.2): (body, specific force, (v, r, wheel angles, wheel
+        """One landed step (docs/model.md 7.2): (body, specific force, (v, r, wheel angles, wheel
         speeds), wheel power [W])."""
         g = self._airframe.gravity_m_s2
         if cmd.wheel_brake:
@@ -240,7 +241,7 @@ class Plant:
         dt_s: float = DEFAULT_DT_S,
         wind_ned_m_s: Vec3 = CALM,
     ) -> PlantState:
-        """The state ``dt_s`` later with ``cmd`` held over the step (MODEL.md 4.5), in the air
+        """The state ``dt_s`` later with ``cmd`` held over the step (docs/model.md 4.5), in the air
         velocity ``wind_ned_m_s`` [m/s, NED] (held over the step)."""
         if not 0.0 < dt_s < math.inf:
             raise ValueError(f"dt_s must be a positive finite step, got {dt_s!r}")

@@ -1,13 +1,14 @@
 """6-DOF rigid-body flight dynamics of the HGAR about its shifted CG, one fixed RK4 step.
 
-Role: integrates MODEL.md 4.1-4.2 in NED (earth) and FRD (body at the CG for the carried payload):
+Role: integrates docs/model.md 4.1-4.2 in NED (earth) and FRD (body at the CG for the carried
+payload):
 
     m v' = R F_b + m g e_z - K_f (v - w)                 (4.1; F_b = [0, 0, -T] with level arms)
     I w' = tau - w x (I w) - w x H - K_fa w              (4.2; H = I_r sum(s_i w_i) e_z level)
     q'   = q (x) (0, w) / 2                              (unit quaternion, renormalised each step)
 
 (w the wind's air velocity, ``sim/wind.py``; still air is w = 0 exactly) with the full symmetric
-inertia tensor about the CG (airframe.mass_properties, MODEL.md 3.2). The
+inertia tensor about the CG (airframe.mass_properties, docs/model.md 3.2). The
 body-frame wrench (F_b, tau, H) comes from ``rotors.rotor_wrench`` and is given at the three RK4
 node times (start, middle, end of the step), so rotor lag and moving arms enter at the right time.
 
@@ -85,7 +86,7 @@ def inverse_symmetric_3x3(
 
 
 def body_dynamics(airframe: Airframe, mp: MassProperties, drag_enabled: bool) -> BodyDynamics:
-    """Bind the constants of MODEL.md 4.1-4.3 for one payload into a ``BodyDynamics``."""
+    """Bind the constants of docs/model.md 4.1-4.3 for one payload into a ``BodyDynamics``."""
     drag = airframe.drag
     k_f = drag.k_f_n_s_m if drag_enabled else (0.0, 0.0, 0.0)
     k_fa = drag.k_fa_n_m_s_rad if drag_enabled else (0.0, 0.0, 0.0)

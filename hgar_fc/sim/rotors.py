@@ -1,18 +1,19 @@
 """Rotor speeds (clamp, optional first-order lag) and the body wrench they produce.
 
-Role: MODEL.md 2.1-2.2 and 4 for the plant.
+Role: docs/model.md 2.1-2.2 and 4 for the plant.
 
 * Commands are clamped to [0, omega_max]; a non-finite command reads as 0 (a stopped motor), and an
   injected motor failure forces that rotor to 0.
-* Rotor lag (MODEL.md 4, optional): omega' = (omega_cmd - omega) / tau_m, solved exactly over the
+* Rotor lag (docs/model.md 4, optional): omega' = (omega_cmd - omega) / tau_m, solved exactly over
+the
   step (the command is held), and sampled at the three RK4 node times. With tau_m = 0 the rotor is
   algebraic, as in the paper. With lag, the spin-up reaction -I_r s_i omega_i' acts on the body.
-* Wrench (MODEL.md 2.1, generalised to folding arms, 6.1): rotor i sits on arm i, which pivots
+* Wrench (docs/model.md 2.1, generalised to folding arms, 6.1): rotor i sits on arm i, which pivots
   about a horizontal axis perpendicular to it at radius r_p = L - L1 from the GC. Folded by beta_i
   the hub is at (r_p + L1 cos beta) u_i - L1 sin beta e_z from the GC (up is -z) and the thrust
   acts along d_i = -sin(beta) u_i - cos(beta) e_z: perpendicular to the arm, vertical component
   T cos(beta), horizontal component along the arm towards the body. At beta = 0 this is exactly
-  the allocation of MODEL.md 2.2: F = (0, 0, -T), tau = (-sum y_i T_i, sum x_i T_i,
+  the allocation of docs/model.md 2.2: F = (0, 0, -T), tau = (-sum y_i T_i, sum x_i T_i,
   -sum s_i K_d w_i^2) with hub positions relative to the CG. The reaction torque is
   s_i K_d w_i^2 d_i and the rotor angular momentum -I_r s_i w_i d_i (= +I_r s_i w_i e_z level).
 """
@@ -48,7 +49,7 @@ class RotorGeometry:
     """(u_x, u_y, s_i) per rotor: unit arm direction from the GC (FRD) and spin about +z_b."""
     level_rows: tuple[tuple[float, float, float, float], ...]
     """With every arm flat: rows (tau_x, tau_y, tau_z) of the allocation A per omega_i^2, then
-    I_r s_i (angular momentum per omega_i), MODEL.md 2.2."""
+    I_r s_i (angular momentum per omega_i), docs/model.md 2.2."""
 
 
 def rotor_geometry(airframe: Airframe, mp: MassProperties) -> RotorGeometry:

@@ -4,7 +4,7 @@ Role: ``Sensors.sample(state, t_us) -> SensorFrame`` (hgar_fc.interfaces). Frame
 those of the interfaces; the models are:
 
 * IMU: specific force a - g in FRD at the CG (level at rest it reads (0, 0, -g)) and body rates;
-* GPS: the flat-earth map of MODEL.md 1.4 about the origin (lat0, lon0, h0):
+* GPS: the flat-earth map of docs/model.md 1.4 about the origin (lat0, lon0, h0):
   lat = lat0 + deg(x / R_E), lon = lon0 + deg(y / (R_E cos lat0)), alt = h0 - z, R_E = 6378137 m,
   a new fix every 1/SIM_GPS_HZ describing the vehicle SIM_GPS_DELAY_MS earlier (held in between);
 * magnetometer: the field of the home location (``hgar_fc.geomag``) in body axes, R^T m_NED;
@@ -47,7 +47,7 @@ from hgar_fc.sim.params import PlantConfig
 from hgar_fc.sim.state import PlantState
 
 EARTH_RADIUS_M = 6378137.0
-"""Flat-earth map radius of MODEL.md 1.4 (WGS-84 equatorial radius)."""
+"""Flat-earth map radius of docs/model.md 1.4 (WGS-84 equatorial radius)."""
 
 ISA_P0_PA = 101325.0
 ISA_T0_K = 288.15

@@ -1,10 +1,10 @@
 """The simulated plant's true state (``PlantState``).
 
 Role: the frozen boundary type of ``Plant.step``. Inside the step everything is plain floats and
-tuples; this dataclass is built once per step. Frames and units (MODEL.md 1): position and
+tuples; this dataclass is built once per step. Frames and units (docs/model.md 1): position and
 velocity of the CG in NED [m, m/s], attitude as the unit quaternion (w, x, y, z) that maps FRD
 body components to NED, body rates in FRD [rad/s]. ``euler_rad`` gives the ZYX angles of
-MODEL.md 1.2, yaw wrapped to (-pi, pi] (``hgar_fc.frames``).
+docs/model.md 1.2, yaw wrapped to (-pi, pi] (``hgar_fc.frames``).
 """
 
 from __future__ import annotations
@@ -32,19 +32,20 @@ class PlantState:
     rotor_omega_rad_s: Quad
     """Actual rotor speeds [rad/s] (after the lag, the clamp and any injected motor failure)."""
     arm_angle_rad: Quad
-    """Fold angle beta [rad]: 0 = flight, beta_lock = folded (MODEL.md 6.1)."""
+    """Fold angle beta [rad]: 0 = flight, beta_lock = folded (docs/model.md 6.1)."""
     arm_rate_rad_s: Quad
     """Fold rate [rad/s]."""
     arm_locked: QuadBool
     """Lock pin engaged and the arm seated at a stop, so the arm is held."""
     landed: bool
-    """On the wheels: the flight dynamics are replaced by ground contact (MODEL.md 4.4, 7.2)."""
+    """On the wheels: the flight dynamics are replaced by ground contact (docs/model.md 4.4,
+    7.2)."""
     hard_landing: bool
     """Latched: a touchdown happened faster than the airframe's hard-landing speed."""
     touchdown_speed_m_s: float
     """Vertical speed at the latest touchdown [m/s] (0 before the first)."""
     ground_speed_m_s: float
-    """Forward speed v of the axle midpoint P while landed [m/s] (MODEL.md 7.2)."""
+    """Forward speed v of the axle midpoint P while landed [m/s] (docs/model.md 7.2)."""
     ground_yaw_rate_rad_s: float
     """Yaw rate r while landed [rad/s], > 0 turns right."""
     wheel_angle_rad: tuple[float, float]

@@ -1,4 +1,4 @@
-"""Ground mode: differential-drive unicycle with the CG ahead of the axle (MODEL.md 7.1-7.2).
+"""Ground mode: differential-drive unicycle with the CG ahead of the axle (docs/model.md 7.1-7.2).
 
 Role: the plant's dynamics while LANDED. States (x, y, psi, v, r) of the axle midpoint P (the GC)
 plus the two wheel angles, integrated with RK4 over the step:
@@ -37,7 +37,7 @@ class GroundModel:
     cg_ahead_m: float
     """d = x_c(m_l)."""
     cg_right_m: float
-    """y_c(m_l), used only to place the CG (the dynamics ignore it, MODEL.md 7.1)."""
+    """y_c(m_l), used only to place the CG (the dynamics ignore it, docs/model.md 7.1)."""
     yaw_inertia_kg_m2: float
     """I_zz(m_l) + m d^2 about P."""
     wheel_radius_m: float
@@ -110,7 +110,7 @@ class GroundModel:
     def accelerations(
         self, v: float, r: float, force_n: float, moment_n_m: float
     ) -> tuple[float, float]:
-        """(v', r') of MODEL.md 7.2 for total forward force F and yaw moment M_z about P."""
+        """(v', r') of docs/model.md 7.2 for total forward force F and yaw moment M_z about P."""
         m, d = self.mass_kg, self.cg_ahead_m
         dv = d * r * r + (force_n - self.damping_v_n_s_m * v) / m
         dr = (moment_n_m - self.damping_r_n_m_s * r - m * d * v * r) / self.yaw_inertia_kg_m2

@@ -1,4 +1,4 @@
-"""Flight over MAVLink, end to end (MAVLINK.md 4): arm, takeoff (NaN -> MIS_TAKEOFF_ALT, QGC's
+"""Flight over MAVLink, end to end (docs/mavlink.md 4): arm, takeoff (NaN -> MIS_TAKEOFF_ALT, QGC's
 AMSL param7), DO_CHANGE_ALTITUDE, DO_REPOSITION, Offboard SET_POSITION_TARGET_LOCAL_NED, land and
 auto-disarm after COM_DISARM_LAND. Every wait is in vehicle time; the vehicle runs in lockstep."""
 

@@ -1,4 +1,4 @@
-"""Links, instances and time end to end (MAVLINK.md 2 and 3 "Time"): two vehicles side by side,
+"""Links, instances and time end to end (docs/mavlink.md 2 and 3 "Time"): two vehicles side by side,
 every peer a link with its own streams, --out, --speedup 10 vehicle time, the telemetry log."""
 
 from __future__ import annotations

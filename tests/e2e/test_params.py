@@ -1,4 +1,4 @@
-"""Parameter protocol end to end (MAVLINK.md 3) and ``--params FILE`` load/save."""
+"""Parameter protocol end to end (docs/mavlink.md 3) and ``--params FILE`` load/save."""
 
 from __future__ import annotations
 

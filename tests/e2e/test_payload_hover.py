@@ -1,6 +1,7 @@
 """Payload end to end: with the true payload (SIM_PAYLOAD_KG over PARAM_SET) and the believed one
 (MAV_CMD_HGAR_SET_PAYLOAD) both set, ESC_STATUS at hover shows that payload's hover speeds
-(MODEL.md 2.2/3.5, ``hover_rotor_speeds``; ESC rpm = model rad/s x 60 / 2 pi, MODEL.md 3.4)."""
+(docs/model.md 2.2/3.5, ``hover_rotor_speeds``; ESC rpm = model rad/s x 60 / 2 pi,
+docs/model.md 3.4)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Commands in a wrong state are answered DENIED or TEMPORARILY_REJECTED with a STATUSTEXT that
-says why (MAVLINK.md 3 and 7); unknown commands are UNSUPPORTED. Vehicle in lockstep."""
+says why (docs/mavlink.md 3 and 7); unknown commands are UNSUPPORTED. Vehicle in lockstep."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The HGAR part end to end (MAVLINK.md 5): fold with IN_PROGRESS acks of rising progress and a
+"""The HGAR part end to end (docs/mavlink.md 5): fold with IN_PROGRESS acks of rising progress and a
 final ACCEPTED, drive with Offboard velocity setpoints, unfold, fly; a mission with transform
 items. Vehicle in lockstep; every wait in vehicle time."""
 

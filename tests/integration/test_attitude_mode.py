@@ -1,4 +1,4 @@
-"""Reference mode (b) of MODEL.md 5.1: quintics for altitude, roll, pitch and yaw directly."""
+"""Reference mode (b) of docs/model.md 5.1: quintics for altitude, roll, pitch and yaw directly."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The closed-loop checks of MODEL.md section 8, through the in-process Simulation.
+"""The closed-loop checks of docs/model.md section 8, through the in-process Simulation.
 
 Each test reproduces one row of the table with the firmware's own controllers flying the plant,
 and asserts the tabulated figure within a stated tolerance.
@@ -50,7 +50,7 @@ def test_quintic_altitude_0_to_2_m_in_5_s_tracks_within_1e_4(
         assert w[:, 1].max() == pytest.approx(omega2_range[1], abs=0.05)
         assert w[:, 3].min() == pytest.approx(omega4_range[0], abs=0.05)
         assert w[:, 3].max() == pytest.approx(omega4_range[1], abs=0.05)
-    else:  # MODEL.md 8: peak omega_2 = 105.8 rad/s at 250 g
+    else:  # docs/model.md 8: peak omega_2 = 105.8 rad/s at 250 g
         assert w[:, 1].max() == pytest.approx(105.8, abs=0.1)
 
 
@@ -86,7 +86,7 @@ def test_unsensed_250_g_payload_settles_at_the_tabulated_offsets() -> None:
     assert north == pytest.approx(1.63, rel=0.10)
     assert east == pytest.approx(0.61, rel=0.10)
     assert -down - START_ALT_M == pytest.approx(-0.067, rel=0.10)
-    # and the maxima of the transient (MODEL.md 8: 1.81 m north, 0.070 m low)
+    # and the maxima of the transient (docs/model.md 8: 1.81 m north, 0.070 m low)
     assert sim.log.pos_ned_m[:, 0].max() == pytest.approx(1.81, rel=0.10)
 
 

@@ -1,10 +1,12 @@
 """tools/paper_figures.py: the paper's figures 6-14 from the closed loop, and their error table.
 
 The CLI run (--quick) must write nine readable PNGs and print, on its last line, errors that
-reproduce MODEL.md 8 (5 s altitude quintic within 1e-4 m, rotor speed ranges, arm within 0.1 deg)
+reproduce docs/model.md 8 (5 s altitude quintic within 1e-4 m, rotor speed ranges, arm within 0.1
+deg)
 and the attitude-mode (b) tracking of Fig. 10-12. The attitude run's references must be the
-closed-form quintics of MODEL.md 5.1, and its yaw step must respect MODEL.md 3.5. The paper-frame
-sign table (MODEL.md 1.4) and the arm reference rate are checked on synthetic runs.
+closed-form quintics of docs/model.md 5.1, and its yaw step must respect docs/model.md 3.5. The
+paper-frame
+sign table (docs/model.md 1.4) and the arm reference rate are checked on synthetic runs.
 """
 
 from __future__ import annotations
@@ -66,7 +68,8 @@ def test_altitude_quintic_error_is_the_model_md_figure(quick_run) -> None:
     _, lines, figures = quick_run
     for tag in ("0g", "250g"):
         err = figures[f"fig06_altitude_err_max_m_{tag}"]
-        # MODEL.md 8: 5.5e-5 / 5.4e-5 m from the control zero-order hold. Not zero: a zero would
+        # docs/model.md 8: 5.5e-5 / 5.4e-5 m from the control zero-order hold. Not zero: a zero
+        # would
         # mean the reference was compared with itself.
         assert 1e-6 < err <= 1e-4
     assert any(line.startswith("fig06_altitude_err_max_m_0g ") for line in lines[:-1])
@@ -81,7 +84,7 @@ def test_rotor_speeds_and_arm_errors_reproduce_model_md(quick_run) -> None:
     assert f["fig09_omega4_max_rad_s_0g"] == pytest.approx(86.43, abs=0.05)
     assert f["fig09_omega2_max_rad_s_250g"] == pytest.approx(105.8, abs=0.1)
     for tag in ("0g", "250g"):
-        assert f[f"fig13_arm_angle_fold_err_max_deg_{tag}"] <= 0.1  # MODEL.md 8: 0.06 deg
+        assert f[f"fig13_arm_angle_fold_err_max_deg_{tag}"] <= 0.1  # docs/model.md 8: 0.06 deg
         # the combined run, within twice the tabulated errors (north 1.4 cm, east 0.7 cm,
         # altitude 2e-5 m, yaw 0.005 deg)
         assert f[f"fig08_x_err_max_m_{tag}"] <= 2 * 0.014
@@ -98,7 +101,7 @@ def test_attitude_mode_figures_track_the_quintics_to_the_control_hold(quick_run)
         # control hold is left (the acceptance bound of tests/integration/test_attitude_mode.py)
         for key in (f"fig11_pitch_err_max_deg_{tag}", f"fig12_roll_err_max_deg_{tag}"):
             assert 0.0 < f[key] <= math.degrees(1e-4), key
-        # yaw flies the same 20 deg / 10 s quintic as the MODEL.md 8 combined run, whose hold
+        # yaw flies the same 20 deg / 10 s quintic as the docs/model.md 8 combined run, whose hold
         # error (0.005 deg) the barely damped PAPER yaw loop (Kd = 0.003) keeps, not decays
         assert 0.0 < f[f"fig10_yaw_err_max_deg_{tag}"] <= 2 * 0.005
         assert 0.0 < f[f"attitude_altitude_err_max_m_{tag}"] <= 1e-4
@@ -109,7 +112,7 @@ def test_attitude_run_references_are_the_commanded_quintics() -> None:
     man = dataclasses.replace(pf.ATTITUDE, hover_s=0.2, run_s=pf.ATTITUDE.duration_s + 0.5)
     run = pf.fly_attitude(0.0, "paper", man, 100.0)
     tau = np.clip(run.t_s / man.duration_s, 0.0, 1.0)
-    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # MODEL.md 5.1, from rest to rest
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # docs/model.md 5.1, from rest to rest
     steps = (man.roll_rad, man.pitch_rad, man.yaw_rad, man.climb_m)
     desired = np.column_stack((run.ref_euler_rad, -run.ref_pos_ned_m[:, 2]))
     # the firmware starts the quintics at its next tick: the offset costs peak rate x one period
@@ -126,13 +129,13 @@ def test_attitude_run_references_are_the_commanded_quintics() -> None:
 
 
 def test_attitude_yaw_step_respects_the_yaw_authority_of_model_md_3_5() -> None:
-    yaw_acc_max = 0.025  # MODEL.md 3.5: half the yaw authority
+    yaw_acc_max = 0.025  # docs/model.md 3.5: half the yaw authority
     man = pf.ATTITUDE
     assert 10.0 / math.sqrt(3.0) * abs(man.yaw_rad) / man.duration_s**2 <= yaw_acc_max
     assert man.yaw_refusal(yaw_acc_max) is None
-    # MODEL.md 3.5: a 90 deg yaw needs 19 s
+    # docs/model.md 3.5: a 90 deg yaw needs 19 s
     quarter = dataclasses.replace(man, yaw_rad=math.radians(90.0), duration_s=18.9)
-    assert "MODEL.md 3.5" in (quarter.yaw_refusal(yaw_acc_max) or "")
+    assert "docs/model.md 3.5" in (quarter.yaw_refusal(yaw_acc_max) or "")
     assert dataclasses.replace(quarter, duration_s=19.1).yaw_refusal(yaw_acc_max) is None
     with pytest.raises(RuntimeError, match="HGAR_YAW_ACC_MAX"):
         pf.fly_attitude(0.0, "paper", quarter, 100.0)

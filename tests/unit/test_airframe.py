@@ -1,4 +1,4 @@
-"""Airframe data against the tables of MODEL.md 3.1-3.5 and physical invariants."""
+"""Airframe data against the tables of docs/model.md 3.1-3.5 and physical invariants."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from hgar_fc import airframe as af
 
-# MODEL.md 3.2 table, paper frame: m_l [g], X, Y, Z [mm], Ixx, Iyy, Izz, Pxy, Pxz, Pyz [kg m^2]
+# docs/model.md 3.2 table, paper frame: m_l [g], X, Y, Z [mm], Ixx, Iyy, Izz, Pxy, Pxz, Pyz [kg m^2]
 TABLE_3_2 = [
     (0, 31.430, 0.550, -0.950, 0.09281, 0.18380, 0.11150, -3.435e-3, -7.463e-4, 1.164e-4),
     (50, 33.094, 0.199, -0.950, 0.09285, 0.18454, 0.11228, -3.599e-3, -7.636e-4, 1.201e-4),
@@ -72,7 +72,7 @@ def test_hover_speeds_give_weight_and_zero_torque(payload_kg: float) -> None:
     wrench = a @ (w**2)
     assert wrench[0] == pytest.approx(mp.mass_kg * af.GRAVITY_M_S2, rel=1e-12)
     assert np.allclose(wrench[1:], 0.0, atol=1e-12)
-    # Closed form of MODEL.md 3.5: T2,4 = (mg/4)(1 +- 2 X_cg / L)
+    # Closed form of docs/model.md 3.5: T2,4 = (mg/4)(1 +- 2 X_cg / L)
     mg4 = mp.mass_kg * af.GRAVITY_M_S2 / 4
     x_c = mp.cg_frd_m[0]
     t = af.TABLE_I_ROTOR.k_t_n_s2 * w**2
@@ -81,7 +81,7 @@ def test_hover_speeds_give_weight_and_zero_torque(payload_kg: float) -> None:
 
 
 def test_allocation_equals_paper_matrix_mapped_to_frd() -> None:
-    """A_FRD = diag(1, 1, -1, -1) * paper eq. (21)-(23) (MODEL.md 2.2)."""
+    """A_FRD = diag(1, 1, -1, -1) * paper eq. (21)-(23) (docs/model.md 2.2)."""
     mp = af.mass_properties(0.1)
     kt, kd, length = 1.08e-3, 2.09e-7, af.TABLE_I.arm_length_m
     xcg, ycg = mp.cg_frd_m[0], -mp.cg_frd_m[1]  # paper-frame X_cg, Y_cg

@@ -1,4 +1,4 @@
-"""Import boundaries of ARCHITECTURE.md, enforced by scanning every module's imports."""
+"""Import boundaries of docs/architecture.md 5, enforced by scanning every module's imports."""
 
 from __future__ import annotations
 

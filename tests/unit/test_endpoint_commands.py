@@ -58,7 +58,7 @@ def _send(ep, gcs, frame, t_us=1000):
 
 
 def _lat_lon_of(north_m: float, east_m: float) -> tuple[float, float]:
-    """Flat-earth map of MODEL.md 1.4, written out independently of convert."""
+    """Flat-earth map of docs/model.md 1.4, written out independently of convert."""
     lat = ORIGIN.lat_deg + math.degrees(north_m / R_E)
     lon = ORIGIN.lon_deg + math.degrees(east_m / (R_E * math.cos(math.radians(ORIGIN.lat_deg))))
     return lat, lon

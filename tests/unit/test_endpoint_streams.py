@@ -1,4 +1,4 @@
-"""Telemetry over the endpoint: default rates of MAVLINK.md 6 measured in the emitted stream,
+"""Telemetry over the endpoint: default rates of docs/mavlink.md 6 measured in the emitted stream,
 message intervals, REQUEST_MESSAGE, identity, standard modes, field contents, events, time."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from tests.unit.mavlink_helpers import ORIGIN, Gcs, endpoint, of_type, quiet_str
 
 R_E = 6_378_137.0
 
-DEFAULT_HZ = {  # MAVLINK.md 6, plus the 1 Hz mirrors of section 5 and MISSION_CURRENT
+DEFAULT_HZ = {  # docs/mavlink.md 6, plus the 1 Hz mirrors of section 5 and MISSION_CURRENT
     "HEARTBEAT": 1,
     "SYS_STATUS": 1,
     "EXTENDED_SYS_STATE": 1,

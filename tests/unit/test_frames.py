@@ -1,4 +1,4 @@
-"""Angle conventions of hgar_fc/frames.py (MODEL.md 1.2): wraps, Euler angles and quaternions.
+"""Angle conventions of hgar_fc/frames.py (docs/model.md 1.2): wraps, Euler angles and quaternions.
 
 References are built independently with numpy: R from elementary rotations, the rotation of a
 quaternion from its textbook matrix.

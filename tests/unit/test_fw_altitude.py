@@ -1,5 +1,5 @@
-"""Altitude law of firmware/control/altitude.py (MODEL.md 5.2) against the plant's vertical
-equation m h'' = T cos(phi) cos(theta) - m g - K_fz h' (MODEL.md 4.1)."""
+"""Altitude law of firmware/control/altitude.py (docs/model.md 5.2) against the plant's vertical
+equation m h'' = T cos(phi) cos(theta) - m g - K_fz h' (docs/model.md 4.1)."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
-"""Attitude feedback linearisation of firmware/control/attitude.py (MODEL.md 5.4).
+"""Attitude feedback linearisation of firmware/control/attitude.py (docs/model.md 5.4).
 
 The check is the defining property: the torque, plugged into the plant's Euler equation
-I w' = tau - w x I w - w x (h_r e_z) - K_fa w (MODEL.md 4.2, solved with numpy), gives
+I w' = tau - w x I w - w x (h_r e_z) - K_fa w (docs/model.md 4.2, solved with numpy), gives
 eta'' = U exactly at arbitrary attitudes and rates. eta'' is formed from w' as
-W (w' - E_dot eta_dot), with W and E written out from MODEL.md 1.3 and E_dot by finite
+W (w' - E_dot eta_dot), with W and E written out from docs/model.md 1.3 and E_dot by finite
 differences, independent of the code under test.
 """
 

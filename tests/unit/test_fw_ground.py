@@ -1,6 +1,6 @@
-"""Ground control of firmware/control/ground.py (MODEL.md 7.2-7.3): odometry against the wheel
+"""Ground control of firmware/control/ground.py (docs/model.md 7.2-7.3): odometry against the wheel
 map, the computed-torque loop against the unicycle dynamics, saturation, waypoint steering and a
-closed-loop drive through the MODEL.md 8 waypoints with the 7.2 model written here."""
+closed-loop drive through the docs/model.md 8 waypoints with the 7.2 model written here."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ RW, B = GROUND.wheel_radius_m, GROUND.track_width_m
 
 
 def _dynamics(v: float, r: float, tau_l: float, tau_r: float) -> tuple[float, float]:
-    """(v', r') of MODEL.md 7.2."""
+    """(v', r') of docs/model.md 7.2."""
     force = (tau_r + tau_l) / RW
     moment = 0.5 * B * (tau_l - tau_r) / RW
     v_dot = D * r * r + (force - GROUND.damping_v_n_s_m * v) / MASS
@@ -107,7 +107,7 @@ def test_waypoint_reached_inside_the_radius() -> None:
 
 
 def test_closed_loop_drive_through_the_model_waypoints() -> None:
-    """MODEL.md 8: (2,0) -> (2,2) -> (0,2) reached at 4.5, 9.5 and 14.4 s, v <= 0.80 m/s."""
+    """docs/model.md 8: (2,0) -> (2,2) -> (0,2) reached at 4.5, 9.5 and 14.4 s, v <= 0.80 m/s."""
     ctl = GroundController(GROUND)
     x = y = psi = v = r = 0.0
     t, dt, sub = 0.0, 0.002, 4

@@ -1,4 +1,5 @@
-"""Mixer of firmware/mixer.py (MODEL.md 5.6, 2.2): exact allocation when unsaturated, yaw scaled
+"""Mixer of firmware/mixer.py (docs/model.md 5.6, 2.2): exact allocation when unsaturated, yaw
+scaled
 first under saturation, bounds always respected, rebuild for a new CG."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Horizontal loop of firmware/control/position.py (MODEL.md 5.3): the PD outer loop, the exact
+"""Horizontal loop of firmware/control/position.py (docs/model.md 5.3): the PD outer loop, the exact
 round trip of the nonholonomic mapping (G = T R e_z built with numpy), its signs and clamps, and
 the tilt filter against the closed-form critically damped step response."""
 

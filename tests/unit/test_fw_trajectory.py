@@ -1,4 +1,5 @@
-"""Quintic segments, durations and the reference generators of firmware/trajectory.py (MODEL.md 5.1,
+"""Quintic segments, durations and the reference generators of firmware/trajectory.py
+(docs/model.md 5.1,
 3.5): endpoint conditions, the closed-form peaks, limit compliance, straight paths, continuity
 when a target changes mid-flight, braking without reversal, velocity ramps, yaw wrap."""
 

@@ -1,4 +1,4 @@
-"""The fold/unfold sequencer of firmware/transform.py (MODEL.md 6.1-6.4), closed around a tiny
+"""The fold/unfold sequencer of firmware/transform.py (docs/model.md 6.1-6.4), closed around a tiny
 arm model written here: eq. 46 integrated with 0.2 ms steps, inelastic stops at 0 and beta_lock,
 and lock pins that hold (and report locked) only when engaged and seated within the tolerance."""
 
@@ -190,13 +190,13 @@ def test_unfold_moves_arms_2_4_first(unfold: Run) -> None:
 def test_tracking_error_and_thrust_with_default_gains(which: str, request) -> None:
     run: Run = request.getfixturevalue(which)
     assert math.degrees(run.max_tracking_error()) <= 0.1
-    assert run.max_thrust() == pytest.approx(2.11, abs=0.01)  # MODEL.md 8: max T = 2.11 N
+    assert run.max_thrust() == pytest.approx(2.11, abs=0.01)  # docs/model.md 8: max T = 2.11 N
 
 
 def test_paper_gains_also_track_an_exact_model() -> None:
     run = _start(Configuration.GROUND, 0.0, PAPER.gains.arm).until_idle()
     assert run.seq.phase is P.DONE
-    assert math.degrees(run.max_tracking_error()) <= 0.08  # MODEL.md 8: 0.06 deg
+    assert math.degrees(run.max_tracking_error()) <= 0.08  # docs/model.md 8: 0.06 deg
 
 
 @pytest.mark.parametrize("which", ["fold", "unfold"])
@@ -429,7 +429,7 @@ def test_arm_thrust_on_the_reference_at_rest_is_the_hold_thrust(beta: float) -> 
 @settings(max_examples=25)
 @given(st.floats(0.5, 5.0), st.floats(0.0, math.radians(80.0)), st.sampled_from([PAPER, DEFAULT]))
 def test_from_90_deg_the_arm_never_comes_down(duration, target, preset) -> None:
-    """MODEL.md 6.3: the law asks for T <= 0 all the way, clamps to 0, and gravity gives no
+    """docs/model.md 6.3: the law asks for T <= 0 all the way, clamps to 0, and gravity gives no
     moment at 90 deg, so the integrated arm stays at (or above) 90 deg."""
     kp, kd = preset.gains.arm.kp, preset.gains.arm.kd
     ref = Quintic(math.pi / 2, target, 0.0, duration)

@@ -1,4 +1,4 @@
-"""Wire units both ways (MODEL.md 1.4), PX4 mode words, MISSION_ITEM_INT <-> MissionItem."""
+"""Wire units both ways (docs/model.md 1.4), PX4 mode words, MISSION_ITEM_INT <-> MissionItem."""
 
 from __future__ import annotations
 
@@ -114,7 +114,8 @@ def test_angle_units() -> None:
 
 def test_rotor_rpm_is_the_model_rad_s_in_rev_per_min() -> None:
     assert cv.rotor_rad_s_to_rpm(2 * math.pi) == 60
-    assert cv.rotor_rad_s_to_rpm(141.3) == 1349  # MODEL.md 3.4: omega_max 141.3 rad/s = 1349 rpm
+    # docs/model.md 3.4: omega_max 141.3 rad/s = 1349 rpm
+    assert cv.rotor_rad_s_to_rpm(141.3) == 1349
     assert cv.rotor_rad_s_to_rpm(math.nan) == 0
 
 

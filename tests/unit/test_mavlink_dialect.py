@@ -1,5 +1,5 @@
 """The HGAR dialect: generated module in sync with the XML, ids clash-free, re-declared standard
-messages identical to upstream, MAVLink 2 frames with byte-level checks (MAVLINK.md 5, 8)."""
+messages identical to upstream, MAVLink 2 frames with byte-level checks (docs/mavlink.md 5, 8)."""
 
 from __future__ import annotations
 

@@ -76,8 +76,9 @@ def test_plans_round_trip_and_refuse_another_origin() -> None:
 
 
 def test_plans_path_sits_beside_the_parameters() -> None:
-    assert plans_path(Path("/d/vehicle.params")) == Path("/d/vehicle.plans.json")
-    assert plans_path(Path("/d/vehicle")) == Path("/d/vehicle.plans.json")
+    d = Path("/", "d")  # a made-up directory, never touched
+    assert plans_path(d / "vehicle.params") == d / "vehicle.plans.json"
+    assert plans_path(d / "vehicle") == d / "vehicle.plans.json"
 
 
 class _Plans:

@@ -1,4 +1,5 @@
-"""Fold mechanism of the plant: eq. 46, inelastic stops, locks, model-error knobs (MODEL.md 6)."""
+"""Fold mechanism of the plant: eq. 46, inelastic stops, locks, model-error knobs
+(docs/model.md 6)."""
 
 from __future__ import annotations
 
@@ -63,7 +64,7 @@ def test_more_than_hold_thrust_raises_the_arm_off_the_flat_stop() -> None:
 
 @pytest.mark.parametrize("thrust", [0.0, 0.5, T_MAX])
 def test_arm_resting_at_90_degrees_never_comes_down(thrust: float) -> None:
-    """MODEL.md 6.3: at 90 deg gravity gives no moment and thrust >= 0 only pushes it up."""
+    """docs/model.md 6.3: at 90 deg gravity gives no moment and thrust >= 0 only pushes it up."""
     model = dataclasses.replace(ARM, beta_lock_rad=math.pi / 2)
     beta, rate, _, _ = _run_arm(model, math.pi / 2, 0.0, False, thrust, 10.0)
     assert beta == math.pi / 2 and rate == 0.0
@@ -185,7 +186,8 @@ def _fold_with_eq47(gains: af.PdGains, true_arm: ArmModel) -> tuple[float, float
 
 
 def test_fold_reproduces_the_model_section_8_figures() -> None:
-    """MODEL.md 6.3 and 8: exact model, and a +20 % J_arm and M_g error under both gain sets."""
+    """docs/model.md 6.3 and 8: exact model, and a +20 % J_arm and M_g error under both gain
+    sets."""
     _, err, thrust = _fold_with_eq47(af.PAPER.gains.arm, ARM)
     assert err < 0.15 and thrust == pytest.approx(2.11, abs=0.01)  # no clamping at 0 or T_max
     heavy = ArmModel.from_mechanism(af.ARM, 1.2, 1.2)

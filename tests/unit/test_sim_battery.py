@@ -1,4 +1,4 @@
-"""Battery model against a hand computation of MODEL.md 3.4 momentum-theory power."""
+"""Battery model against a hand computation of docs/model.md 3.4 momentum-theory power."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Lift-off, touchdown and folded-arm thrust of the plant (MODEL.md 4.4, 6.1)."""
+"""Lift-off, touchdown and folded-arm thrust of the plant (docs/model.md 4.4, 6.1)."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def test_folded_rotors_at_full_speed_do_not_lift_the_body() -> None:
 
 
 def test_folded_rotor_thrust_points_along_the_arm_towards_the_body() -> None:
-    """Rotor 2 (front) folded at 85 deg pushes the unbraked robot backwards (MODEL.md 6.1)."""
+    """Rotor 2 (front) folded at 85 deg pushes the unbraked robot backwards (docs/model.md 6.1)."""
     plant = Plant(NO_DRAG)
     s = plant.initial_state("ground")
     s = _run(plant, s, _cmd((0.0, OMEGA_MAX, 0.0, 0.0), brake=False), 0.5)

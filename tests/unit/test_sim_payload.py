@@ -1,4 +1,4 @@
-"""Carried payload and the CG-state shift when it changes (MODEL.md 3.2)."""
+"""Carried payload and the CG-state shift when it changes (docs/model.md 3.2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Flight dynamics of the plant against closed forms and invariants (MODEL.md 1.2, 2.1, 4.1-4.2)."""
+"""Flight dynamics of the plant against closed forms and invariants (docs/model.md 1.2, 2.1,
+4.1-4.2)."""
 
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ def _run(plant: Plant, state: PlantState, cmd: ActuatorCommand, seconds: float, 
 
 
 def _rotation(q) -> np.ndarray:
-    """Body-to-NED matrix of MODEL.md 1.2, built from the ZYX angles of the quaternion."""
+    """Body-to-NED matrix of docs/model.md 1.2, built from the ZYX angles of the quaternion."""
     phi, theta, psi = quat_to_euler(q)
     cf, sf, ct, st, cp, sp = (
         math.cos(phi),
@@ -144,7 +145,7 @@ def test_torque_free_tumble_conserves_angular_momentum_and_energy() -> None:
     assert np.abs(np.array(s.omega_frd_rad_s) - s0.omega_frd_rad_s).max() > 0.1  # it did tumble
 
 
-# MODEL.md 2.1 table: rotor positions relative to the CG and spins, written out by hand
+# docs/model.md 2.1 table: rotor positions relative to the CG and spins, written out by hand
 def _rotor_torque_closed_form(i: int, omega: float, xc: float, yc: float) -> np.ndarray:
     length = af.TABLE_I.arm_length_m
     rel = [(-xc, -length - yc), (length - xc, -yc), (-xc, length - yc), (-length - xc, -yc)][i]
@@ -171,7 +172,7 @@ def test_single_rotor_step_gives_the_closed_form_angular_acceleration(rotor: int
 
 
 def test_gyroscopic_and_drag_terms_of_euler_equation() -> None:
-    """Initial w' against I^-1 (tau - w x (I w) - w x (h_r e_z) - K_fa w), MODEL.md 4.2."""
+    """Initial w' against I^-1 (tau - w x (I w) - w x (h_r e_z) - K_fa w), docs/model.md 4.2."""
     plant = Plant(PlantConfig.default())
     omega_b = np.array([0.4, -0.3, 0.2])
     speeds = (120.0, 60.0, 110.0, 30.0)

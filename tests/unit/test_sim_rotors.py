@@ -1,4 +1,4 @@
-"""Rotor clamp, lag, motor failure and the wrench with folding arms (MODEL.md 2.2, 4, 6.1)."""
+"""Rotor clamp, lag, motor failure and the wrench with folding arms (docs/model.md 2.2, 4, 6.1)."""
 
 from __future__ import annotations
 

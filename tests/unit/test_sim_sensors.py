@@ -1,4 +1,5 @@
-"""Sensor models: readings at rest, flat-earth GPS, ISA barometer, noise, faults (MODEL.md 1.4)."""
+"""Sensor models: readings at rest, flat-earth GPS, ISA barometer, noise, faults
+(docs/model.md 1.4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Ground-mode dynamics of the plant against MODEL.md 7.2 closed forms."""
+"""Ground-mode dynamics of the plant against docs/model.md 7.2 closed forms."""
 
 from __future__ import annotations
 
@@ -121,7 +121,7 @@ def test_cg_velocity_is_the_rate_of_the_cg_position_while_turning() -> None:
 
 
 def test_cg_is_placed_at_rz_psi_r_cg_from_the_axle() -> None:
-    """p = P + Rz(psi) [x_c, y_c] (MODEL.md 7.2), and the inverse, at any heading."""
+    """p = P + Rz(psi) [x_c, y_c] (docs/model.md 7.2), and the inverse, at any heading."""
     ground = Plant(PlantConfig.from_params({"SIM_PAYLOAD_KG": 0.25})).models(0.25).ground
     xc, yc, _ = af.mass_properties(0.25).cg_frd_m
     for psi in np.linspace(-3.0, 3.0, 7):

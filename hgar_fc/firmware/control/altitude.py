@@ -1,4 +1,5 @@
-"""Altitude law: collective thrust from the altitude error (MODEL.md 5.2, eq. 36-37 for h = -z).
+"""Altitude law: collective thrust from the altitude error (docs/model.md 5.2, eq. 36-37 for h =
+-z).
 
     U_h = h_d'' + K_zp (h_d - h) + K_zd (h_d' - h')
     T   = (m U_h + m g + K_fz h') / (cos(phi) cos(theta)),   cos(phi) cos(theta) clamped >= 0.5
@@ -13,7 +14,7 @@ from __future__ import annotations
 import math
 
 MIN_TILT_COSINE = 0.5
-"""Lower bound of cos(phi) cos(theta) in the thrust division (MODEL.md 5.2)."""
+"""Lower bound of cos(phi) cos(theta) in the thrust division (docs/model.md 5.2)."""
 
 
 def altitude_thrust(
@@ -31,7 +32,7 @@ def altitude_thrust(
     g: float,
 ) -> tuple[float, float]:
     """(thrust_n, u_h): the collective thrust [N] and the commanded vertical acceleration U_h
-    [m/s^2], which the position loop reuses for G_z (MODEL.md 5.3)."""
+    [m/s^2], which the position loop reuses for G_z (docs/model.md 5.3)."""
     u_h = h_d_ddot + kp * (h_d - h_m) + kd * (h_d_dot - h_rate_m_s)
     c = math.cos(roll_rad) * math.cos(pitch_rad)
     if c < MIN_TILT_COSINE:

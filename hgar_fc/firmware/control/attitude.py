@@ -1,17 +1,19 @@
-"""Attitude law: exact feedback linearisation of the rigid body (MODEL.md 5.4).
+"""Attitude law: exact feedback linearisation of the rigid body (docs/model.md 5.4).
 
     eta_dot = W(eta) omega
     U_i     = eta_d,i'' + Kp_i (eta_d,i - eta_i) + Kd_i (eta_d,i' - eta_i'),  yaw error in (-pi, pi]
     w_des'  = E(eta) U + E_dot(eta, eta_dot) eta_dot
     tau     = I w_des' + omega x (I omega) + omega x (h_r e_z) + K_fa omega
 
-Plugged into the plant's Euler equation (MODEL.md 4.2, I w' = tau - w x I w - w x h_r e_z - K_fa w)
+Plugged into the plant's Euler equation (docs/model.md 4.2, I w' = tau - w x I w - w x h_r e_z -
+K_fa w)
 this gives w' = w_des', hence eta'' = U exactly: each axis has the error dynamics
 e'' + Kd e' + Kp e = 0. tau = (tau_x, tau_y, tau_z) [N*m] about the CG in FRD; eta in radians,
 omega in rad/s (FRD), I in kg*m^2 (3x3 nested tuple, full symmetric tensor), h_r = I_r sum(s_i
 omega_i) [N*m*s] from the previous rotor command, K_fa in N*m*s/rad.
 
-W (MODEL.md 1.3: [[1, sphi tth, cphi tth], [0, cphi, -sphi], [0, sphi/cth, cphi/cth]]), E = W^-1
+W (docs/model.md 1.3: [[1, sphi tth, cphi tth], [0, cphi, -sphi], [0, sphi/cth, cphi/cth]]), E =
+W^-1
 and E_dot are written out inline so the six sines and cosines are computed once per update (this
 runs at 500 Hz). W has 1/cos(pitch): ``MIN_COS_PITCH`` keeps it finite at the singularity (flight
 never gets there, the tilt limit is 30 deg).

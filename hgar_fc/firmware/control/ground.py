@@ -1,6 +1,6 @@
 """Ground-mode control: wheel odometry, computed-torque speed/yaw-rate loop, waypoint steering.
 
-MODEL.md 7.2-7.3, differential drive with the CG a distance d ahead of the axle midpoint P:
+docs/model.md 7.2-7.3, differential drive with the CG a distance d ahead of the axle midpoint P:
     omega_R,L = (v -/+ r b/2) / r_w                 (r > 0 turns right: the left wheel is faster)
     F_cmd = m (clip(k_v (v_ref - v), +-a_max) - d r^2) + c_v v
     M_cmd = (I_zz + m d^2) k_r (r_ref - r) + c_r r + m d v r
@@ -44,7 +44,7 @@ def _clip(value: float, limit: float) -> float:
 
 
 class GroundController:
-    """Computed-torque inner loop of MODEL.md 7.3 (velocity / yaw-rate command mode)."""
+    """Computed-torque inner loop of docs/model.md 7.3 (velocity / yaw-rate command mode)."""
 
     def __init__(self, ground: GroundParams) -> None:
         self.ground = ground

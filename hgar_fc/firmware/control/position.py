@@ -1,6 +1,6 @@
 """Horizontal position loop: PD outer loop, nonholonomic tilt mapping, tilt reference filter.
 
-MODEL.md 5.3 (eq. 44-45 corrected, written in NED with altitude h = -z):
+docs/model.md 5.3 (eq. 44-45 corrected, written in NED with altitude h = -z):
     a_n = n_d'' + K_p (n_d - n) + K_d (n_d' - v_n),   a_e likewise
     G   = [-(m a_n + K_fx v_n), -(m a_e + K_fy v_e), m U_h + K_fz h' + m g],   G_z >= 0.1 m g
     theta_d = atan2(G_n cos(psi) + G_e sin(psi), G_z)
@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 MIN_LIFT_FRACTION = 0.1
-"""G_z >= 0.1 m g: the mapping never asks for a thrust pointing down (MODEL.md 5.3)."""
+"""G_z >= 0.1 m g: the mapping never asks for a thrust pointing down (docs/model.md 5.3)."""
 
 
 def horizontal_accel(
@@ -83,7 +83,7 @@ def tilt_from_accel(
 
 
 class TiltFilter:
-    """Critically damped second-order reference filter, one per tilt axis (MODEL.md 5.3).
+    """Critically damped second-order reference filter, one per tilt axis (docs/model.md 5.3).
 
         q'' = omega_f^2 (target - q) - 2 omega_f q'
 

@@ -1,1 +1,1 @@
-"""Flight and drive modes (MAVLINK.md 4): one file per mode, registered in registry.py."""
+"""Flight and drive modes (docs/mavlink.md 4): one file per mode, registered in registry.py."""

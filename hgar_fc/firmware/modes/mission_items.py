@@ -1,4 +1,4 @@
-"""What each kind of mission item does, one handler per ``MissionItemKind`` (MAVLINK.md 5).
+"""What each kind of mission item does, one handler per ``MissionItemKind`` (docs/mavlink.md 5).
 
 Role: ``ITEM_HANDLERS[kind](inp, act, run)`` returns the setpoint for this tick and whether the
 item is done (``Step``); an instantaneous item returns ``(None, True)`` and the executor moves on

@@ -1,6 +1,6 @@
 """Offboard (PX4 OFFBOARD): follow streamed setpoints; fall back to Hold when they stop.
 
-Air: a position setpoint becomes a new quintic whenever it changes (MAVLINK.md 4), a velocity
+Air: a position setpoint becomes a new quintic whenever it changes (docs/mavlink.md 4), a velocity
 setpoint is tracked directly. Ground: the forward speed (or the velocity projected on the heading)
 and the yaw rate drive the wheels. Entering needs a fresh setpoint (PX4 requires the stream to run
 before the switch); if none arrives within COM_OF_LOSS_T the mode hands over to Hold.

@@ -2,7 +2,7 @@
 
 The altitude is the ``TakeoffRequest``'s (the Takeoff command's), else MIS_TAKEOFF_ALT, above
 home. Refused while folded (GROUND configuration) or transforming, and unless armed; the Takeoff
-command adds the arm-lock checks of MODEL.md 6.4.
+command adds the arm-lock checks of docs/model.md 6.4.
 """
 
 from __future__ import annotations

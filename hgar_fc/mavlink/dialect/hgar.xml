@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  HGAR dialect (MAVLINK.md 5 and 8).
+  HGAR dialect (docs/mavlink.md 5 and 8).
 
   Includes development.xml (which includes common.xml, standard.xml and minimal.xml) as shipped in
   pymavlink 2.4.50's dialects/v20 directory; tools/gen_dialect.py resolves the include there.
@@ -104,7 +104,7 @@
       </entry>
     </enum>
     <enum name="HGAR_TRANSFORM_PHASE">
-      <description>Phase of the fold/unfold sequence (MODEL.md 6.4).</description>
+      <description>Phase of the fold/unfold sequence (docs/model.md 6.4).</description>
       <entry value="0" name="HGAR_TRANSFORM_PHASE_IDLE">
         <description>No transformation running.</description>
       </entry>
@@ -224,7 +224,7 @@
       <field type="float[4]" name="arm_angle" units="rad">Fold angle of arms 1-4 (0 unfolded for flight, 85 deg folded for driving).</field>
       <field type="float[4]" name="arm_rate" units="rad/s">Fold angular rate of arms 1-4.</field>
       <field type="uint8_t" name="arm_lock" enum="HGAR_ARM_LOCK" display="bitmask">Arm lock confirmation bits (bit i: arm i+1 locked).</field>
-      <field type="float[4]" name="rotor_speed" units="rad/s">Rotor speeds 1-4 in the model's rad/s (MODEL.md 3.4: not physical rpm).</field>
+      <field type="float[4]" name="rotor_speed" units="rad/s">Rotor speeds 1-4 in the model's rad/s (docs/model.md 3.4: not physical rpm).</field>
       <field type="float" name="payload" units="kg">Payload mass the controllers use.</field>
       <field type="uint8_t" name="payload_source" enum="HGAR_PAYLOAD_SOURCE">Where the payload mass comes from.</field>
       <field type="float[3]" name="cg_offset" units="m">CG offset from the geometric centre in use, FRD (x forward, y right, z down).</field>
