@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from ground_station.client import land_item, mavlink, mavutil, takeoff_item
+from ground_station.client import land_item, mavlink, takeoff_item
+from hgar_fc.dialect import use_hgar_dialect
 from tests.e2e.conftest import hgar_fc_command
 
 pytestmark = pytest.mark.e2e
@@ -67,7 +68,7 @@ def test_sigkill_loses_no_parameter_or_plan_and_the_tlog_stays_readable(
     assert (tmp_path / "v.plans.json").exists()
     whole, partial = _tlog_records(tlog.read_bytes())
     assert whole > 10 and partial < 8 + 280
-    log = mavutil.mavlink_connection(str(tlog), dialect="hgar")
+    log = use_hgar_dialect().mavlink_connection(str(tlog), dialect="hgar")
     read = 0
     while log.recv_msg() is not None:
         read += 1
