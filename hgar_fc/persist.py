@@ -1,6 +1,6 @@
 """Nothing lost on a kill: start-time path checks, atomic saves of parameters and plans.
 
-Role: issue 10 item 5 and docs/mavlink-additions-issue10.md "Persistence". Three jobs:
+Role: docs/mavlink.md 2.1 (persistence). Three jobs:
 
 * ``check_output_path`` / ``check_input_path``: an unusable ``--params``, ``--params-save`` or
   ``--tlog`` path is refused before the run starts (``StorageError``, one line), not discovered at

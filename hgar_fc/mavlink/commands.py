@@ -257,7 +257,7 @@ def _reposition(a: CommandArgs, s: TelemetrySnapshot | None) -> Command:
     ne = _horizontal_ned_m(a, s)
     alt = optional(p[6], "altitude")
     height = None if alt is None else _height_above_home_m(alt, a.frame, s)
-    # The range rules of waypoints (docs/mavlink-additions-issue10.md 3.4).
+    # The range rules of waypoints (docs/mavlink.md 3.4).
     if ne is not None:
         _refuse(ranges.distance_refusal(ne[0], ne[1], state(s).home_ned_m, "Reposition target"))
     if height is not None:

@@ -1,6 +1,6 @@
 """Range rules of positions a client sends, shared by mission items and the commands they mirror.
 
-Role: issue 10 item 6 and docs/mavlink-additions-issue10.md 3.4. A plan item is checked at upload
+Role: docs/mavlink.md 3.4 (range rules) and 3.2 (DO_REPOSITION). A plan item is checked at upload
 against the rule of the command it corresponds to (a NAV_TAKEOFF item as MAV_CMD_NAV_TAKEOFF, a
 waypoint as DO_REPOSITION), so a plan the vehicle would refuse to fly is refused with a
 MISSION_ACK INVALID_PARAMn and a reason instead of leaving the vehicle armed on the ground in
