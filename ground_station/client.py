@@ -1155,8 +1155,9 @@ def connect(
     and, unless ``ready_timeout_s`` is None, wait for the vehicle's heartbeat and telemetry.
 
     ``signing_key`` (32 bytes, the vehicle's ``--signing-key``) signs every frame sent; pymavlink
-    stamps them from the wall clock, so use it with real-time runs (a vehicle in lockstep runs its
-    signing clock ahead and refuses new streams stamped more than a minute behind it)."""
+    stamps them from the wall clock, as the vehicle's signing clock runs on the host's UNIX time in
+    every run mode, so signing works at real time, ``--speedup`` and ``--lockstep`` alike
+    (docs/mavlink.md 3.8)."""
     mavutil = use_hgar_dialect()
     conn = mavutil.mavlink_connection(
         url, source_system=source_system, source_component=source_component, dialect="hgar"
