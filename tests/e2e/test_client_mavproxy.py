@@ -18,8 +18,10 @@ from tests.e2e.test_clients import _Console
 
 pytestmark = pytest.mark.e2e
 
+# Item 0 is a waypoint at home in the relative frame: a PX4 vehicle flies seq 0 as a plan item, not
+# as ArduPilot's home slot, so an item at 0 m AMSL would be refused as 488 m below home.
 WPL = """QGC WPL 110
-0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t0.0\t1
+0\t1\t3\t16\t0\t0\t0\t0\t47.397742\t8.545594\t0.0\t1
 1\t0\t3\t22\t0\t0\t0\t0\t47.397742\t8.545594\t2.5\t1
 2\t0\t3\t16\t0\t0\t0\t0\t47.397778\t8.545594\t2.5\t1
 3\t0\t3\t21\t0\t0\t0\t0\t47.397778\t8.545594\t0.0\t1
