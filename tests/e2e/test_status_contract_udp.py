@@ -44,7 +44,13 @@ class Link:
 
     def __init__(self, configuration: str) -> None:
         self.emu = Emulator(
-            EmulatorConfig(instance=INSTANCES.take(), lockstep=True, configuration=configuration)
+            EmulatorConfig(
+                instance=INSTANCES.take(),
+                lockstep=True,
+                configuration=configuration,
+                default_targets=False,
+                sensors="ideal",  # exact and ready at once, as the suite's other vehicles
+            )
         )
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
