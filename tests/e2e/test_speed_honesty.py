@@ -1,7 +1,7 @@
 """A speedup the machine cannot keep is told at once, on the console and in STATUSTEXT, with
-the factor achieved (issue 9 item 9). x100000 (10^8 ticks per wall second) is beyond any CPython
-machine, so the test holds however loaded CI is; nothing is asserted about the factor's value
-beyond that it is below what was asked."""
+the factor achieved (issue 9 item 9). x1000, the largest speedup the command line accepts (10^6
+ticks per wall second), is beyond any CPython machine, so the test holds however loaded CI is;
+nothing is asserted about the factor's value beyond that it is below what was asked."""
 
 from __future__ import annotations
 
@@ -11,16 +11,16 @@ import pytest
 
 pytestmark = pytest.mark.e2e
 
-PATTERN = re.compile(r"Speedup x100000 not kept: x([0-9.e+]+) achieved")
+PATTERN = re.compile(r"Speedup x1000 not kept: x([0-9.e+]+) achieved")
 
 
 def test_an_unkept_speedup_is_announced_while_running(launch) -> None:
-    v = launch("--speedup", "100000")
+    v = launch("--speedup", "1000")
     c = v.client()
     c.wait_for(lambda c: any(PATTERN.search(t) for t in c.texts()), 30.0, "pace warning")
     text = next(t for t in c.texts() if PATTERN.search(t))
     achieved = float(PATTERN.search(text).group(1))
-    assert 0.0 < achieved < 0.9 * 100000
+    assert 0.0 < achieved < 0.9 * 1000
     assert v.stop() == 0
     assert PATTERN.search(v.stderr), v.stderr
 
