@@ -242,9 +242,9 @@ def test_sim(hgar_sim):
     assert kept.parent == logs and kept.name.endswith("test_runs_at_the_option_speed")
     stdout = (kept / "stdout.txt").read_text()
     assert "hgar-fc stopped on SIGTERM" in stdout  # the log was written to the end
-    from ground_station.client import mavutil
+    from hgar_fc.dialect import use_hgar_dialect
 
-    tlog = mavutil.mavlink_connection(str(kept / "vehicle.tlog"), dialect="hgar")
+    tlog = use_hgar_dialect().mavlink_connection(str(kept / "vehicle.tlog"), dialect="hgar")
     beats = 0
     while (msg := tlog.recv_match(type="HEARTBEAT")) is not None:
         beats += msg.get_srcSystem() == speed["sysid"]
