@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -14,6 +15,8 @@ import pytest
 
 from hgar_view.cli import RUNNING_LINE
 from tests.e2e.view_browser import start_viewer
+
+VIEWER_START_GUARD_S = 120.0
 
 pytestmark = pytest.mark.e2e
 
@@ -37,13 +40,15 @@ def test_viewer_serves_its_page_and_stops_on_sigterm(launch) -> None:
 
 def test_fc_view_starts_the_viewer_and_stops_it_with_the_vehicle(launch) -> None:
     vehicle = launch("--lockstep", "--view", "0")
-    assert vehicle.proc.stdout is not None
-    url = None
-    for line in vehicle.proc.stdout:
-        if line.startswith(RUNNING_LINE):
-            url = line[len(RUNNING_LINE) :].split()[0]
-            break
-    assert url is not None
+    # The viewer, a child of hgar-fc, prints its serving line (with the URL) into the vehicle's
+    # console once it has started; wait for it (a hang guard, not a speed limit).
+    running: list[str] = []
+    deadline = time.monotonic() + VIEWER_START_GUARD_S
+    while not running and time.monotonic() < deadline:
+        running = [ln for ln in vehicle.stdout.splitlines() if ln.startswith(RUNNING_LINE)]
+        time.sleep(0.2)
+    assert running, vehicle.stdout
+    url = running[0][len(RUNNING_LINE) :].split()[0]
     assert "<html" in _get(url).lower()
     assert vehicle.stop() == 0
     with pytest.raises((urllib.error.URLError, ConnectionError)):
