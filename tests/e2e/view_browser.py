@@ -77,6 +77,9 @@ def browser() -> Iterator[Any]:
             b.close()
 
 
+STOP_GUARD_S = 120.0
+
+
 @dataclass
 class ViewerProcess:
     proc: subprocess.Popen[str]
@@ -87,7 +90,8 @@ class ViewerProcess:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
         try:
-            out, _ = self.proc.communicate(timeout=20)
+            # A hang guard, not a speed limit: a loaded machine may take long to shut viser down.
+            out, _ = self.proc.communicate(timeout=STOP_GUARD_S)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             out, _ = self.proc.communicate()
