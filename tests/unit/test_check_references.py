@@ -210,7 +210,7 @@ def test_paths_that_leave_the_repository(tmp_path: Path) -> None:
     _tree(
         tmp_path,
         {
-            "README.md": "The model is `../shared/design/MODEL.md`; see [up](../outside.md).\n",
+            "README.md": "The model is `../elsewhere/design/MODEL.md`; see [up](../outside.md).\n",
             "docs/c.md": "[fine](../README.md) but ../../seed/paper.txt is not.\n",
         },
     )
@@ -225,7 +225,7 @@ def test_absolute_paths_are_reported_except_system_files(tmp_path: Path) -> None
     _tree(
         tmp_path,
         {
-            "docs/d.md": "The contract is `/work/shared/design/MAVLINK.md`.\n",
+            "docs/d.md": "The contract is `/work/elsewhere/design/MAVLINK.md`.\n",
             "pkg/mod.py": 'LOG = "/home/someone/log.txt"; NULL = "/dev/null"  # file:///tmp/x\n',
             "tools/run.sh": "#!/usr/bin/env bash\ncp x /usr/local/share/y\n",
         },
