@@ -17,7 +17,9 @@ PATTERN = re.compile(r"Speedup x1000 not kept: x([0-9.e+]+) achieved")
 def test_an_unkept_speedup_is_announced_while_running(launch) -> None:
     v = launch("--speedup", "1000")
     c = v.client()
-    c.wait_for(lambda c: any(PATTERN.search(t) for t in c.texts()), 30.0, "pace warning")
+    # The monitor judges 5 s of wall time, which is 5 x (achieved factor) vehicle seconds: wait
+    # in vehicle time long enough for any achievable factor (a hang guard, not a speed bound).
+    c.wait_for(lambda c: any(PATTERN.search(t) for t in c.texts()), 3600.0, "pace warning")
     text = next(t for t in c.texts() if PATTERN.search(t))
     achieved = float(PATTERN.search(text).group(1))
     assert 0.0 < achieved < 0.9 * 1000
