@@ -164,6 +164,7 @@ def _wait_file(name):
         time.sleep(0.05)
 
 
+@pytest.mark.hgar_vehicle(sensors="ideal")  # ready to arm at once: the test is about ports
 @pytest.mark.parametrize("me, other", [("a", "b"), ("b", "a")])
 def test_side_by_side(hgar_vehicle, me, other):
     (OUT / f"{me}.up").touch()
