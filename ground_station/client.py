@@ -568,6 +568,16 @@ class Client:
         return hb is not None and bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
 
     @property
+    def armable(self) -> bool:
+        """The vehicle's pre-arm checks pass: the latest SYS_STATUS has the
+        MAV_SYS_STATUS_PREARM_CHECK health bit (what MAVSDK's ``health.is_armable`` reads).
+        False before the first SYS_STATUS and while a noisy vehicle's estimator converges."""
+        st = self.latest("SYS_STATUS")
+        return st is not None and bool(
+            st.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK
+        )
+
+    @property
     def mode(self) -> str:
         """Mode name from the HEARTBEAT's PX4 custom_mode ("" before one, "?" if unknown)."""
         hb = self.latest("HEARTBEAT")
@@ -1115,6 +1125,12 @@ class Client:
 
     def wait_mode(self, name: str, timeout_s: float = 10.0) -> None:
         self.wait_for(lambda c: c.mode == name, timeout_s, f"mode {name}")
+
+    def wait_armable(self, timeout_s: float = 30.0) -> None:
+        """Wait until the pre-arm checks pass (``armable``), as a script should before its first
+        arm: a vehicle on noisy sensors refuses to arm for its first seconds, until its estimator
+        has converged (docs/estimator.md 6). The vehicle reports it at the SYS_STATUS rate."""
+        self.wait_for(lambda c: c.armable, timeout_s, "pre-arm checks pass")
 
     def wait_disarmed(self, timeout_s: float = 60.0) -> None:
         self.wait_for(lambda c: not c.armed, timeout_s, "disarmed")

@@ -66,6 +66,7 @@ def run(c: Client, north_m: float, east_m: float, altitude_m: float = 2.0) -> li
     def done(name: str) -> None:
         steps.append(Step(name, c.vehicle_time_s, c.position_ned_m))
 
+    c.wait_armable()  # a vehicle on noisy sensors is not ready for its first seconds
     c.arm()
     c.takeoff(altitude_m)
     c.wait_altitude(altitude_m, ALTITUDE_TOLERANCE_M, timeout_s=30.0)

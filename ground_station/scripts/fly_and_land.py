@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with connect(args.url or default_url(args.instance)) as c:
             print(f"connected to sysid {c.target_system}, mode {c.mode}")
+            c.wait_armable()  # a noisy vehicle is not ready for its first seconds
             c.arm()
             c.takeoff(alt)
             c.wait_altitude(alt, TOLERANCE_M, timeout_s=30.0)

@@ -44,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with connect(args.url or default_url(args.instance)) as c:
             print(f"connected to sysid {c.target_system}, configuration {c.configuration}")
+            c.wait_armable()  # a noisy vehicle is not ready for its first seconds
             c.arm()
             ack = c.transform("ground")
             print(f"t = {c.vehicle_time_s:6.1f} s  folded, progress {list(ack.in_progress)}")

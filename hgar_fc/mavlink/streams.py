@@ -51,8 +51,8 @@ _SENSORS = (
     | hgar.MAV_SYS_STATUS_SENSOR_BATTERY
     | hgar.MAV_SYS_STATUS_PREARM_CHECK
 )
-"""Present and enabled. 3D_MAG stands for the heading source (the AHRS yaw; there is no
-magnetometer model): MAVSDK's health_all_ok needs it present and healthy."""
+"""Present and enabled. 3D_MAG is the magnetometer the estimator takes its heading from
+(docs/estimator.md 2.4); MAVSDK's health_all_ok needs it present and healthy."""
 
 _IMU_BITS = hgar.MAV_SYS_STATUS_SENSOR_3D_GYRO | hgar.MAV_SYS_STATUS_SENSOR_3D_ACCEL
 

@@ -26,13 +26,11 @@ def test_default_start_is_noisy_on_the_estimator_and_refuses_to_arm_until_ready(
     assert gcs.vehicle_time_s < 0.9
     with pytest.raises(CommandError, match="estimator not ready"):
         gcs.arm()
-    prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
-    gcs.wait_for(
-        lambda c: (
-            (m := c.latest("SYS_STATUS")) is not None and m.onboard_control_sensors_health & prearm
-        ),
-        6.0,
-        "pre-arm checks pass",
+    gcs.wait_message("SYS_STATUS")
+    assert not gcs.armable  # the pre-arm health bit says what the refusal said
+    gcs.wait_armable(timeout_s=6.0)
+    assert gcs.latest("SYS_STATUS").onboard_control_sensors_health & (
+        mavlink.MAV_SYS_STATUS_PREARM_CHECK
     )
     assert gcs.vehicle_time_s <= 6.0  # ready within 5 s, seen at the next 1 Hz SYS_STATUS
     assert gcs.latest("ESTIMATOR_STATUS").flags & ESTIMATOR_POS_HORIZ_ABS
