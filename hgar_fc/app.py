@@ -27,10 +27,14 @@ Task table (base 1 kHz, table order within a tick, docs/architecture.md 2):
                        is not kept, with the factor achieved (``hgar_fc.pace``)
   ==========  =======  ===========================================================================
 
-Lockstep runs as fast as the CPU allows and still polls the sockets every tick (non-blocking), so
-a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock. Paced runs poll only
-after the runner's wait (made before every tick) saw data: an idle tick costs no syscall.
-Frames due on a link in one tick go out packed into few datagrams (``DATAGRAM_MAX_BYTES``).
+Lockstep runs as fast as the CPU allows and polls the sockets (non-blocking) at the first tick
+after ``LOCKSTEP_POLL_GAP_S`` of wall time since the last poll (``UdpTransport.receive_due``), so
+a client sees ``time_boot_ms`` (vehicle time) run faster than its wall clock and a tick costs no
+syscall when no datagram can have come. Paced runs poll only after the runner's wait (made before
+every tick) saw data: an idle tick costs no syscall. The endpoint pumps its links in one batch
+(``MavlinkEndpoint.pump_links``): idle links are skipped, and a stream due on several links in a
+tick is built once. Frames due on a link in one tick go out packed into few datagrams
+(``DATAGRAM_MAX_BYTES``).
 
 The telemetry log records every frame the endpoint accepted (so never one it rejected for its CRC
 or signature), what one dedicated endpoint link (``TLOG``, the default streams plus every event
@@ -410,24 +414,25 @@ class Emulator:
         return False
 
     def _io(self, t_us: int) -> None:
-        if self._rx_pending:
-            # Paced runs only poll after the runner's wait saw data (it waits before every
-            # tick); lockstep runs leave the flag set and poll every tick.
-            self._rx_pending = self.config.lockstep
+        if self.config.lockstep:
+            # Lockstep polls when data can be there (UdpTransport.receive_due), not every tick.
+            datagrams = self.transport.receive_due()
+            if datagrams:
+                self._deliver(datagrams, t_us)
+        elif self._rx_pending:
+            # Paced runs only poll after the runner's wait saw data (it waits before every tick).
+            self._rx_pending = False
             datagrams = self.transport.receive()
             if datagrams:
                 self._deliver(datagrams, t_us)
-        pump = self.endpoint.pump
         recorder = self._recorder
         if recorder is not None:
             recorder.begin_tick()
-        for key in self._keys:
-            frames = pump(t_us, key)
-            if frames:
-                if recorder is not None:
-                    recorder.sent(frames, key is TLOG, self._epoch_us + t_us)
-                if key is not TLOG:
-                    self._send(key, frames, t_us)
+        for key, frames in self.endpoint.pump_links(t_us, self._keys):
+            if recorder is not None:
+                recorder.sent(frames, key is TLOG, self._epoch_us + t_us)
+            if key is not TLOG:
+                self._send(key, frames, t_us)
 
     def _deliver(self, datagrams: list[tuple[LinkId, bytes]], t_us: int) -> None:
         receive = self.endpoint.receive

@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import deque
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -478,6 +478,46 @@ class MavlinkEndpoint:
             lk = self._new_link(link, t_us)
         if self._polled_t != t_us:
             self._poll(t_us)
+        return self._pump_link(lk, t_us, {})
+
+    def pump_links(
+        self, t_us: int, links: Iterable[Hashable]
+    ) -> list[tuple[Hashable, list[bytes]]]:
+        """``pump`` each of ``links`` in order, batched: (link, frames) for those with frames.
+
+        The same frames as one ``pump`` per link, for less work per tick: a link with nothing
+        queued, no transfer running and no stream due is skipped after three comparisons, and a
+        stream due on several links in this tick is built once from the snapshot and packed
+        per link (each link keeps its own sequence numbers and signature).
+        """
+        if self._polled_t != t_us:
+            self._poll(t_us)
+        by_key = self._links
+        built: dict[int, tuple[Any, ...]] = {}
+        out: list[tuple[Hashable, list[bytes]]] = []
+        for key in links:
+            lk = by_key.get(key)
+            if lk is None:
+                lk = self._new_link(key, t_us)
+            elif (
+                t_us < lk.streams.earliest_us
+                and not lk.outbox.frames
+                and lk.missions.upload is None
+                and lk.param_cursor.next_index < 0
+            ):
+                continue
+            frames = self._pump_link(lk, t_us, built)
+            if frames:
+                out.append((key, frames))
+        return out
+
+    def pump_all(self, t_us: int) -> dict[Hashable, list[bytes]]:
+        """``pump`` every link; links with nothing to send are left out."""
+        return dict(self.pump_links(t_us, list(self._links)))
+
+    def _pump_link(self, lk: _Link, t_us: int, built: dict[int, tuple[Any, ...]]) -> list[bytes]:
+        """One link's frames at ``t_us`` (the tick's events already polled); ``built`` caches
+        the stream messages built in this tick, shared by the links pumped with it."""
         self._clock(lk, t_us)
         send = lk.send
         try:
@@ -494,7 +534,7 @@ class MavlinkEndpoint:
         if t_us >= sched.earliest_us:
             snap = self._snapshot(t_us)
             if snap is not None:  # else the due streams wait for the firmware's first state
-                self._send_streams(lk, sched.due(t_us), snap, t_us)
+                self._send_streams(lk, sched.due(t_us), snap, t_us, built)
         frames = lk.outbox.frames
         if not frames:
             return []
@@ -503,24 +543,25 @@ class MavlinkEndpoint:
         self.stats.frames_out += len(out)
         return out
 
-    def pump_all(self, t_us: int) -> dict[Hashable, list[bytes]]:
-        """``pump`` every link; links with nothing to send are left out."""
-        out = {}
-        for key in list(self._links):
-            frames = self.pump(t_us, key)
-            if frames:
-                out[key] = frames
-        return out
-
     def _send_streams(
-        self, link: _Link, due: list[int], snap: TelemetrySnapshot, t_us: int
+        self,
+        link: _Link,
+        due: list[int],
+        snap: TelemetrySnapshot,
+        t_us: int,
+        built: dict[int, tuple[Any, ...]],
     ) -> None:
         ident = self._ident
         send = link.send
         table = streams.MESSAGES
         for i in due:
             try:
-                for m in table[i].build(ident, snap, t_us, 0) or ():
+                msgs = built.get(i)
+                if msgs is None:
+                    # Built from the snapshot and t_us only, so every link due in this tick
+                    # sends the same message objects; pack() stamps each link's header.
+                    msgs = built[i] = tuple(table[i].build(ident, snap, t_us, 0) or ())
+                for m in msgs:
                     send(m)
             except Exception as exc:
                 self.stats.encode_errors += 1

@@ -42,6 +42,7 @@ address and a hint. Only this module and the scheduler read the wall clock.
 from __future__ import annotations
 
 import ipaddress
+import select
 import selectors
 import socket
 import time
@@ -75,6 +76,12 @@ PROC_NET_UDP = "/proc/net/udp"
 """Linux: per-socket counters, the last column being datagrams the kernel dropped."""
 MAX_DATAGRAMS_PER_SOCKET = 512
 """Per socket and ``receive()`` call, so that a flooding peer cannot starve the loop."""
+LOCKSTEP_POLL_GAP_S = 100e-6
+"""``receive_due``: the shortest wall time between two readiness polls of a lockstep run. A
+lockstep tick takes a few microseconds of wall time, so a poll per tick would be one syscall per
+few microseconds for datagrams that come at most every few hundred; data a ``wait`` saw, or that
+came after the gap, is read at the next tick as before. Vehicle time is not involved: what a
+client receives per vehicle second does not change."""
 _RECV_BUFFER_BYTES = 65535
 _FD_SETSIZE = 1024
 
@@ -292,6 +299,16 @@ class UdpTransport:
         self._selector = selector_cls()
         for ep in self._endpoints:
             self._selector.register(ep.sock, selectors.EVENT_READ, ep)
+        # The zero-timeout readiness poll of every receive: epoll where there is one (a third of
+        # select()'s cost, and its millisecond rounding does not matter at timeout 0).
+        self._poller: select.epoll | None = None
+        self._ep_of_fd = {ep.sock.fileno(): ep for ep in self._endpoints}
+        if hasattr(select, "epoll"):
+            self._poller = select.epoll()
+            for fd in self._ep_of_fd:
+                self._poller.register(fd, select.EPOLLIN)
+        self._last_poll_ns = 0
+        self._seen_ready = False
 
     def _open(self, spec: EndpointSpec) -> None:
         what = f"endpoint {spec.name!r}"
@@ -343,9 +360,15 @@ class UdpTransport:
         buf = self._buf
         view = self._view
         learned = self._learned
+        self._last_poll_ns = time.perf_counter_ns()
+        self._seen_ready = False
         # One readiness poll is cheaper than a failing recvfrom (an exception) on every socket.
-        for key, _ in self._selector.select(0.0):
-            ep = key.data
+        if self._poller is not None:
+            ep_of_fd = self._ep_of_fd
+            ready = [ep_of_fd[fd] for fd, _ in self._poller.poll(0)]
+        else:
+            ready = [key.data for key, _ in self._selector.select(0.0)]
+        for ep in ready:
             recvfrom_into = ep.sock.recvfrom_into
             peers = ep.peers
             for _ in range(MAX_DATAGRAMS_PER_SOCKET):
@@ -370,6 +393,14 @@ class UdpTransport:
                 self._bytes_in += n
                 out.append((link, bytes(view[:n])))
         return out
+
+    def receive_due(self, gap_s: float = LOCKSTEP_POLL_GAP_S) -> list[tuple[LinkId, bytes]]:
+        """``receive()`` when data can be there: a ``wait`` saw it, or ``gap_s`` of wall time
+        passed since the last poll; otherwise nothing, without a syscall (lockstep's per-tick
+        receive)."""
+        if not self._seen_ready and time.perf_counter_ns() - self._last_poll_ns < gap_s * 1e9:
+            return []
+        return self.receive()
 
     def _learn(self, ep: _Endpoint, addr: tuple[str, int]) -> LinkId | None:
         if self._max_learned == 0:
@@ -409,7 +440,10 @@ class UdpTransport:
             if timeout_s > 0.0:
                 time.sleep(timeout_s)
             return False
-        return bool(self._selector.select(timeout_s if timeout_s > 0.0 else 0.0))
+        if self._selector.select(timeout_s if timeout_s > 0.0 else 0.0):
+            self._seen_ready = True
+            return True
+        return False
 
     def receive_buffer_bytes(self) -> int:
         """The smallest receive buffer the kernel granted an endpoint socket [bytes]."""
@@ -457,6 +491,9 @@ class UdpTransport:
         selector = getattr(self, "_selector", None)
         if selector is not None:
             selector.close()
+        poller = getattr(self, "_poller", None)
+        if poller is not None:
+            poller.close()
         for ep in self._endpoints:
             ep.sock.close()
 
