@@ -413,6 +413,11 @@ class Emulator:
             return True
         return False
 
+    def mark_readable(self) -> None:
+        """A wait outside this emulator (a swarm's) saw data on its sockets: poll at the next
+        I/O task."""
+        self._rx_pending = True
+
     def _io(self, t_us: int) -> None:
         if self.config.lockstep:
             # Lockstep polls when data can be there (UdpTransport.receive_due), not every tick.

@@ -38,6 +38,7 @@ from hgar_fc.mavlink.transport import (
     parse_address,
 )
 from hgar_fc.persist import StorageError
+from hgar_fc.swarm import MAX_COUNT, Swarm
 from hgar_fc.vehicle import CONFIGURATIONS
 from hgar_fc.version import __version__
 
@@ -101,6 +102,7 @@ def _int_in(name: str, low: int, high: int) -> Callable[[str], int]:
 
 _instance = _int_in("instance", 0, MAX_INSTANCE)
 _sysid = _int_in("sysid", 1, 255)
+_count = _int_in("count", 1, MAX_COUNT)
 
 
 def _positive(text: str) -> float:
@@ -139,6 +141,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="shift every port and the sysid by N (sysid 1+N, ports 18570+N, 14580+N)",
     )
     p.add_argument("--sysid", type=_sysid, help="MAVLink system id (default 1 + instance)")
+    p.add_argument(
+        "--count",
+        type=_count,
+        default=1,
+        metavar="N",
+        help="run N vehicles in this process, vehicle k as --instance N+k would be (its own "
+        "ports, sysid 1+instance+k); --params/--tlog FILE become FILE.k per vehicle "
+        "(docs/connecting.md#several-vehicles)",
+    )
     p.add_argument(
         "--out",
         type=_address,
@@ -289,7 +300,7 @@ def config_from_args(args: argparse.Namespace, epoch_unix_us: int) -> EmulatorCo
 class _StopOnSignal:
     """SIGINT/SIGTERM ask the emulator to stop after its tick; a second one interrupts."""
 
-    def __init__(self, emulator: Emulator) -> None:
+    def __init__(self, emulator: Emulator | Swarm) -> None:
         self._emulator = emulator
         self.received: str | None = None
 
@@ -345,7 +356,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     epoch_unix_us = time.time_ns() // 1000
     try:
         config = config_from_args(args, epoch_unix_us)
-        emulator = Emulator(config)
+        emulator: Emulator | Swarm = (
+            Emulator(config) if args.count == 1 else Swarm(config, args.count)
+        )
     except StorageError as exc:  # one line, no usage text: the options were well-formed
         print(f"hgar-fc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -378,5 +391,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for problem in emulator.close():
             LOG.error("%s", problem)
     why = f"on {stopper.received}" if stopper.received else "after --duration"
+    if isinstance(emulator, Swarm):
+        for vehicle, each in zip(emulator.vehicles, emulator.summaries(), strict=True):
+            _print(f"vehicle {vehicle.sysid}: frames in {each.frames_in} out {each.frames_out}")
     _print(f"hgar-fc stopped {why}: {emulator.summary().line()}")
     return status

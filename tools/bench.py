@@ -69,6 +69,37 @@ def run(registry: dict[str, Benchmark], names: Iterable[str]) -> Figures:
     return figures
 
 
+REFERENCE = "reference_step_us"
+"""The same-run reference step (tools/benchmarks/reference.py) that the ratios divide by."""
+REFERENCE_MACHINE_US = 28.0
+"""Issue 16's targets are for a machine whose reference step takes this long."""
+RATIO_TO_REFERENCE = ("plant_step_us", "firmware_update_us", "sensors_sample_noise_us")
+"""Costs printed also as ``<name>_per_ref``: the cost in reference steps."""
+SCALED_TO_REFERENCE = ("closed_loop_rtf", "lockstep_rtf", "cpu_share_realtime")
+"""Rates printed also as ``<name>_at_ref28``: scaled to a machine whose reference step is 28 us
+(a factor times ref/28, a CPU share times 28/ref), so that days and machines compare."""
+
+
+def ratios(figures: Figures) -> Figures:
+    """The ratio figures of issue 16 for every figure present, when the reference ran too."""
+    ref = figures.get(REFERENCE)
+    if not ref:
+        return {}
+    out: Figures = {}
+    for suffix in ("", "_python"):
+        for name in RATIO_TO_REFERENCE:
+            value = figures.get(name + suffix)
+            if value is not None:
+                out[f"{name}{suffix}_per_ref"] = value / ref
+        for name in SCALED_TO_REFERENCE:
+            value = figures.get(name + suffix)
+            if value is not None:
+                cpu = name.startswith("cpu")
+                scale = REFERENCE_MACHINE_US / ref if cpu else ref / REFERENCE_MACHINE_US
+                out[f"{name}{suffix}_at_ref28"] = value * scale
+    return out
+
+
 def format_table(figures: Figures) -> str:
     """Figures as an aligned two-column table."""
     width = max((len(k) for k in figures), default=0)
@@ -92,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f"unknown benchmark(s) {unknown}; choose from {sorted(registry)}")
     figures = run(registry, names)
+    figures.update(ratios(figures))
     if args.json:
         print(json.dumps(figures, sort_keys=True))
     else:

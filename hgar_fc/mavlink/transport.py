@@ -502,3 +502,28 @@ class UdpTransport:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class ReadinessGroup:
+    """One readiness wait over the sockets of several transports (a swarm's paced runner).
+
+    ``wait(timeout_s)`` blocks until a socket of any member is readable and returns the indices
+    of the members with data (each such transport's next ``receive_due`` then polls); an empty
+    list after the timeout. One select() for the whole group, with microsecond timeouts.
+    """
+
+    def __init__(self, transports: Sequence[UdpTransport]) -> None:
+        self._members = tuple(transports)
+        self._selector = selectors.SelectSelector()
+        for i, t in enumerate(self._members):
+            for ep in t._endpoints:
+                self._selector.register(ep.sock, selectors.EVENT_READ, i)
+
+    def wait(self, timeout_s: float) -> list[int]:
+        ready = sorted({key.data for key, _ in self._selector.select(max(timeout_s, 0.0))})
+        for i in ready:
+            self._members[i]._seen_ready = True
+        return ready
+
+    def close(self) -> None:
+        self._selector.close()
