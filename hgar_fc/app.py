@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
-from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
+from hgar_fc.firmware.parameters import GAIN_PARAM_NAMES, PRESET_NAMES
 from hgar_fc.firmware.types import GeoOrigin, MissionType, Severity, UploadPlan
 from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
@@ -244,10 +244,6 @@ def _unix_clock_us() -> int:
     return time.time_ns() // 1000
 
 
-def _gain_param_names() -> tuple[str, ...]:
-    return tuple(f"HGAR_{loop}_{term}" for loop, _ in GAIN_LOOPS for term in ("KP", "KD"))
-
-
 class Emulator:
     """One emulated HGAR on UDP: build, ``run()``, ``stop()`` (signal-safe), ``close()``."""
 
@@ -362,7 +358,7 @@ class Emulator:
         if cfg.gains is None:
             gains = PRESET_NAMES.get(int(registry[GAIN_PRESET_PARAM]), "default")
             # The Vehicle writes its preset's gains; gains tuned in the parameter file win.
-            tuned = {name: registry[name] for name in _gain_param_names()}
+            tuned = {name: registry[name] for name in GAIN_PARAM_NAMES}
         else:
             gains, tuned = cfg.gains, {}
         vehicle = Vehicle(
@@ -372,9 +368,8 @@ class Emulator:
             configuration=cfg.configuration,
             gains=gains,
             yaw_rad=cfg.home.yaw_rad,
+            gain_overrides=tuned,
         )
-        for name, value in tuned.items():
-            registry.set(name, value)
         return vehicle
 
     def _tasks(self) -> list[Task]:

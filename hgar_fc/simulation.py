@@ -51,6 +51,7 @@ from hgar_fc.params import ParamDef, ParamRegistry
 from hgar_fc.vehicle import (
     DEFAULT_ORIGIN,
     FIRMWARE_RATE_HZ,
+    GAIN_PARAM_NAMES,
     PHYSICS_DT_US,
     PHYSICS_RATE_HZ,
     Vehicle,
@@ -180,6 +181,8 @@ class Simulation:
             configuration=configuration,
             gains=gains,
             believed_payload_kg=believed_payload_kg,
+            # gains given by name in ``params`` win over the preset, as in a parameter file
+            gain_overrides={k: v for k, v in (params or {}).items() if k in GAIN_PARAM_NAMES},
         )
         self.params = registry
         self.firmware = self.vehicle.firmware

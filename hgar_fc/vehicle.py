@@ -12,13 +12,18 @@ held in between; the two tick functions are what a scheduler's task table calls.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
 from hgar_fc.airframe import HGAR, Airframe, Preset, preset
 from hgar_fc.firmware.firmware import Firmware
-from hgar_fc.firmware.parameters import FIRMWARE_PARAM_DEFS, PRESET_NAMES, apply_preset
+from hgar_fc.firmware.parameters import (
+    FIRMWARE_PARAM_DEFS,
+    GAIN_PARAM_NAMES,
+    PRESET_NAMES,
+    apply_preset,
+)
 from hgar_fc.firmware.types import GeoOrigin
 from hgar_fc.interfaces import ACTUATORS_SAFE, ActuatorCommand, SensorFrame
 from hgar_fc.params import ParamDef, ParamRegistry
@@ -72,7 +77,11 @@ class Vehicle:
         believed_payload_kg: float | None = None,
         airframe: Airframe = HGAR,
         yaw_rad: float = 0.0,
+        gain_overrides: Mapping[str, float] | None = None,
     ) -> None:
+        """``gains`` names the preset whose HGAR_<LOOP>_KP/KD are written; ``gain_overrides``
+        (gain parameter name -> value: tuned gains from a parameter file or a caller) are written
+        after it, so they win over the preset."""
         if configuration not in CONFIGURATIONS:
             raise ValueError(
                 f"configuration must be one of {CONFIGURATIONS}, not {configuration!r}"
@@ -82,6 +91,12 @@ class Vehicle:
         for index, name in PRESET_NAMES.items():
             if name == chosen.name:
                 registry.set("HGAR_GAIN_PRESET", index)
+        for name, value in (gain_overrides or {}).items():
+            if name not in GAIN_PARAM_NAMES:
+                raise ValueError(f"{name} is not a gain parameter ({', '.join(GAIN_PARAM_NAMES)})")
+            result = registry.set(name, value)
+            if not result.ok:
+                raise ValueError(result.reason)
         self.preset = chosen
         self.registry = registry
         self.origin = origin

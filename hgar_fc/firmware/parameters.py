@@ -35,6 +35,8 @@ GAIN_LOOPS = (
     ("XY", "xy"),
     ("ARM", "arm"),
 )
+GAIN_PARAM_NAMES = tuple(f"HGAR_{loop}_{term}" for loop, _ in GAIN_LOOPS for term in ("KP", "KD"))
+"""Every HGAR_<LOOP>_KP/KD name: the parameters a preset writes (``apply_preset``)."""
 
 
 def _gain_defs() -> list[ParamDef]:
