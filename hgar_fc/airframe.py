@@ -452,8 +452,8 @@ class BatteryPack:
     drive_efficiency: float = 0.80
     avionics_power_w: float = 8.0
     wheel_drive_efficiency: float = 0.70
-    low_soc: float = 0.25
-    critical_soc: float = 0.10
+    # The low and critical thresholds are the firmware's (BAT_LOW_THR, BAT_CRIT_THR): the pack
+    # itself knows only its physics.
 
     def open_circuit_voltage_v(self, soc: float) -> float:
         """Pack open-circuit voltage [V] at a state of charge in [0, 1] (linear interpolation)."""
