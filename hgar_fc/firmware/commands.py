@@ -20,6 +20,8 @@ from hgar_fc.firmware.results import ACCEPTED, CommandResult, Refusal, RefusalCo
 from hgar_fc.firmware.setpoints import AttitudeTo
 from hgar_fc.firmware.status import VehicleStatus, arming_context
 from hgar_fc.firmware.types import (
+    CHANGE_ALTITUDE_MAX_M,
+    TAKEOFF_ALTITUDE_RANGE_M,
     Arm,
     AttitudeTarget,
     CancelTransform,
@@ -49,8 +51,6 @@ from hgar_fc.firmware.types import (
 )
 
 C = RefusalCode
-TAKEOFF_ALTITUDE_RANGE_M = (0.5, 100.0)
-CHANGE_ALTITUDE_MAX_M = 100.0
 
 
 def _refuse(code: RefusalCode, text: str) -> CommandResult:

@@ -100,6 +100,12 @@ class MissionType(IntEnum):
 
 # --------------------------------------------------------------------------- commands
 
+TAKEOFF_ALTITUDE_RANGE_M = (0.5, 100.0)
+"""Takeoff targets the firmware accepts, metres above home; the MAVLink edge checks plan items
+against the same range (docs/mavlink.md 3.4)."""
+CHANGE_ALTITUDE_MAX_M = 100.0
+"""Highest change-altitude (and reposition) target above home [m]."""
+
 
 @dataclass(frozen=True)
 class Arm:

@@ -7,21 +7,26 @@ MISSION_ACK INVALID_PARAMn and a reason instead of leaving the vehicle armed on 
 Mission. Heights are metres above home (up positive), from NED ``pos_ned_m``:
 ``h = home_d - d`` (docs/model.md 1.4: NED, d down).
 
-The altitude limits are the firmware's (``Firmware._cmd_takeoff``: 0.5..100 m,
-``_cmd_change_altitude``: 0..100 m); they are restated here because the MAVLink edge must refuse a
-plan item before the firmware ever sees it.
+The altitude limits are the firmware's own (``hgar_fc.firmware.types``: takeoff 0.5..100 m, change
+altitude up to 100 m): the MAVLink edge refuses a plan item by the same numbers before the
+firmware ever sees it.
 """
 
 from __future__ import annotations
 
 import math
 
-from hgar_fc.firmware.types import MissionItem, MissionItemKind
+from hgar_fc.firmware.types import (
+    CHANGE_ALTITUDE_MAX_M,
+    TAKEOFF_ALTITUDE_RANGE_M,
+    MissionItem,
+    MissionItemKind,
+)
 from hgar_fc.interfaces import Vec3
 
-ALTITUDE_MAX_M = 100.0
+ALTITUDE_MAX_M = min(CHANGE_ALTITUDE_MAX_M, TAKEOFF_ALTITUDE_RANGE_M[1])
 """Highest target above home the firmware flies to (takeoff, change altitude) [m]."""
-TAKEOFF_ALTITUDE_MIN_M = 0.5
+TAKEOFF_ALTITUDE_MIN_M = TAKEOFF_ALTITUDE_RANGE_M[0]
 """Lowest takeoff altitude above home [m]."""
 BELOW_HOME_TOLERANCE_M = 0.5
 """A ground target may lie this far below home (uneven ground, AMSL rounding) [m]."""
