@@ -72,6 +72,15 @@ _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
 _REFUSALS = frozenset({Result.DENIED, Result.TEMPORARILY_REJECTED, Result.FAILED})
+_FINAL_ACK_STATE = tuple(
+    streams.MESSAGES_BY_ID[i]
+    for i in (
+        hgar.MAVLINK_MSG_ID_HEARTBEAT,
+        hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+        hgar.MAVLINK_MSG_ID_HGAR_STATUS,
+    )
+)
+"""The state messages sent just before a long command's final ACK (``_finish_long``)."""
 """Results whose reason is also announced by STATUSTEXT (docs/mavlink.md 3)."""
 
 
@@ -602,6 +611,14 @@ class MavlinkEndpoint:
         lk = self._links.get(lc.link)
         if lk is None:
             return
+        # The state the command promised goes out just before its final ACK, so a client's
+        # latest HEARTBEAT / EXTENDED_SYS_STATE / HGAR_STATUS already shows it when the ACK
+        # arrives (docs/architecture.md 3), not up to one stream period later.
+        snap = self._snapshot(t_us)
+        if snap is not None:
+            for mdef in _FINAL_ACK_STATE:
+                for msg in mdef.build(self._ident, snap, t_us, 0) or ():
+                    lk.send(msg)
         lk.send(cmds.ack_message(lc.command, result, lc.sender_system, lc.sender_component))
         if ev.result in _REFUSALS and ev.reason:
             self._notify(lk, Severity.WARNING, ev.reason)

@@ -77,12 +77,18 @@ def test_cancel_returns_to_the_start_configuration(gcs) -> None:
     gcs.sleep(0.5)
     before = gcs.count("COMMAND_ACK")
     gcs.cancel_transform()
-    gcs.wait_configuration("air", timeout_s=30.0)
-    assert gcs.armed
-    assert gcs.count("COMMAND_ACK") > before
+
+    def final_ack(c) -> bool:
+        ack = c.latest("COMMAND_ACK")
+        return c.count("COMMAND_ACK") > before and ack.result != IN_PROGRESS
+
+    gcs.wait_for(final_ack, 30.0, "the transform's final ACK")
     final = gcs.latest("COMMAND_ACK")
     assert final.command == mavlink.MAV_CMD_HGAR_TRANSFORM
     assert final.result in (CANCELLED, FAILED)
+    # the state it promised came just before it (docs/architecture.md 3)
+    assert gcs.configuration == "air"
+    assert gcs.armed
     status = gcs.wait_message("HGAR_STATUS")
     assert status.arm_angle == pytest.approx([0.0] * 4, abs=math.radians(1.0))
 

@@ -108,6 +108,42 @@ def test_fold_in_progress_then_accepted_and_ground_configuration():
     assert any("stage B" in text for text in texts(_msgs(timed)))
 
 
+@pytest.mark.parametrize(
+    ("start", "target", "promised"),
+    [
+        ("air", hgar.HGAR_CONFIGURATION_GROUND, hgar.HGAR_CONFIGURATION_GROUND),
+        ("ground", hgar.HGAR_CONFIGURATION_AIR, hgar.HGAR_CONFIGURATION_AIR),
+    ],
+)
+def test_the_promised_state_arrives_before_the_final_ack(start, target, promised):
+    """A client that reads its latest HGAR_STATUS / HEARTBEAT / EXTENDED_SYS_STATE when the final
+    ACK arrives sees the finished transform, not a state one stream period old."""
+    rig = Rig(start)
+    _arm(rig)
+    rig.send(rig.gcs.command_long(FOLD, target))
+    timed = rig.run(10.0)
+    msgs = _msgs(timed)
+    final = next(
+        i
+        for i, m in enumerate(msgs)
+        if m.get_type() == "COMMAND_ACK" and m.result != hgar.MAV_RESULT_IN_PROGRESS
+    )
+    assert msgs[final].result == hgar.MAV_RESULT_ACCEPTED
+    before = msgs[:final]
+    latest = {m.get_type(): m for m in before}
+    assert latest["HGAR_STATUS"].configuration == promised
+    assert latest["HGAR_STATUS"].arm_lock == 0b1111
+    assert latest["HEARTBEAT"].base_mode & hgar.MAV_MODE_FLAG_SAFETY_ARMED
+    assert latest["EXTENDED_SYS_STATE"].landed_state == hgar.MAV_LANDED_STATE_ON_GROUND
+    # and sent in the same tick as the ACK, immediately before it
+    t_final = timed[final][0]
+    assert [m.get_type() for t, m in timed[final - 3 : final] if t == t_final] == [
+        "HEARTBEAT",
+        "EXTENDED_SYS_STATE",
+        "HGAR_STATUS",
+    ]
+
+
 def test_cancelled_fold_returns_cancelled():
     rig = Rig("air")
     _arm(rig)
