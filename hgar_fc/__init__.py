@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from hgar_fc import kernel as _kernel
 from hgar_fc.version import __version__
+
+_kernel.install()  # before any kernel module is imported (docs/performance.md 4)
 
 __all__ = ["CommandRefusedError", "Simulation", "__version__"]
 

@@ -28,6 +28,7 @@ from types import FrameType
 
 from hgar_fc.airframe import PRESETS
 from hgar_fc.app import Emulator, EmulatorConfig, Home
+from hgar_fc.kernel import build_in_background
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN
 from hgar_fc.mavlink.transport import (
@@ -378,6 +379,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             _print(line)
         for line in emulator.scheduler.table_description():
             LOG.debug("task %s", line)
+        if sys.stdout.isatty() and build_in_background():
+            LOG.info(
+                "kernel: pure Python this run; compiling the kernel in the background, so the "
+                "next run is faster (docs/performance.md 4)"
+            )
         _print(RUNNING_LINE)
         view = _start_view(args)
         emulator.run()

@@ -15,6 +15,11 @@ Usage:
     python tools/bench.py --json          # the same figures as one JSON object on the last line
     python tools/bench.py --only plant_step --only sensors_sample
     python tools/bench.py --list          # the benchmark names
+    python tools/bench.py --paths this    # only the kernel path this process runs
+
+Two paths (docs/performance.md 4): by default every figure is measured on the path this process
+runs (the compiled kernel when its cache is built; ``kernel_compiled`` says which) and again in a
+child process with ``HGAR_FC_KERNEL=python``, printed beside it with the suffix ``_python``.
 """
 
 from __future__ import annotations
@@ -22,7 +27,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import pkgutil
+import subprocess
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -100,6 +107,21 @@ def ratios(figures: Figures) -> Figures:
     return out
 
 
+def _python_path(names: list[str]) -> Figures:
+    """The same benchmarks in a child process on the pure-Python path, suffixed ``_python``."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--paths", "this"]
+    for name in names:
+        cmd += ["--only", name]
+    env = {**os.environ, "HGAR_FC_KERNEL": "python"}
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    child = json.loads(out.stdout.strip().splitlines()[-1])
+    return {
+        f"{k}_python": v
+        for k, v in child.items()
+        if k != "kernel_compiled" and not k.endswith(("_per_ref", "_at_ref28"))
+    }
+
+
 def format_table(figures: Figures) -> str:
     """Figures as an aligned two-column table."""
     width = max((len(k) for k in figures), default=0)
@@ -113,6 +135,12 @@ def main(argv: list[str] | None = None) -> int:
         "--only", action="append", metavar="NAME", help="run only this benchmark (repeatable)"
     )
     parser.add_argument("--list", action="store_true", help="list the benchmark names")
+    parser.add_argument(
+        "--paths",
+        choices=("both", "this"),
+        default="both",
+        help="both: also run every benchmark on the pure-Python path (suffix _python)",
+    )
     args = parser.parse_args(argv)
     registry = discover()
     if args.list:
@@ -122,7 +150,12 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [n for n in names if n not in registry]
     if unknown:
         parser.error(f"unknown benchmark(s) {unknown}; choose from {sorted(registry)}")
-    figures = run(registry, names)
+    from hgar_fc import kernel
+
+    figures = {"kernel_compiled": float(kernel.active() == "compiled")}
+    figures.update(run(registry, names))
+    if args.paths == "both" and kernel.active() == "compiled":
+        figures.update(_python_path(names))
     figures.update(ratios(figures))
     if args.json:
         print(json.dumps(figures, sort_keys=True))

@@ -24,10 +24,12 @@ def test_run_merges_figures_and_refuses_duplicates() -> None:
 
 def test_json_is_one_object_on_the_last_line(monkeypatch, capsys) -> None:
     monkeypatch.setattr(bench, "discover", lambda: {"x": lambda: {"x_us": 1.5, "y_rtf": 20.0}})
-    assert bench.main(["--json"]) == 0
+    assert bench.main(["--json", "--paths", "this"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert json.loads(last) == {"x_us": 1.5, "y_rtf": 20.0}
-    assert bench.main([]) == 0
+    figures = json.loads(last)
+    assert figures.pop("kernel_compiled") in (0.0, 1.0)  # which kernel path ran
+    assert figures == {"x_us": 1.5, "y_rtf": 20.0}
+    assert bench.main(["--paths", "this"]) == 0
     table = capsys.readouterr().out
     assert "x_us" in table and "1.500" in table
     with pytest.raises(SystemExit):

@@ -1,0 +1,80 @@
+"""Start-up benchmark: wall time from ``hgar-fc`` launch to its first HEARTBEAT on the wire.
+
+Figures: ``startup_heartbeat_s`` (median of ``RUNS`` starts of ``hgar-fc --no-default-targets``
+on the path this process runs: a GCS socket sends heartbeats to the vehicle's GCS port until a
+HEARTBEAT comes back) and ``kernel_cache_built`` (1.0 when the compiled kernel's cache holds a
+build of the current sources, so the compiled path starts without compiling). The first run on a
+fresh machine has no cache: it starts on the pure-Python path, as fast as ``startup_heartbeat_s``
+with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and an interactive run compiles the
+kernel in the background for the next one; ``kernel_build_s`` (only with
+``HGAR_BENCH_KERNEL_BUILD=1``: minutes of CPU) times that build into an empty cache.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from hgar_fc import kernel
+from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
+from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE, PortPlan
+
+hgar = register_hgar_dialect()
+RUNS = 3
+TIMEOUT_S = 60.0
+
+
+def _first_heartbeat_s() -> float:
+    instance = next(n for n in range(200, 255) if PortPlan.for_instance(n).can_bind())
+    script = Path(sys.executable).parent / "hgar-fc"
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "hgar_fc"]
+    mav = hgar.MAVLink(None, 255, 190)
+    hb = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3).pack(mav)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.01)
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(
+        [*cmd, "--instance", str(instance), "--no-default-targets", "--log-level", "error"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        while time.perf_counter() - t0 < TIMEOUT_S:
+            sock.sendto(hb, ("127.0.0.1", GCS_LOCAL_PORT_BASE + instance))
+            try:
+                data = sock.recv(65535)
+            except (TimeoutError, ConnectionRefusedError):
+                continue
+            for m in mav.parse_buffer(data) or ():
+                if m.get_type() == "HEARTBEAT":
+                    return time.perf_counter() - t0
+        raise RuntimeError("no HEARTBEAT from hgar-fc")
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+        sock.close()
+
+
+def bench_startup() -> dict[str, float]:
+    out = {
+        "startup_heartbeat_s": statistics.median(_first_heartbeat_s() for _ in range(RUNS)),
+        "kernel_cache_built": float(kernel.built()),
+    }
+    if os.environ.get("HGAR_BENCH_KERNEL_BUILD") == "1":
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, kernel.CACHE_ENV: cache}
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "hgar_fc.kernel", "build"], env=env, check=True)
+            out["kernel_build_s"] = time.perf_counter() - t0
+    return out
+
+
+BENCHMARKS = {"startup": bench_startup}
