@@ -7,7 +7,9 @@ frames, and valid commands in random order. After every input: no exception esca
 actuator state hold no NaN/inf, parameters changed only with a PARAM_SET or a command, plans only
 with a mission message or a command, home only with a command; after every batch a benign
 command is still ACKed. The counts are printed at the end (``-s`` or the terminal summary).
-The issue's rate (100,000 inputs per CI run in 90 s) is not reached yet: see ``EXAMPLES``.
+This file is the structured, shrinking part of the fuzzing: a failure here shrinks to a minimal
+batch. The issue's volume (100,000 inputs per CI run) is ``test_fuzz_fast.py``, with a plain
+seeded generator that is about a hundred times faster per input than hypothesis.
 """
 
 from __future__ import annotations
@@ -29,9 +31,9 @@ from hgar_fc.vehicle import Vehicle, build_registry
 from tests.unit.mavlink_helpers import Gcs, of_type
 
 EXAMPLES = int(os.environ.get("HGAR_FUZZ_EXAMPLES", "15"))
-"""Batches per run. NOT YET the issue's 100,000 inputs in 90 s: generation runs at about 20 to 80
-inputs per second on the shared CI machine, so the default keeps this file near 30 s; raise it
-with HGAR_FUZZ_EXAMPLES for a longer run."""
+"""Batches per run. Hypothesis generates about 20 to 80 inputs per second on the shared CI
+machine, so the default keeps this file near 30 s; raise it with HGAR_FUZZ_EXAMPLES for a longer
+run (the volume is ``test_fuzz_fast.py``'s)."""
 BATCH_MAX = 80
 INPUTS_REQUIRED = EXAMPLES * (BATCH_MAX // 2)
 """Every generated input was fed (the minimum batch size times the batches)."""
