@@ -127,6 +127,8 @@ def _disarm(core: FirmwareCore, s: VehicleStatus, cmd: Disarm) -> CommandResult:
 def takeoff_refusal(s: VehicleStatus) -> Refusal | None:
     """Why a takeoff cannot start in ``s`` (docs/model.md 6.4: every arm locked at 0), or None."""
     what = "Takeoff refused"
+    if s.sensors is None:  # before the first tick the configuration is not known yet
+        return Refusal(C.NO_SENSOR_DATA, f"{what}: no sensor data yet")
     tf = s.transform
     if tf.active:
         return Refusal(C.TRANSFORM_RUNNING, f"{what}: transformation in progress")
@@ -139,8 +141,6 @@ def takeoff_refusal(s: VehicleStatus) -> Refusal | None:
             C.ARMS_BETWEEN_CONFIGURATIONS,
             f"{what}: arms between the ground and flight configurations",
         )
-    if s.sensors is None:
-        return Refusal(C.NO_SENSOR_DATA, f"{what}: no sensor data yet")
     if not s.arms_locked_full:
         return Refusal(C.ARMS_NOT_LOCKED, f"{what}: arms not locked at 0 deg")
     if not s.armed:
@@ -171,9 +171,9 @@ def _reposition(core: FirmwareCore, s: VehicleStatus, cmd: Reposition) -> Comman
         return _refuse(C.TRANSFORM_RUNNING, "Reposition refused: transformation in progress")
     n, e, d = est.pos_ned_m
     yaw = est.yaw_rad if cmd.yaw_rad is None else cmd.yaw_rad
-    in_air = s.configuration is Configuration.AIR and (
-        s.flying or (cmd.altitude_m is not None and cmd.altitude_m > 0.1)
-    )
+    # In AIR configuration the vehicle only flies: on the ground any target, even one at
+    # ground level, would be accepted and then held idle (docs/mavlink.md 4.3).
+    in_air = s.configuration is Configuration.AIR
     if in_air and not s.flying:
         return _refuse(C.NOT_FLYING, "Reposition refused: on the ground; take off first")
     if cmd.speed_m_s is not None and cmd.speed_m_s > 0:
@@ -254,6 +254,8 @@ def _transform(core: FirmwareCore, s: VehicleStatus, cmd: Transform) -> CommandR
         return _refuse(C.INVALID_TARGET, f"{what}: {target!r} is not a target configuration")
     tf = s.transform
     if tf.active:
+        if tf.cancelling:  # the arms go back; neither target is "in progress" any more
+            return _refuse(C.TRANSFORM_RUNNING, f"{what}: cancelling the running one")
         if tf.target is target:
             return CommandResult(Result.IN_PROGRESS, None, tf.progress)
         return _refuse(C.TRANSFORM_RUNNING, f"{what}: another one is running")
