@@ -784,11 +784,17 @@ class Campaign:
             pass
         return self.report
 
-    def feed_bytes(self, data: bytes) -> None:
-        """One externally chosen input (atheris): random bytes to the vehicle, then checks."""
+    def feed_bytes(self, data: bytes, allow: Allowance = NOTHING) -> None:
+        """One input chosen outside (tools/fuzz_atheris.py), with what its frames may change:
+        fed, checked like every input, ticked and probed on the same schedule (counted with
+        the random bytes)."""
         self._where = ("external input", self.n, data)
         self.rig.feed(data, "fuzz")
         self._contained()
+        self._settle(allow, "an external input")
         self.report.inputs[Kind.RANDOM] += 1
         self.n += 1
-        self.tick()
+        if self.n % TICK_EVERY == 0:
+            self.tick()
+        if self.n % BATCH == 0:
+            self.probe()

@@ -7,8 +7,8 @@ valid requests to change a parameter, a plan or home are left out, the in-proces
 them) from a socket of its own, while a ground station on another link checks that a benign
 command is still ACKed after every batch. At the end every parameter is unchanged, home is
 where it was, the process is still running and its exit summary reports no contained fault.
-The vehicle runs on free ports as every e2e vehicle does (docs/testing.md#ports-no-clash-and-no-
-qgroundcontrol).
+The vehicle runs on free ports as every e2e vehicle does
+(docs/testing.md#ports-no-clash-and-no-qgroundcontrol).
 """
 
 from __future__ import annotations
