@@ -225,6 +225,19 @@ def _state_name(s: Any) -> str:
     return " ".join(parts)
 
 
+SUMMARY: list[str] = []
+"""Count lines of this session's fuzz runs, printed in pytest's terminal summary
+(``tests/fuzz/conftest.py``): output written during a test is captured."""
+
+
+def write_report(request: Any, lines: list[str]) -> None:
+    """Keep a fuzz run's count lines for the terminal summary; print them too (shown with
+    ``-s`` and in a failure's captured output)."""
+    SUMMARY.extend(lines)
+    for line in lines:
+        print(line)
+
+
 class InvariantError(AssertionError):
     """An invariant failed; the message says which input (kind, index, seed) and what."""
 

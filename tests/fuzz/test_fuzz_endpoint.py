@@ -28,6 +28,7 @@ from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import MavlinkEndpoint
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.vehicle import Vehicle, build_registry
+from tests.fuzz.harness import write_report
 from tests.unit.mavlink_helpers import Gcs, of_type
 
 EXAMPLES = int(os.environ.get("HGAR_FUZZ_EXAMPLES", "15"))
@@ -265,8 +266,5 @@ def test_fuzz_counts(request) -> None:
         + ", ".join(f"{k} {n}" for k, n in sorted(COUNTS.items()))
         + f"), contained faults {dict(faults)}, vehicle time {RIG.t_us / 1e6 if RIG else 0:.1f} s"
     )
-    reporter = request.config.pluginmanager.get_plugin("terminalreporter")
-    if reporter is not None:
-        reporter.write_line(line)
-    print(line)
+    write_report(request, [line])
     assert inputs >= INPUTS_REQUIRED

@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import secrets
 
-from tests.fuzz.harness import BATCH, Campaign, Kind
+from tests.fuzz.harness import BATCH, Campaign, Kind, write_report
 
 DEFAULT_COUNT = 100_000
 DEFAULT_SEED = 10_2026
@@ -31,15 +31,10 @@ def _seed() -> int:
 def test_fuzzed_inputs_through_endpoint_and_firmware_keep_every_invariant(request) -> None:
     count = int(os.environ.get("HGAR_FUZZ_COUNT", DEFAULT_COUNT))
     campaign = Campaign(_seed())
-    reporter = request.config.pluginmanager.get_plugin("terminalreporter")
     try:
         report = campaign.run(count)
     finally:
-        for line in campaign.report.lines():
-            if reporter is not None:
-                reporter.write_line(line)
-            else:
-                print(line)
+        write_report(request, campaign.report.lines())
     assert report.total == count
     # Every kind was fed, and the valid requests moved the vehicle out of its boot state.
     assert report.probes == -(-count // BATCH)

@@ -24,7 +24,7 @@ import pytest
 from ground_station.client import mavlink
 from tests.e2e.conftest import start_vehicle
 from tests.fuzz import wire
-from tests.fuzz.harness import COMPID, SYSID, allowance
+from tests.fuzz.harness import COMPID, SYSID, allowance, write_report
 
 pytestmark = pytest.mark.e2e
 
@@ -95,8 +95,6 @@ def test_fuzzed_datagrams_over_udp_change_nothing_and_the_vehicle_answers(reques
         + ", ".join(f"{k} {n}" for k, n in sorted(counts.items()))
         + f"; {probes} benign probes ACKed"
     )
-    reporter = request.config.pluginmanager.get_plugin("terminalreporter")
-    if reporter is not None:
-        reporter.write_line(line)
+    write_report(request, [line])
     assert "faults contained" not in summary, summary
     assert sum(counts.values()) == COUNT
