@@ -651,6 +651,7 @@ class Campaign:
                 rig.home_pending = est is None or not est.valid
             elif rig.ticks % 64 == 0:
                 self._settle(NOTHING, "a tick")
+            if rig.ticks % 64 == 0:
                 self.report.states[_state_name(v.firmware.status)] += 64
         self.report.ticks = rig.ticks
 
