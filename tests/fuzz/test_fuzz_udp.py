@@ -28,7 +28,7 @@ from tests.fuzz.harness import COMPID, SYSID, allowance, write_report
 
 pytestmark = pytest.mark.e2e
 
-COUNT = int(os.environ.get("HGAR_FUZZ_UDP_COUNT", "4000"))
+COUNT = int(os.environ.get("HGAR_FUZZ_UDP_COUNT", "10000"))
 BATCH = 500
 SEED = int(os.environ.get("HGAR_FUZZ_SEED", "102026"))
 
@@ -93,7 +93,7 @@ def test_fuzzed_datagrams_over_udp_change_nothing_and_the_vehicle_answers(reques
     line = (
         f"fuzz over UDP (seed {SEED}): {sum(counts.values())} datagrams "
         + ", ".join(f"{k} {n}" for k, n in sorted(counts.items()))
-        + f"; {probes} benign probes ACKed"
+        + f"; {probes} benign probes ACKed; vehicle: {summary.split('), ', 1)[-1]}"
     )
     write_report(request, [line])
     assert "faults contained" not in summary, summary
