@@ -46,23 +46,20 @@ except ImportError:  # the fallback loop below needs nothing else
 
 def _import_target():
     """The harness and the code under test (instrumented for coverage when atheris runs)."""
-    from hgar_fc.mavlink.dialect import hgar
-    from hgar_fc.mavlink.framing import split_frames
     from tests.fuzz import harness, wire
 
-    return hgar, split_frames, harness, wire
+    return harness, wire
 
 
 if atheris is not None and "--fallback" not in sys.argv:
     with atheris.instrument_imports(include=["hgar_fc", "tests.fuzz"]):
-        hgar, split_frames, harness, wire = _import_target()
+        harness, wire = _import_target()
 else:
-    hgar, split_frames, harness, wire = _import_target()
+    harness, wire = _import_target()
 
 SEED = int(os.environ.get("HGAR_FUZZ_SEED", "102026"))
 CAMPAIGN = harness.Campaign(SEED)
 MSG_IDS = tuple(wire.SPECS)
-_DECODER = hgar.MAVLink(None, 254, 1)
 
 
 def frame_input(data: bytes) -> bytes:
@@ -74,29 +71,10 @@ def frame_input(data: bytes) -> bytes:
     return wire.frame_v2(spec, payload, 0, 255, 190)
 
 
-def allowance_of(datagram: bytes) -> harness.Allowance:
-    """What the frames in a datagram may change, from their decoded fields (harness rules)."""
-    frames, _, _ = split_frames(bytearray(datagram))
-    params, plans, home = set(), set(), False
-    for frame in frames:
-        try:
-            msg = _DECODER.decode(bytearray(frame))
-        except Exception:  # the endpoint refuses it too
-            continue
-        values = msg.to_dict()
-        if isinstance(values.get("param_id"), str):
-            values["param_id"] = values["param_id"].encode("ascii", "replace")
-        a = harness.allowance(msg.get_msgId(), values)
-        params |= a.params
-        plans |= a.plans
-        home = home or a.home
-    return harness.Allowance(frozenset(params), frozenset(plans), home)
-
-
 def test_one_input(data: bytes) -> None:
     """One input through the endpoint and firmware, then the harness's invariants."""
     datagram = frame_input(data)
-    CAMPAIGN.feed_bytes(datagram, allowance_of(datagram))
+    CAMPAIGN.feed_bytes(datagram, harness.allowance_of(datagram))
 
 
 def _fallback(argv: list[str]) -> int:

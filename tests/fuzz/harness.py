@@ -50,6 +50,7 @@ from hgar_fc.firmware.parameters import GAIN_LOOPS
 from hgar_fc.firmware.types import MissionType
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
+from hgar_fc.mavlink.framing import split_frames
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.mavlink.signing import SigningConfig
 from hgar_fc.mavlink.streams import MESSAGES
@@ -170,6 +171,31 @@ def allowance(msg_id: int, values: dict[str, Any]) -> Allowance:
         if command == hgar.MAV_CMD_INJECT_FAILURE:
             return Allowance(params=_FAULT_PARAMS)
     return NOTHING
+
+
+_DECODER = hgar.MAVLink(None, 254, 1)
+
+
+def allowance_of(datagram: bytes) -> Allowance:
+    """What the frames in a datagram may change, from their decoded fields: the union of their
+    ``allowance``s (for inputs chosen outside the generator: hypothesis, atheris)."""
+    frames, _, _ = split_frames(bytearray(datagram))
+    params: set[str] = set()
+    plans: set[MissionType] = set()
+    home = False
+    for frame in frames:
+        try:
+            msg = _DECODER.decode(bytearray(frame))
+        except Exception:  # the endpoint refuses it too
+            continue
+        values = msg.to_dict()
+        if isinstance(values.get("param_id"), str):
+            values["param_id"] = values["param_id"].encode("ascii", "replace")
+        a = allowance(msg.get_msgId(), values)
+        params |= a.params
+        plans |= a.plans
+        home = home or a.home
+    return Allowance(frozenset(params), frozenset(plans), home)
 
 
 def finite(obj: Any) -> bool:

@@ -4,9 +4,10 @@ Hypothesis generates batches of inputs: CRC-valid MAVLink 2 frames of every mess
 defines with extreme fields (NaN, +-inf, huge, zero and negative values, empty and full strings,
 any target, any enum value), random bytes, truncated frames, frames with a bad CRC, MAVLink 1
 frames, and valid commands in random order. After every input: no exception escaped, plant and
-actuator state hold no NaN/inf, parameters changed only with a PARAM_SET or a command, plans only
-with a mission message or a command, home only with a command; after every batch a benign
-command is still ACKed. The counts are printed at the end (``-s`` or the terminal summary).
+actuator state hold no NaN/inf, and parameters, plans and home changed only as a valid request
+in the input's own frames may change them (``harness.allowance_of``: a PARAM_SET names the
+parameter, a plan message its plan type, an arming or a reboot moves home); after every batch a
+benign command is still ACKed. The counts are printed in the terminal summary.
 This file is the structured, shrinking part of the fuzzing: a failure here shrinks to a minimal
 batch. The issue's volume (100,000 inputs per CI run) is ``test_fuzz_fast.py``, with a plain
 seeded generator that is about a hundred times faster per input than hypothesis.
@@ -14,7 +15,6 @@ seeded generator that is about a hundred times faster per input than hypothesis.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import re
@@ -28,7 +28,7 @@ from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import MavlinkEndpoint
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.vehicle import Vehicle, build_registry
-from tests.fuzz.harness import write_report
+from tests.fuzz.harness import allowance_of, finite, write_report
 from tests.unit.mavlink_helpers import Gcs, of_type
 
 EXAMPLES = int(os.environ.get("HGAR_FUZZ_EXAMPLES", "15"))
@@ -45,15 +45,6 @@ COUNTS: Counter[str] = Counter()
 
 _MSG_IDS = sorted(hgar.mavlink_map)
 _FIELD = re.compile(r"(\d*)([a-zA-Z?])")
-_PARAM_CHANGERS = frozenset((hgar.MAVLINK_MSG_ID_PARAM_SET,))
-_COMMANDS = frozenset((hgar.MAVLINK_MSG_ID_COMMAND_LONG, hgar.MAVLINK_MSG_ID_COMMAND_INT))
-_PLAN_CHANGERS = frozenset(
-    (
-        hgar.MAVLINK_MSG_ID_MISSION_COUNT,
-        hgar.MAVLINK_MSG_ID_MISSION_ITEM_INT,
-        hgar.MAVLINK_MSG_ID_MISSION_CLEAR_ALL,
-    )
-)
 
 _EXTREME_F = (math.nan, math.inf, -math.inf, 0.0, -0.0, 3.4e38, -3.4e38, 1e-45, 1.0, -1.0)
 _INT_LIMITS = {
@@ -168,16 +159,6 @@ _INPUT = st.one_of(
 )
 
 
-def _finite(obj) -> bool:
-    if isinstance(obj, float):
-        return math.isfinite(obj)
-    if isinstance(obj, tuple | list):
-        return all(_finite(v) for v in obj)
-    if dataclasses.is_dataclass(obj):
-        return all(_finite(getattr(obj, f.name)) for f in dataclasses.fields(obj))
-    return True
-
-
 class _Rig:
     def __init__(self) -> None:
         self.vehicle = Vehicle(build_registry(LINK_PARAMS))
@@ -232,17 +213,23 @@ def test_fuzzed_inputs_keep_every_invariant(batch) -> None:
         rig.inputs += 1
         if rig.inputs % TICK_EVERY == 0:
             rig.tick()
-        assert _finite(v.state), v.state
-        assert _finite(v.command), v.command
-        command = kind in ("frame", "v1", "command") and msg_id in _COMMANDS
-        if rig.params() != params:
-            assert kind in ("frame", "v1") and (msg_id in _PARAM_CHANGERS or command), msg_id
+        assert finite(v.state), v.state
+        assert finite(v.command), v.command
+        allowed = allowance_of(data)  # what a valid request in these bytes may change
+        new_params = rig.params()
+        if new_params != params:
+            names = [d.name for d, _ in v.registry.items()]
+            changed = {n for n, a, b in zip(names, params, new_params, strict=True) if a != b}
+            assert changed <= allowed.params, (changed, kind, msg_id)
             COUNTS["param changes (by PARAM_SET/command)"] += 1
         new_plans, new_home, new_origin = rig.observed()
         if new_plans != plans:
-            assert msg_id in _PLAN_CHANGERS or command, msg_id
+            changed_plans = {
+                t for t in set(plans) | set(new_plans) if plans.get(t) != new_plans.get(t)
+            }
+            assert changed_plans <= allowed.plans, (changed_plans, kind, msg_id)
         if (new_home, new_origin) != (home, origin):
-            assert command, msg_id
+            assert allowed.home, (kind, msg_id)
     probe = rig.probe
     ep.receive(probe.command_long(hgar.MAV_CMD_REQUEST_MESSAGE, 148), rig.t_us)
     acks = [
