@@ -64,11 +64,11 @@ EPOCH_UNIX_US = 1_767_225_600_000_000
 """2026-01-01 UTC: the signed vehicle's UNIX time at t = 0 (its signing clock)."""
 BATCH = 256
 """Inputs between two benign probes."""
-TICK_EVERY = 8
+TICK_EVERY = 10
 """One 1 ms vehicle tick after every TICK_EVERY inputs, besides the waits of valid requests."""
-VEHICLE_S_PER_1000_INPUTS = 0.3
+VEHICLE_S_PER_1000_INPUTS = 0.25
 """Vehicle time a run spends per 1000 inputs (the ticks after inputs and the waits after valid
-requests together): 30 s for 100,000 inputs, enough for several take-offs, landings and
+requests together): 25 s for 100,000 inputs, enough for several take-offs, landings and
 transformations, while ticks (about 0.2 ms of CPU each) stay a small part of the run."""
 
 
@@ -403,7 +403,10 @@ class Requests:
         return [(self._pack(hb), NOTHING)]
 
     def arm(self) -> list[tuple[bytes, Allowance]]:
-        return [(self._long(hgar.MAV_CMD_COMPONENT_ARM_DISARM, 1), Allowance(home=True))]
+        # Forced now and then: after a forced disarm aborted a transformation only a forced
+        # arming (then a transform) brings the arms back to a full configuration (7.1).
+        force = 21196 if self.rng.random() < 0.25 else 0
+        return [(self._long(hgar.MAV_CMD_COMPONENT_ARM_DISARM, 1, force), Allowance(home=True))]
 
     def disarm(self) -> list[tuple[bytes, Allowance]]:
         force = 21196 if self.rng.random() < 0.2 else 0
@@ -579,6 +582,8 @@ class Report:
     states: Counter[str] = field(default_factory=Counter)
     """Vehicle time [ms] spent in each state (sampled every 64 ticks)."""
     elapsed_s: float = 0.0
+    messages: set[int] = field(default_factory=set)
+    """Ids of the dialect messages sent as CRC-valid frames with fuzzed fields."""
 
     @property
     def total(self) -> int:
@@ -587,7 +592,8 @@ class Report:
     def lines(self) -> list[str]:
         out = [
             f"fuzz seed {self.seed}: {self.total} inputs in {self.elapsed_s:.1f} s wall, "
-            f"{self.ticks / 1000:.1f} s vehicle time, {self.probes} benign probes ACKed"
+            f"{self.ticks / 1000:.1f} s vehicle time, {self.probes} benign probes ACKed, "
+            f"{len(self.messages)} of the dialect's {len(wire.SPECS)} messages fuzzed"
         ]
         out += [f"  {k.value:<34} {self.inputs[k]:>7}" for k in Kind]
         out.append(
@@ -736,6 +742,7 @@ class Campaign:
             return frame, allowance(spec.msg_id, values)
         values, frame = gen.fields_frame(spec)
         if kind is Kind.FIELDS:
+            self.report.messages.add(spec.msg_id)
             return frame, allowance(spec.msg_id, values)
         if kind is Kind.TRUNCATED:
             return gen.truncated(frame), NOTHING

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import secrets
 
+from tests.fuzz import wire
 from tests.fuzz.harness import BATCH, Campaign, Kind, write_report
 
 DEFAULT_COUNT = 100_000
@@ -41,4 +42,5 @@ def test_fuzzed_inputs_through_endpoint_and_firmware_keep_every_invariant(reques
     if count >= DEFAULT_COUNT:
         # Every kind was fed, and the valid requests moved the vehicle out of its boot state.
         assert all(report.inputs[k] > 0 for k in Kind), report.inputs
+        assert report.messages == set(wire.SPECS), set(wire.SPECS) - report.messages
         assert any("flying" in state for state in report.states), report.states
