@@ -52,7 +52,17 @@ from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.failure_injection import inject_failure
 from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
-from hgar_fc.mavlink.heartbeat import AUTOPILOTS, Identity, is_gcs_heartbeat, stable_uid
+from hgar_fc.mavlink.ftp import FtpServer
+from hgar_fc.mavlink.ftp_files import vehicle_tree
+from hgar_fc.mavlink.heartbeat import (
+    AUTOPILOTS,
+    CAPABILITIES,
+    Identity,
+    is_gcs_heartbeat,
+    stable_uid,
+)
+from hgar_fc.mavlink.logs import LogService, LogStore
+from hgar_fc.mavlink.metadata import ComponentMetadata
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
 from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
@@ -200,7 +210,10 @@ class MavlinkEndpoint:
         facade: FirmwareFacade,
         config: EndpointConfig | None = None,
         reboot: Callable[[], FirmwareFacade] | None = None,
+        logs: LogStore | None = None,
     ) -> None:
+        """``logs``: the vehicle's log directory, served by FTP and the log protocol (None:
+        no logs)."""
         self._fw = facade
         self._reboot = reboot
         """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: reboots the vehicle and returns its new facade
@@ -212,8 +225,16 @@ class MavlinkEndpoint:
             autopilot=cfg.autopilot,
             uid=stable_uid(cfg.sysid) if cfg.uid is None else cfg.uid,
             epoch_unix_us=cfg.epoch_unix_us,
+            capabilities=CAPABILITIES | hgar.MAV_PROTOCOL_CAPABILITY_FTP,
         )
         self._registry = facade.params
+        # MAVLink FTP, component metadata and the log protocol (docs/mavlink.md 3.9-3.11)
+        store = logs or LogStore()
+        self._metadata = ComponentMetadata.build(d for d, _ in facade.params.items())
+        self._ftp = FtpServer(
+            vehicle_tree(facade.params, self._metadata, store), cfg.sysid, cfg.compid
+        )
+        self._logs = LogService(store, cfg.sysid, cfg.compid)
         self._params = ParamProtocol(facade.params, cfg.param_interval_us, cfg.param_burst)
         self._missions = MissionService(
             self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
@@ -256,6 +277,15 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             hgar.MAVLINK_MSG_ID_COMMAND_CANCEL: self._on_command_cancel,
             hgar.MAVLINK_MSG_ID_SETUP_SIGNING: self._on_setup_signing,
+            hgar.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+            hgar.MAVLINK_MSG_ID_LOG_REQUEST_LIST: self._on_log_request_list,
+            hgar.MAVLINK_MSG_ID_LOG_REQUEST_DATA: self._on_log_request_data,
+            hgar.MAVLINK_MSG_ID_LOG_REQUEST_END: self._on_log_request_end,
+            hgar.MAVLINK_MSG_ID_LOG_ERASE: self._on_log_erase,
+        }
+        self._metadata_messages: dict[int, Callable[[int], Any]] = {
+            hgar.MAVLINK_MSG_ID_COMPONENT_METADATA: self._metadata.component_metadata,
+            hgar.MAVLINK_MSG_ID_COMPONENT_INFORMATION: self._metadata.component_information,
         }
         self._local_commands: dict[int, Callable[[_Link, cmds.CommandArgs, int], _Answer]] = {
             hgar.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
@@ -278,6 +308,8 @@ class MavlinkEndpoint:
     def remove_link(self, link: Hashable) -> None:
         """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact)."""
         self._links.pop(link, None)
+        self._ftp.forget(link)
+        self._logs.forget(link)
         self._dedupe.forget_link(link)
         for name in [n for n, lc in self._long.items() if lc.link == link]:
             del self._long[name]
@@ -490,6 +522,14 @@ class MavlinkEndpoint:
                     send(m)
         except Exception as exc:
             self._fault("transfer timers", exc, t_us)
+        key = lk.key
+        try:
+            if self._ftp.busy(key):
+                self._ftp.pump(key, t_us, send)
+            if self._logs.busy(key):
+                self._logs.pump(key, t_us, send)
+        except Exception as exc:
+            self._fault("file transfers", exc, t_us)
         sched = lk.streams
         if t_us >= sched.earliest_us:
             snap = self._snapshot(t_us)
@@ -615,6 +655,25 @@ class MavlinkEndpoint:
     def _on_timesync(self, link: _Link, msg: Any, t_us: int) -> None:
         if msg.tc1 == 0:
             link.send(hgar.MAVLink_timesync_message(convert.us_to_ns(t_us), msg.ts1))
+
+    # ------------------------------------------------------------------- files and logs
+
+    def _on_ftp(self, link: _Link, msg: Any, t_us: int) -> None:
+        self._ftp.handle(link.key, msg, t_us, link.send)
+
+    def _on_log_request_list(self, link: _Link, msg: Any, t_us: int) -> None:
+        self._logs.on_request_list(link.key, msg, t_us, link.send)
+
+    def _on_log_request_data(self, link: _Link, msg: Any, t_us: int) -> None:
+        self._logs.on_request_data(link.key, msg, t_us, link.send)
+
+    def _on_log_request_end(self, link: _Link, msg: Any, t_us: int) -> None:
+        self._logs.on_request_end(link.key, msg, t_us, link.send)
+
+    def _on_log_erase(self, link: _Link, msg: Any, t_us: int) -> None:
+        self._logs.on_erase(
+            link.key, msg, t_us, lambda text: self._notify(link, Severity.WARNING, text)
+        )
 
     # ------------------------------------------------------------------- parameters
 
@@ -744,6 +803,9 @@ class MavlinkEndpoint:
 
     def _one_shot(self, msg_id: int, index: int, t_us: int) -> tuple[Any, ...]:
         mdef = streams.MESSAGES_BY_ID.get(msg_id)
+        metadata = self._metadata_messages.get(msg_id)
+        if metadata is not None:
+            return (metadata(convert.time_boot_ms(t_us)),)
         if mdef is None:
             raise cmds.CommandRefusedError(f"message {msg_id} cannot be produced")
         snap = self._snapshot(t_us)

@@ -59,6 +59,8 @@ class Identity:
     uid: int
     epoch_unix_us: int | None
     """UNIX time [us] at t_us = 0 (SYSTEM_TIME.time_unix_usec); None: unknown, sent as 0."""
+    capabilities: int = CAPABILITIES
+    """AUTOPILOT_VERSION.capabilities: what the endpoint serves (FTP added by the endpoint)."""
 
 
 def stable_uid(sysid: int) -> int:
@@ -103,7 +105,7 @@ def autopilot_version(
     """AUTOPILOT_VERSION (MAV_CMD_REQUEST_MESSAGE 148, REQUEST_AUTOPILOT_CAPABILITIES)."""
     return (
         hgar.MAVLink_autopilot_version_message(
-            CAPABILITIES,
+            ident.capabilities,
             PX4_COMPATIBLE_SW_VERSION,
             0,
             0,

@@ -157,9 +157,10 @@ def test_autopilot_version_is_honest_and_px4_acceptable():
         hgar.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT,
         hgar.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE,
         hgar.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
+        hgar.MAV_PROTOCOL_CAPABILITY_FTP,
     ):
         assert av.capabilities & cap
-    for absent in (hgar.MAV_PROTOCOL_CAPABILITY_FTP, hgar.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT,
+    for absent in (hgar.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT,
                    hgar.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST):  # fmt: skip
         assert not av.capabilities & absent
     major, minor, patch = (

@@ -214,6 +214,21 @@
       <field type="uint8_t[8]" name="spec_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
       <field type="uint8_t[8]" name="library_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
     </message>
+    <message id="395" name="COMPONENT_INFORMATION">
+      <deprecated since="2022-04" replaced_by="COMPONENT_METADATA"/>
+      <description>Component information message, which may be requested using MAV_CMD_REQUEST_MESSAGE.</description>
+      <field type="uint32_t" name="time_boot_ms" units="ms">Timestamp (time since system boot).</field>
+      <field type="uint32_t" name="general_metadata_file_crc">CRC32 of the general metadata file (general_metadata_uri).</field>
+      <field type="char[100]" name="general_metadata_uri">MAVLink FTP URI for the general metadata file (COMP_METADATA_TYPE_GENERAL), which may be compressed with xz. The string needs to be zero terminated.</field>
+      <field type="uint32_t" name="peripherals_metadata_file_crc">CRC32 of peripherals metadata file (peripherals_metadata_uri).</field>
+      <field type="char[100]" name="peripherals_metadata_uri">(Optional) MAVLink FTP URI for the peripherals metadata file (COMP_METADATA_TYPE_PERIPHERALS), which may be compressed with xz. The string needs to be zero terminated.</field>
+    </message>
+    <message id="397" name="COMPONENT_METADATA">
+      <description>Component metadata message, which may be requested using MAV_CMD_REQUEST_MESSAGE. This contains the MAVLink FTP URI and CRC for the component's general metadata file.</description>
+      <field type="uint32_t" name="time_boot_ms" units="ms">Timestamp (time since system boot).</field>
+      <field type="uint32_t" name="file_crc">CRC32 of the general metadata file.</field>
+      <field type="char[100]" name="uri">MAVLink FTP URI for the general metadata file (COMP_METADATA_TYPE_GENERAL), which may be compressed with xz. The string needs to be zero terminated.</field>
+    </message>
     <!-- ================================================================= HGAR messages -->
     <message id="44700" name="HGAR_STATUS">
       <description>State of the hybrid ground aerial robot that no standard message carries: configuration, transformation, arms, payload and gripper. Streamed at 10 Hz by default. Angles and offsets are in the FRD body frame at the CG.</description>
