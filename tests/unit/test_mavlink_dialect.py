@@ -140,7 +140,15 @@ def test_included_standard_messages_keep_their_crc(all_xml) -> None:
     shared = set(ours) & set(messages)
     assert {435, 436, 437, 0, 33, 148} <= shared
     assert all(ours[i] == messages[i] for i in shared)
-    assert set(ours) - set(messages) == {80, 290, 291, 300, hgar.MAVLINK_MSG_ID_HGAR_STATUS}
+    assert set(ours) - set(messages) == {
+        80,
+        290,
+        291,
+        300,
+        395,
+        397,
+        hgar.MAVLINK_MSG_ID_HGAR_STATUS,
+    }
 
 
 def test_enums_equal_firmware_values() -> None:
