@@ -60,6 +60,7 @@ from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
+from hgar_fc.mavlink.logs import LogStore
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
 from hgar_fc.mavlink.traffic_log import TrafficRecorder
@@ -272,8 +273,15 @@ class Emulator:
             unix_clock_us=_unix_clock_us if signing is not None else None,
         )
         self.warnings.extend(endpoint_config.warnings())
+        # The vehicle's logs are the tlogs in the --tlog file's directory (docs/mavlink.md 3.11);
+        # a listing flushes the one being written first.
+        logs = (
+            None
+            if cfg.tlog is None
+            else LogStore(Path(cfg.tlog).resolve().parent, flush=self._flush_log_now)
+        )
         self.endpoint = MavlinkEndpoint(
-            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot
+            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot, logs=logs
         )
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
@@ -484,6 +492,11 @@ class Emulator:
             LOG.warning("%s (a loaded machine?)", notice.text)
         severity = Severity.INFO if notice.kept else Severity.WARNING
         self.endpoint.announce(severity, notice.text, t_us)
+
+    def _flush_log_now(self) -> None:
+        tlog = getattr(self, "tlog", None)
+        if tlog is not None:
+            tlog.flush()
 
     def _flush_tlog(self, t_us: int) -> None:
         if self.tlog is not None:

@@ -502,14 +502,17 @@ class FtpServer:
         node, query = lookup(self.root, _text(req.data))
         if node is None or node.entries() is not None:
             return _nak(req.seq + 1, req.session, req.opcode, FtpError.FILE_NOT_FOUND)
-        sid = self._free_session(state, t_us)
+        sid = self._free_session(state, req.session, t_us)
         if sid is None:
             return _nak(req.seq + 1, req.session, req.opcode, FtpError.NO_SESSIONS_AVAILABLE)
         handle = node.open(query)
         state.sessions[sid] = _Session(handle, t_us)
         return self._ack(req, struct.pack("<I", handle.size), session=sid)
 
-    def _free_session(self, state: _LinkFtp, t_us: int) -> int | None:
+    def _free_session(self, state: _LinkFtp, wanted: int, t_us: int) -> int | None:
+        """A session id for a new open: the one the request carries when it is free (MAVProxy
+        picks its own and expects it back, as ArduPilot's server does), else the lowest free one
+        (QGC and MAVSDK take whatever the ACK says, as from PX4)."""
         cfg = self.config
         if len(state.sessions) >= cfg.max_sessions:
             stale = [
@@ -520,6 +523,8 @@ class FtpServer:
             if not stale:
                 return None
             state.sessions.pop(stale[0]).handle.close()
+        if wanted not in state.sessions:
+            return wanted
         return next(i for i in range(256) if i not in state.sessions)
 
     def _op_read(self, state: _LinkFtp, req: FtpPacket, t_us: int) -> FtpPacket:
