@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from enum import IntEnum
 
 from hgar_fc.airframe import BATTERY, NUM_ROTORS, PAYLOAD_MAX_KG, PAYLOAD_MIN_KG
 from hgar_fc.params import ParamDef, ParamRegistry, ParamType
@@ -154,6 +155,17 @@ SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
         ((0, "none"), (1, "rotor 1"), (2, "rotor 2"), (3, "rotor 3"), (4, "rotor 4")),
     ),
     ParamDef(
+        "SIM_ARM_JAM", _I, 0, 0, NUM_ROTORS, "",
+        "Fault injection: this arm (1..4) jams and stays where it is; 0 = none",
+        ((0, "none"), (1, "arm 1"), (2, "arm 2"), (3, "arm 3"), (4, "arm 4")),
+    ),
+    ParamDef(
+        "SIM_BAT_FAIL", _I, 0, 0, 3, "",
+        "Fault injection: battery monitor reads 0 (off), freezes (stuck), or the pack is cut",
+        ((0, "none"), (1, "off: reads 0 V, 0 %"), (2, "stuck: readings frozen"),
+         (3, "cut: no power, reads 0")),
+    ),
+    ParamDef(
         "SIM_MANIP_FAULT", _I, 0, 0, 1, "",
         "Fault injection: the manipulator reports that it is not in its home pose",
         _OFF_ON,
@@ -161,6 +173,18 @@ SIM_PARAM_DEFS: tuple[ParamDef, ...] = (
 )  # fmt: skip
 
 _DEFS_BY_NAME: dict[str, ParamDef] = {d.name: d for d in SIM_PARAM_DEFS}
+
+
+class BatteryFault(IntEnum):
+    """SIM_BAT_FAIL: what is wrong with the flight pack (docs/parameters.md)."""
+
+    NONE = 0
+    OFF = 1
+    """The monitor reads an empty pack (0 V, 0 %), as PX4 SITL's battery failure; power flows."""
+    STUCK = 2
+    """The monitor's readings freeze at their value when the fault began."""
+    CUT = 3
+    """The pack delivers no power: rotors and wheel drives stop; the monitor reads 0."""
 
 
 @dataclass(frozen=True)
@@ -208,6 +232,10 @@ class PlantConfig:
     motor_fail: int
     """SIM_MOT_FAIL: failed rotor number 1..4, 0 = none."""
     manipulator_fault: bool
+    arm_jam: int
+    """SIM_ARM_JAM: jammed arm number 1..4, 0 = none."""
+    battery_fault: BatteryFault
+    """SIM_BAT_FAIL."""
 
     @classmethod
     def from_params(cls, params: ParamRegistry | Mapping[str, float]) -> PlantConfig:
@@ -274,4 +302,6 @@ _FIELD_MAP: tuple[tuple[str, str, Callable[[float], object]], ...] = (
     ("SIM_GPS_FAIL", "gps_fail", bool),
     ("SIM_MOT_FAIL", "motor_fail", int),
     ("SIM_MANIP_FAULT", "manipulator_fault", bool),
+    ("SIM_ARM_JAM", "arm_jam", int),
+    ("SIM_BAT_FAIL", "battery_fault", lambda v: BatteryFault(int(v))),
 )

@@ -16,12 +16,17 @@ no I/O, and the input state is a frozen value. Order within one step:
    wheels as the along-track force K_f,x (w . e_heading) (docs/estimator.md 3);
 5. battery: momentum-theory load at mid-step (``battery.py``, docs/model.md 3.4).
 
+Injected faults: SIM_MOT_FAIL stops one rotor (step 2), SIM_ARM_JAM holds one arm at its angle
+whatever the thrust (step 3), SIM_BAT_FAIL = cut removes all power: the rotors spin down, the
+wheel drives give no torque and the pack's terminals read 0 V, 0 A (steps 2, 5).
+
 Mass properties, the rotor geometry relative to the CG and the ground constants are cached per
 payload value; the Table II polynomials are never evaluated in the step.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -31,7 +36,7 @@ from hgar_fc.interfaces import ActuatorCommand, Quad, Vec3
 from hgar_fc.sim.arms import ArmModel, step_arm
 from hgar_fc.sim.battery import BatteryModel
 from hgar_fc.sim.contact import lifts_off, touchdown_body, touches_down
-from hgar_fc.sim.params import PlantConfig
+from hgar_fc.sim.params import BatteryFault, PlantConfig
 from hgar_fc.sim.payload import carried_payload_kg, shifted_cg_position
 from hgar_fc.sim.rigid_body import CALM, Body, BodyDynamics, Wrench, body_dynamics
 from hgar_fc.sim.rotors import (
@@ -264,6 +269,10 @@ class Plant:
 
         # 2. rotors at the RK4 nodes
         target = clamp_commands(cmd.rotor_omega_rad_s, geom.omega_max_rad_s, cfg.motor_fail)
+        cut = cfg.battery_fault is BatteryFault.CUT
+        if cut:  # no power: the ESCs and the wheel drives stop (the rotors spin down by the lag)
+            target = ZERO_QUAD
+            cmd = dataclasses.replace(cmd, wheel_torque_n_m=(0.0, 0.0))
         lagged = cfg.motor_tau_s > 0.0
         if lagged:
             w0, wm, w1, d0, dm, d1 = lag_nodes(
@@ -292,6 +301,12 @@ class Plant:
                     beta0, state.arm_rate_rad_s, pins, thr0, thrm, thr1, strict=True
                 )
             ]
+            jam = cfg.arm_jam
+            if jam:
+                # SIM_ARM_JAM: the arm's hinge is stuck where it is, whatever the thrust; an
+                # engaged pin still locks it if it jammed on a stop.
+                b = beta0[jam - 1]
+                steps[jam - 1] = (b, 0.0, pins[jam - 1] and arm.seated(b), b)
             beta1 = (steps[0][0], steps[1][0], steps[2][0], steps[3][0])
             rate1 = (steps[0][1], steps[1][1], steps[2][1], steps[3][1])
             betam = (steps[0][3], steps[1][3], steps[2][3], steps[3][3])
@@ -343,6 +358,8 @@ class Plant:
             self._battery.rotor_power_w(wm, kt) + wheel_power,
             dt_s,
         )
+        if cut:  # the pack is disconnected: no current drawn, no voltage at the terminals
+            soc, consumed, voltage, current = state.battery_soc, state.consumed_ah, 0.0, 0.0
         return PlantState(
             t_s=state.t_s + dt_s,
             pos_ned_m=body[0:3],

@@ -20,7 +20,9 @@ The biases are accelerometer, gyroscope and magnetometer offsets, a wheel odomet
 per wheel and an arm encoder mounting offset per arm; with noise on, the arm encoders also read
 in 12-bit steps (a magnetic absolute encoder such as the AS5600). The default values and the
 parts they come from are in docs/estimator.md 2.
-SIM_GPS_FAIL drops the fix (fix_type 0, no satellites, zero position and velocity).
+SIM_GPS_FAIL drops the fix (fix_type 0, no satellites, zero position and velocity); SIM_BAT_FAIL
+off (and cut) makes the battery monitor read 0 V, 0 A and 0 % remaining, stuck freezes its
+readings at the sample before the fault.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from hgar_fc.interfaces import (
     SensorFrame,
     WheelSample,
 )
-from hgar_fc.sim.params import PlantConfig
+from hgar_fc.sim.params import BatteryFault, PlantConfig
 from hgar_fc.sim.state import PlantState
 
 EARTH_RADIUS_M = 6378137.0
@@ -121,6 +123,8 @@ class Sensors:
         self._history: deque[tuple[int, tuple[float, ...], tuple[float, ...]]] = deque()
         self._next_fix_us: int | None = None
         self._fix: GpsSample | None = None
+        self._stuck_battery: BatterySample | None = None
+        """SIM_BAT_FAIL stuck: the reading frozen when the fault began."""
 
     @property
     def origin(self) -> tuple[float, float, float]:
@@ -171,6 +175,23 @@ class Sensors:
         )
         self._fix = fix
         return fix
+
+    def _battery(self, state: PlantState, fault: BatteryFault) -> BatterySample:
+        """The pack monitor; SIM_BAT_FAIL off or cut reads an empty pack, stuck a frozen one."""
+        if fault is BatteryFault.OFF or fault is BatteryFault.CUT:
+            self._stuck_battery = None
+            return BatterySample(0.0, 0.0, state.consumed_ah, 0.0)
+        reading = self._stuck_battery
+        if fault is BatteryFault.STUCK and reading is not None:
+            return reading
+        reading = BatterySample(
+            voltage_v=state.voltage_v,
+            current_a=state.current_a,
+            consumed_ah=state.consumed_ah,
+            remaining_frac=state.battery_soc,
+        )
+        self._stuck_battery = reading if fault is BatteryFault.STUCK else None
+        return reading
 
     def sample(self, state: PlantState, t_us: int) -> SensorFrame:
         """The sensor readings for ``state`` at time ``t_us``."""
@@ -257,12 +278,7 @@ class Sensors:
             ),
             wheels=WheelSample(omega_rad_s=wheel_omega, angle_rad=state.wheel_angle_rad),
             rotor_omega_rad_s=state.rotor_omega_rad_s,
-            battery=BatterySample(
-                voltage_v=state.voltage_v,
-                current_a=state.current_a,
-                consumed_ah=state.consumed_ah,
-                remaining_frac=state.battery_soc,
-            ),
+            battery=self._battery(state, cfg.battery_fault),
             gripper_closed=closed,
             gripper_force_n=state.payload_kg * self._gravity_m_s2 if closed else 0.0,
             manipulator_home=not cfg.manipulator_fault,

@@ -124,7 +124,7 @@ def test_failure_injection_is_refused_until_sys_failure_en():
         ),
         (
             hgar.FAILURE_UNIT_SYSTEM_BATTERY,
-            hgar.FAILURE_TYPE_OFF,
+            hgar.FAILURE_TYPE_WRONG,  # battery OFF/STUCK are served (test_failure_injection_faults)
             0,
             hgar.MAV_RESULT_UNSUPPORTED,
             0,
