@@ -255,7 +255,8 @@ def split_path(path: str) -> tuple[list[str] | None, str]:
     """(path components, query) of an FTP path; None components for a path leaving the root.
 
     Leading slashes, empty components and '.' are dropped, so "/log/a.tlog", "log//a.tlog" and
-    "log/./a.tlog" are the same file; '..' is refused (nothing outside the tree is served).
+    "log//a.tlog" and "log/./a.tlog" name the same file; '..' is refused (nothing outside
+    the tree is served).
     """
     path, _, query = path.partition("?")
     parts = [p for p in path.split("/") if p not in ("", ".")]
