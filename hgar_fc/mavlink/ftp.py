@@ -254,7 +254,7 @@ def node_size(node: Any) -> int:
 def split_path(path: str) -> tuple[list[str] | None, str]:
     """(path components, query) of an FTP path; None components for a path leaving the root.
 
-    Leading slashes, empty components and '.' are dropped, so "/log/a.tlog", "log//a.tlog" and
+    Leading slashes, empty components and '.' are dropped, so a log path with a leading slash,
     "log//a.tlog" and "log/./a.tlog" name the same file; '..' is refused (nothing outside
     the tree is served).
     """
