@@ -1,9 +1,10 @@
 """Client matrix, MAVProxy 1.8.75 (driven through its console, with the dialect registered by
-``hgar_fc.mavlink.mavutil_setup``): no spurious fence breach at connect, the parameter download,
-arm, a mode by DO_SET_MODE (PX4 main mode; see docs/connecting.md for its "mode" quirk), a
-waypoint upload and download (``wp load`` / ``wp list``), and ``land`` (MAV_CMD_DO_LAND_START).
-The vehicle runs paced (MAVProxy's timeouts and heartbeats are wall-clock); waits are bounded,
-nothing asserts on speed; the parameter-download time is printed for the record only."""
+``hgar_fc.mavlink.mavutil_setup``): no spurious fence breach at connect, the parameter download
+(through MAVLink FTP), arm, a mode by DO_SET_MODE (PX4 main mode; see docs/connecting.md for its
+"mode" quirk), a waypoint upload and download (``wp load`` / ``wp list``), and ``land``
+(MAV_CMD_DO_LAND_START). The vehicle runs paced (MAVProxy's timeouts and heartbeats are
+wall-clock); waits are bounded, nothing asserts on speed; the parameter-download time is printed
+for the record only."""
 
 from __future__ import annotations
 
@@ -38,7 +39,9 @@ def test_mavproxy_params_arm_mode_waypoints_and_land(launch, tmp_path) -> None:
     try:
         console.expect(rf"Detected vehicle {v.sysid}:1")
         t0 = time.monotonic()
-        received = console.expect(r"Received (\d+) parameters", timeout_s=90.0)
+        # "(ftp)": the download took the FTP path (@PARAM/param.pck, docs/mavlink.md 3.9), not
+        # the PARAM_REQUEST_LIST fallback after MAVProxy's FTP timeout
+        received = console.expect(r"Received (\d+) parameters \(ftp\)", timeout_s=90.0)
         print(f"MAVProxy parameter download: {time.monotonic() - t0:.1f} s wall")
         assert int(received.group(1)) == count
         assert not any("fence breach" in line for line in console.seen), console.seen
