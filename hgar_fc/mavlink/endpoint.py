@@ -533,9 +533,9 @@ class MavlinkEndpoint:
             self._fault("transfer timers", exc, t_us)
         key = lk.key
         try:
-            if self._ftp.busy(key):
+            if key in self._ftp.active:
                 self._ftp.pump(key, t_us, send)
-            if self._logs.busy(key):
+            if key in self._logs.active:
                 self._logs.pump(key, t_us, send)
         except Exception as exc:
             self._fault("file transfers", exc, t_us)

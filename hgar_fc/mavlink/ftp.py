@@ -352,6 +352,9 @@ class FtpServer:
         self._compid = compid
         self.config = config or FtpConfig()
         self._links: dict[Hashable, _LinkFtp] = {}
+        self.active: set[Hashable] = set()
+        """Links that may have a burst streaming: the endpoint pumps only these (a set lookup
+        per link and tick when nothing streams)."""
         self._ops: dict[int, Callable[[_LinkFtp, FtpPacket, int], FtpPacket]] = {
             Opcode.NONE: self._op_none,
             Opcode.TERMINATE_SESSION: self._op_terminate,
@@ -383,6 +386,8 @@ class FtpServer:
             nak = self._start_burst(state, req, target, t_us)
             if nak is not None:
                 send(self._message(nak, target))
+            else:
+                self.active.add(link)
             return
         if raw == state.last_request and state.last_reply is not None:
             send(state.last_reply)
@@ -396,6 +401,7 @@ class FtpServer:
         """Stream the next frames of ``link``'s burst, if one runs."""
         state = self._links.get(link)
         if state is None or state.burst is None:
+            self.active.discard(link)
             return
         burst = state.burst
         session = state.sessions.get(burst.session)
@@ -431,13 +437,9 @@ class FtpServer:
                 state.burst = None
                 return
 
-    def busy(self, link: Hashable) -> bool:
-        """True while ``link`` has a burst streaming (the endpoint pumps it)."""
-        state = self._links.get(link)
-        return state is not None and state.burst is not None
-
     def forget(self, link: Hashable) -> None:
         """The link is gone: close its sessions."""
+        self.active.discard(link)
         state = self._links.pop(link, None)
         if state is not None:
             for s in state.sessions.values():

@@ -158,6 +158,8 @@ class LogService:
         self.data_frames_per_pump = data_frames_per_pump
         """LOG_DATA frames per link per pump (1 kHz): 2 x 90 B = 180 kB/s of vehicle time."""
         self._links: dict[Hashable, _LinkLogs] = {}
+        self.active: set[Hashable] = set()
+        """Links that may have entries or data to send: the endpoint pumps only these."""
 
     def _for_us(self, msg: Any) -> bool:
         return msg.target_system in (0, self._sysid) and msg.target_component in (
@@ -176,6 +178,7 @@ class LogService:
             return
         logs = self.store.logs()
         state = self._state(link)
+        self.active.add(link)
         if not logs:
             state.listing = [hgar.MAVLink_log_entry_message(0, 0, 0, 0, 0)]
             return
@@ -204,6 +207,7 @@ class LogService:
         count = handle.size if msg.count == _COUNT_ALL else msg.count
         end = min(handle.size, msg.ofs + count)
         state.transfer = _Transfer(msg.id, handle, msg.ofs, end)
+        self.active.add(link)
 
     def on_request_end(self, link: Hashable, msg: Any, t_us: int, send: Send) -> None:
         if self._for_us(msg):
@@ -213,14 +217,11 @@ class LogService:
         if self._for_us(msg):
             notify(ERASE_REFUSED)
 
-    def busy(self, link: Hashable) -> bool:
-        state = self._links.get(link)
-        return state is not None and (state.transfer is not None or bool(state.listing))
-
     def pump(self, link: Hashable, t_us: int, send: Send) -> None:
         """The next LOG_ENTRY or LOG_DATA frames of ``link``."""
         state = self._links.get(link)
-        if state is None:
+        if state is None or (state.transfer is None and not state.listing):
+            self.active.discard(link)
             return
         budget = self.data_frames_per_pump
         while state.listing and budget > 0:
@@ -246,6 +247,7 @@ class LogService:
             budget -= 1
 
     def forget(self, link: Hashable) -> None:
+        self.active.discard(link)
         state = self._links.pop(link, None)
         if state is not None:
             self._end(state)
