@@ -566,7 +566,20 @@ class FtpServer:
         return None
 
     def _message(self, packet: FtpPacket, target: tuple[int, int]) -> Any:
-        return hgar.MAVLink_file_transfer_protocol_message(0, target[0], target[1], packet.pack())
+        return FtpMessage(0, target[0], target[1], packet.pack())
+
+
+class FtpMessage(hgar.MAVLink_file_transfer_protocol_message):
+    """FILE_TRANSFER_PROTOCOL whose payload is packed as bytes in one step.
+
+    pymavlink's generated ``pack`` passes the 251 payload bytes one by one (about 200 us a frame
+    here, which a 2-frame burst tick cannot afford); the wire layout is the same: the three
+    uint8 targets, then the payload (``_pack`` adds the header, trims trailing zeros, signs).
+    """
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        head = bytes((self.target_network, self.target_system, self.target_component))
+        return self._pack(mav, self.crc_extra, head + self.payload, force_mavlink1=force_mavlink1)
 
 
 def _nak(seq: int, session: int, req_opcode: int, code: FtpError) -> FtpPacket:

@@ -27,6 +27,7 @@ composition root.
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -259,5 +260,18 @@ class LogService:
             state.transfer = None
 
 
+_LOG_DATA_HEAD = struct.Struct("<IHB")
+"""LOG_DATA wire order: ofs (uint32), id (uint16), count (uint8), then data[90]."""
+
+
+class LogDataMessage(hgar.MAVLink_log_data_message):
+    """LOG_DATA packed from its bytes in one step (pymavlink's generated ``pack`` passes the 90
+    data bytes one by one, about 100 us a frame here); the same wire bytes."""
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        head = _LOG_DATA_HEAD.pack(self.ofs, self.id, self.count)
+        return self._pack(mav, self.crc_extra, head + self.data, force_mavlink1=force_mavlink1)
+
+
 def _log_data(log_id: int, offset: int, data: bytes) -> Any:
-    return hgar.MAVLink_log_data_message(log_id, offset, len(data), data.ljust(LOG_DATA_LEN, b"\0"))
+    return LogDataMessage(log_id, offset, len(data), data.ljust(LOG_DATA_LEN, b"\0"))

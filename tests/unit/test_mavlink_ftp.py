@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import struct
 import zlib
 from pathlib import Path
@@ -15,7 +16,8 @@ import pytest
 
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
-from hgar_fc.mavlink.logs import LogStore
+from hgar_fc.mavlink.ftp import FtpMessage
+from hgar_fc.mavlink.logs import LogDataMessage, LogStore
 from hgar_fc.params import ParamType
 from tests.unit.mavlink_helpers import FakeFacade, Gcs, of_type, quiet_streams, texts
 
@@ -96,6 +98,23 @@ def test_header_layout_of_a_reply(ftp) -> None:
     # seq + 1 little-endian, session kept, ACK, size 0, req_opcode NONE, burst 0, pad, offset
     assert reply[:12] == bytes((0x35, 0x12, 7, ACK, 0, NONE, 0, 0, 0xD4, 0xC3, 0xB2, 0xA1))
     assert reply[12:] == bytes(239)
+
+
+def test_bulk_messages_pack_to_the_bytes_pymavlink_packs() -> None:
+    """The one-step packers of FILE_TRANSFER_PROTOCOL and LOG_DATA against pymavlink's own."""
+    rng = random.Random(9)
+    for i in range(50):
+        payload = bytes(rng.randrange(256) for _ in range(251 if i % 2 else 17)).ljust(251, b"\0")
+        data = bytes(rng.randrange(256) for _ in range(90 if i % 2 else 5)).ljust(90, b"\0")
+        ours, theirs = hgar.MAVLink(None, 1, 1), hgar.MAVLink(None, 1, 1)
+        for mav in (ours, theirs):
+            mav.seq = i
+        assert FtpMessage(0, 255, 190, payload).pack(ours) == (
+            hgar.MAVLink_file_transfer_protocol_message(0, 255, 190, payload).pack(theirs)
+        )
+        assert LogDataMessage(7, 1000 * i, 90, data).pack(ours) == (
+            hgar.MAVLink_log_data_message(7, 1000 * i, 90, data).pack(theirs)
+        )
 
 
 def test_list_root_and_param_directory(ftp) -> None:
