@@ -101,7 +101,9 @@ class LogStore:
         """Flush of the log being written, so a listing or download sees its latest frames."""
 
     def logs(self) -> list[LogFile]:
-        """Every ``.tlog`` of the directory with its id (1 = oldest); [] when unreadable."""
+        """Every ``.tlog`` file of the directory with its id (1 = oldest); [] when unreadable.
+
+        Symbolic links are not logs: nothing outside the directory is served."""
         if self.directory is None:
             return []
         if self._flush is not None:
@@ -110,7 +112,7 @@ class LogStore:
         try:
             with os.scandir(self.directory) as it:
                 for e in it:
-                    if e.name.endswith(LOG_SUFFIX) and e.is_file():
+                    if e.name.endswith(LOG_SUFFIX) and e.is_file(follow_symlinks=False):
                         st = e.stat()
                         found.append((st.st_mtime, e.name, st.st_size))
         except OSError:
