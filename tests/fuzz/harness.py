@@ -99,7 +99,8 @@ WEIGHTS: dict[Kind, float] = {
 
 ALL_PLANS = frozenset(MissionType)
 _PRESET_GAINS = frozenset(f"HGAR_{loop}_{k}" for loop, _ in GAIN_LOOPS for k in ("KP", "KD"))
-_FAULT_PARAMS = frozenset({"SIM_GPS_FAIL", "SIM_MOT_FAIL"})
+_FAULT_PARAMS = frozenset({"SIM_GPS_FAIL", "SIM_MOT_FAIL", "SIM_ARM_JAM", "SIM_BAT_FAIL"})
+"""The plant faults MAV_CMD_INJECT_FAILURE sets, one per unit (docs/mavlink.md 3.2)."""
 _UNSIGNED_OK = frozenset({hgar.MAVLINK_MSG_ID_HEARTBEAT, hgar.MAVLINK_MSG_ID_RADIO_STATUS})
 
 
