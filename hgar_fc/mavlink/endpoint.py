@@ -527,13 +527,14 @@ class MavlinkEndpoint:
         """``pump`` each of ``links`` in order, batched: (link, frames) for those with frames.
 
         The same frames as one ``pump`` per link, for less work per tick: a link with nothing
-        queued, no transfer running and no stream due is skipped after three comparisons, and a
+        queued, no transfer running and no stream due is skipped after a few comparisons, and a
         stream due on several links in this tick is built once from the snapshot and packed
         per link (each link keeps its own sequence numbers and signature).
         """
         if self._polled_t != t_us:
             self._poll(t_us)
         by_key = self._links
+        ftp, logs = self._ftp.active, self._logs.active
         built: dict[int, tuple[Any, ...]] = {}
         out: list[tuple[Hashable, list[bytes]]] = []
         for key in links:
@@ -545,6 +546,8 @@ class MavlinkEndpoint:
                 and not lk.outbox.frames
                 and lk.missions.upload is None
                 and lk.param_cursor.next_index < 0
+                and key not in ftp
+                and key not in logs
             ):
                 continue
             frames = self._pump_link(lk, t_us, built)
