@@ -245,6 +245,22 @@ class RunSummary:
         )
 
 
+def run_configured(
+    scheduler: Scheduler,
+    cfg: EmulatorConfig,
+    wait: Callable[[float], bool],
+    until: Callable[[], bool] | None = None,
+) -> int:
+    """Run ``scheduler`` as ``cfg`` says: lockstep or paced at ``cfg.speedup`` (waiting on
+    ``wait``), until ``cfg.duration_s`` of simulated time, a stop or ``until()``; returns ticks."""
+    ticks = None if cfg.duration_s is None else round(cfg.duration_s * BASE_RATE_HZ)
+    if ticks is not None:
+        ticks = max(0, ticks - scheduler.tick_count)
+    if cfg.lockstep:
+        return scheduler.run_lockstep(ticks=ticks, until=until)
+    return scheduler.run_paced(cfg.speedup, wait=wait, ticks=ticks, until=until)
+
+
 def _unix_clock_us() -> int:
     return time.time_ns() // 1000
 
@@ -536,13 +552,7 @@ class Emulator:
 
     def run(self, until: Callable[[], bool] | None = None) -> int:
         """Run until ``duration_s`` of simulated time, ``stop()`` or ``until()``; returns ticks."""
-        cfg = self.config
-        ticks = None if cfg.duration_s is None else round(cfg.duration_s * BASE_RATE_HZ)
-        if ticks is not None:
-            ticks = max(0, ticks - self.scheduler.tick_count)
-        if cfg.lockstep:
-            return self.scheduler.run_lockstep(ticks=ticks, until=until)
-        return self.scheduler.run_paced(cfg.speedup, wait=self._wait, ticks=ticks, until=until)
+        return run_configured(self.scheduler, self.config, self._wait, until)
 
     def stop(self) -> None:
         """Ask ``run()`` to return after the current tick; safe from a signal handler."""

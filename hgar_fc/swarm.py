@@ -25,7 +25,7 @@ import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
-from hgar_fc.app import STOP_LATENCY_S, Emulator, EmulatorConfig, RunSummary
+from hgar_fc.app import STOP_LATENCY_S, Emulator, EmulatorConfig, RunSummary, run_configured
 from hgar_fc.mavlink.transport import MAX_INSTANCE, ReadinessGroup
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
 
@@ -115,13 +115,7 @@ class Swarm:
 
     def run(self, until: Callable[[], bool] | None = None) -> int:
         """Run until ``duration_s`` of simulated time, ``stop()`` or ``until()``; returns ticks."""
-        cfg = self.config
-        ticks = None if cfg.duration_s is None else round(cfg.duration_s * BASE_RATE_HZ)
-        if ticks is not None:
-            ticks = max(0, ticks - self.scheduler.tick_count)
-        if cfg.lockstep:
-            return self.scheduler.run_lockstep(ticks=ticks, until=until)
-        return self.scheduler.run_paced(cfg.speedup, wait=self._wait, ticks=ticks, until=until)
+        return run_configured(self.scheduler, self.config, self._wait, until)
 
     def stop(self) -> None:
         """Ask ``run()`` to return after the current tick; safe from a signal handler."""

@@ -35,7 +35,7 @@ def test_three_vehicles_one_process_each_commanded_separately(launch) -> None:
     flyer, others = clients[1], (clients[0], clients[2])
     for c in clients:
         c.wait_armable()
-    start = [c.latest("LOCAL_POSITION_NED") for c in others]
+    start = [c.wait_message("LOCAL_POSITION_NED") for c in others]
 
     assert flyer.arm().accepted
     assert flyer.takeoff(TAKEOFF_M).accepted
@@ -47,7 +47,7 @@ def test_three_vehicles_one_process_each_commanded_separately(launch) -> None:
     for c, before in zip(others, start, strict=True):
         assert c.vehicle_time_s >= flyer.vehicle_time_s - 1.0  # same clock, still streaming
         assert not c.armed and c.landed
-        now = c.latest("LOCAL_POSITION_NED")
+        now = c.wait_message("LOCAL_POSITION_NED")
         assert abs(now.z) < 0.01 and abs(now.z - before.z) < 0.01
         assert c.latest("HEARTBEAT").get_srcSystem() == c.target_system
 
