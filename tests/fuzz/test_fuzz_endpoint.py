@@ -21,6 +21,7 @@ import re
 import struct
 from collections import Counter
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -42,6 +43,10 @@ TICK_EVERY = 16
 """One millisecond of vehicle time (physics, firmware at 500 Hz) every TICK_EVERY inputs."""
 
 COUNTS: Counter[str] = Counter()
+
+# test_fuzz_counts reads what the other tests of this module fed: under pytest-xdist they must run
+# in one worker (the suite runs with --dist loadgroup).
+pytestmark = pytest.mark.xdist_group("fuzz_endpoint")
 
 _MSG_IDS = sorted(hgar.mavlink_map)
 _FIELD = re.compile(r"(\d*)([a-zA-Z?])")
