@@ -101,8 +101,11 @@ class EndpointConfig:
     signing: SigningConfig | None = None
     unix_clock_us: Callable[[], int] | None = field(default=None, compare=False)
     """UNIX clock [us] of the signing time (docs/mavlink.md 3.8); None: epoch_unix_us + t_us."""
-    mission_timeout_us: int = 1_500_000
-    mission_retries: int = 5
+    mission_timeout_us: int = 5_000_000
+    """An upload with no wanted item for this long ends CANCELLED (PX4's protocol timeout)."""
+    mission_retry_min_us: int = 100_000
+    mission_retry_max_us: int = 250_000
+    """Bounds of a link's adaptive re-request timeout (PX4 re-requests after 250 ms)."""
     mission_max_items: int = 1000
     command_dedupe_us: int = 1_500_000
     progress_interval_us: int = 500_000
@@ -216,7 +219,11 @@ class MavlinkEndpoint:
         self._registry = facade.params
         self._params = ParamProtocol(facade.params, cfg.param_interval_us, cfg.param_burst)
         self._missions = MissionService(
-            self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
+            self._submit,
+            cfg.mission_timeout_us,
+            cfg.mission_max_items,
+            cfg.mission_retry_min_us,
+            cfg.mission_retry_max_us,
         )
         self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
         self._long: dict[LongCommand, cmds.PendingLongCommand] = {}

@@ -18,15 +18,24 @@ before it ever downloaded is not timed out. Float x, y are converted to the _INT
 Upload is atomic: items are converted (``convert.mission_item_from_wire``) as they arrive, so an
 unsupported command or frame aborts at once with the matching MAV_MISSION_* result, but the plan is
 handed to the firmware (one ``UploadPlan``) only when the last item is in; until then, and after
-any failure or timeout, the old plan stays. A missing item is re-requested every
-``timeout_us`` (1500 ms, the mavlink.io default) up to ``retries`` times, then the transfer ends
-with MISSION_ACK OPERATION_CANCELLED. A resent item is answered again (the next request, or the
-final ACK when it was the last one, for as long as no new transfer started: a client whose
-final MISSION_ACK was lost resends its last item until it hears it). Converted items are checked
-against the range rules of the commands they mirror (``ranges``). The wire items of an accepted
-upload are kept so a download returns exactly what was uploaded. No docs/model.md equation;
-positions
-via ``convert`` (docs/model.md 1.4).
+any failure or timeout, the old plan stays. Converted items are checked against the range rules of
+the commands they mirror (``ranges``). The wire items of an accepted upload are kept so a download
+returns exactly what was uploaded.
+
+Retry timing (docs/mavlink.md 3.4, PX4's MavlinkMissionManager: 250 ms re-request, 5 s protocol
+timeout). A missing item is re-requested after the link's retransmission timeout
+``RetryTimer.rto_us``: the round trip from a request to its item is measured on requests sent
+once (Karn's rule) and smoothed as TCP does (RFC 6298: ``srtt += (r - srtt) / 8``,
+``rttvar += (|r - srtt| - rttvar) / 4``, ``rto = srtt + 4 rttvar``), clamped to
+``retry_min_us`` .. ``retry_max_us`` (100 .. 250 ms; 250 ms before any sample, PX4's fixed
+value). A slow radio link so keeps PX4's 250 ms, a loopback link re-requests after 100 ms. The
+transfer ends with MISSION_ACK OPERATION_CANCELLED when no wanted item came for ``timeout_us``
+(5 s). An item other than the one requested (a late or duplicated copy, or the client's resend
+of its last item after our request was lost) is ignored, as PX4 ignores it: the timer asks again,
+and answering every stray copy at once would keep a duplicate echoing for the rest of the
+transfer. A resent last item is answered with the final ACK again, for as long as no new
+transfer started (a client whose final MISSION_ACK was lost resends its last item until it
+hears it). No docs/model.md equation; positions via ``convert`` (docs/model.md 1.4).
 """
 
 from __future__ import annotations
@@ -71,14 +80,47 @@ Submit = Callable[[Command], CommandResult]
 
 
 @dataclass
+class RetryTimer:
+    """A link's mission retransmission timeout [us] from measured round trips (RFC 6298 2, with
+    the PX4 bounds; see the module docstring). Mutable, one per link."""
+
+    retry_min_us: int
+    retry_max_us: int
+    srtt_us: float | None = None
+    rttvar_us: float = 0.0
+
+    def sample(self, rtt_us: int) -> None:
+        """A round trip of a request answered without a re-request [us]."""
+        if self.srtt_us is None:
+            self.srtt_us = float(rtt_us)
+            self.rttvar_us = rtt_us / 2.0
+            return
+        self.rttvar_us += (abs(rtt_us - self.srtt_us) - self.rttvar_us) / 4.0
+        self.srtt_us += (rtt_us - self.srtt_us) / 8.0
+
+    @property
+    def rto_us(self) -> int:
+        if self.srtt_us is None:
+            return self.retry_max_us
+        rto = self.srtt_us + 4.0 * self.rttvar_us
+        return int(min(max(rto, self.retry_min_us), self.retry_max_us))
+
+
+@dataclass
 class _Upload:
     mission_type: int
     count: int
     peer: tuple[int, int]
     wire: list[convert.MissionItemWire] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
+    requested_us: int = 0
+    """When the wanted item was first requested (the round-trip sample starts here)."""
     deadline_us: int = 0
-    retries: int = 0
+    """When the wanted item is requested again."""
+    progress_us: int = 0
+    """When the last wanted item (or the count) arrived; the transfer times out from here."""
+    rerequested: bool = False
+    """The wanted item was requested more than once (its round trip is ambiguous: no sample)."""
 
 
 @dataclass(frozen=True)
@@ -101,15 +143,27 @@ class MissionLinkState:
     float_items: bool = False
     """The peer speaks the float protocol (MISSION_REQUEST / MISSION_ITEM): learnt from the last
     request or item it sent."""
+    timer: RetryTimer | None = None
+    """The link's retransmission timeout (made by the service on the first upload)."""
 
 
 class MissionService:
     """The vehicle's stored wire plans and the protocol state machines of every link."""
 
-    def __init__(self, submit: Submit, timeout_us: int, retries: int, max_items: int) -> None:
+    def __init__(
+        self,
+        submit: Submit,
+        timeout_us: int,
+        max_items: int,
+        retry_min_us: int = 100_000,
+        retry_max_us: int = 250_000,
+    ) -> None:
+        if not 0 < retry_min_us <= retry_max_us <= timeout_us:
+            raise ValueError("need 0 < retry_min_us <= retry_max_us <= timeout_us")
         self._submit = submit
         self._timeout_us = timeout_us
-        self._retries = retries
+        self._retry_min_us = retry_min_us
+        self._retry_max_us = retry_max_us
         self._max_items = max_items
         self._stored: dict[int, tuple[convert.MissionItemWire, ...]] = {}
 
@@ -138,8 +192,8 @@ class MissionService:
         if count == 0:
             self._commit(st, mtype, peer, [], [], -1, t_us, emit, notify)
             return
-        st.upload = _Upload(mtype, count, peer, deadline_us=t_us + self._timeout_us)
-        emit(_request(peer, 0, mtype, st.float_items))
+        st.upload = up = _Upload(mtype, count, peer, progress_us=t_us)
+        self._request(st, up, t_us, emit)
 
     def on_item(
         self,
@@ -190,12 +244,10 @@ class MissionService:
             ):
                 emit(_ack(peer, done.ack_type, mtype))
             return
-        expected = len(up.wire)
-        if seq != expected:
-            # A resend of an item we already have (our request was lost) or a skip: ask again.
-            emit(_request(peer, expected, mtype, st.float_items))
-            up.deadline_us = t_us + self._timeout_us
-            return
+        if seq != len(up.wire):
+            return  # a stray copy: the retry timer asks for the wanted item (module docstring)
+        if not up.rerequested:
+            self._timer(st).sample(t_us - up.requested_us)
         item = convert.mission_item_from_wire(
             seq,
             wire.frame,
@@ -224,10 +276,9 @@ class MissionService:
             return
         up.wire.append(wire)
         up.items.append(item)
-        up.retries = 0
+        up.progress_us = t_us
         if len(up.wire) < up.count:
-            up.deadline_us = t_us + self._timeout_us
-            emit(_request(peer, len(up.wire), mtype, st.float_items))
+            self._request(st, up, t_us, emit)
             return
         st.upload = None
         self._commit(st, mtype, peer, up.wire, up.items, seq, t_us, emit, notify)
@@ -253,12 +304,25 @@ class MissionService:
         emit(_ack(peer, ack_type, mtype))
         st.completed = _Completed(mtype, peer, last_seq, ack_type)
 
+    def _timer(self, st: MissionLinkState) -> RetryTimer:
+        if st.timer is None:
+            st.timer = RetryTimer(self._retry_min_us, self._retry_max_us)
+        return st.timer
+
+    def _request(self, st: MissionLinkState, up: _Upload, t_us: int, emit: Emit) -> None:
+        """First request of the next wanted item."""
+        up.requested_us = t_us
+        up.rerequested = False
+        up.deadline_us = t_us + self._timer(st).rto_us
+        emit(_request(up.peer, len(up.wire), up.mission_type, st.float_items))
+
     def poll(self, st: MissionLinkState, t_us: int, emit: Emit, notify: Notify) -> None:
-        """Timeouts: re-request the missing item, or give up after ``retries``."""
+        """Timers: re-request the wanted item after the link's timeout, or give up when no
+        wanted item came for ``timeout_us``."""
         up = st.upload
         if up is None or t_us < up.deadline_us:
             return
-        if up.retries >= self._retries:
+        if t_us - up.progress_us >= self._timeout_us:
             st.upload = None
             emit(_ack(up.peer, hgar.MAV_MISSION_OPERATION_CANCELLED, up.mission_type))
             notify(
@@ -266,10 +330,10 @@ class MissionService:
                 f"Plan upload timed out at item {len(up.wire)}; old kept",
             )
             return
-        up.retries += 1
-        up.deadline_us = t_us + self._timeout_us
+        up.rerequested = True
+        up.deadline_us = t_us + self._timer(st).rto_us
         if not up.wire:
-            # Nothing came yet: perhaps the peer speaks only the other flavour; ask in it.
+            # Nothing came yet: perhaps the peer speaks only the other flavour; alternate.
             st.float_items = not st.float_items
         emit(_request(up.peer, len(up.wire), up.mission_type, st.float_items))
 

@@ -3,7 +3,6 @@ timeouts and retries, atomicity, resends, errors, clear, set current, events."""
 
 from __future__ import annotations
 
-import itertools
 import math
 import struct
 
@@ -252,37 +251,68 @@ def test_float_item_with_non_finite_position_is_refused():
     assert any("refused" in t for t in texts(replies))
 
 
-def test_timed_out_upload_retries_then_gives_up_and_keeps_the_old_plan():
+def _silent_after_first_item(ep, gcs, rtt_us, t0=1_000_000, until_us=6_000_000):
+    """Count of 3, item 0 answered ``rtt_us`` after its request, then silence; returns the
+    re-requests of item 1 as (t, seq) and the ACKs, pumped every 1 ms."""
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 3, 0), t0)
+    _talk(ep, gcs, PLANS[MissionType.MISSION][0], t0 + rtt_us)
+    requests, acks = [], []
+    for t in range(t0 + rtt_us + 1000, t0 + rtt_us + until_us, 1000):
+        replies = gcs.decode(ep.pump(t))
+        requests += [(t - t0 - rtt_us, m.seq) for m in of_type(replies, "MISSION_REQUEST_INT")]
+        acks += [(t - t0 - rtt_us, m.type) for m in of_type(replies, "MISSION_ACK")]
+    return requests, acks
+
+
+@pytest.mark.parametrize(
+    ("rtt_us", "rto_us"),
+    # RFC 6298 after one sample r: srtt = r, rttvar = r / 2, rto = 3 r, clamped to 100..250 ms.
+    [(10_000, 100_000), (50_000, 150_000), (70_000, 210_000), (200_000, 250_000)],
+)
+def test_missing_item_is_re_requested_after_the_measured_timeout_within_px4_bounds(rtt_us, rto_us):
+    ep, _fw, gcs = _setup()
+    requests, _ = _silent_after_first_item(ep, gcs, rtt_us, until_us=2_000_000)
+    assert {seq for _, seq in requests} == {1}
+    times = [t for t, _ in requests]
+    assert times[:4] == [rto_us * k for k in range(1, 5)]
+
+
+def test_silent_upload_ends_cancelled_5_s_after_the_last_item_and_keeps_the_old_plan():
     ep, fw, gcs = _setup()
     old = PLANS[MissionType.MISSION][:2]
     _upload(ep, gcs, 0, old)
     fw.commands.clear()
-    t0 = 1_000_000
-    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 3, 0), t0)
-    _talk(ep, gcs, PLANS[MissionType.MISSION][0], t0 + 10_000)  # then the client goes silent
-    requests, acks = [], []
-    for t in range(t0 + 20_000, t0 + 20_000_000, 10_000):
-        replies = gcs.decode(ep.pump(t))
-        requests += [(t, m.seq) for m in of_type(replies, "MISSION_REQUEST_INT")]
-        acks += of_type(replies, "MISSION_ACK")
-    assert [seq for _, seq in requests] == [1] * 5  # the missing item, re-requested 5 times
-    gaps = [b - a for (a, _), (b, _) in itertools.pairwise(requests)]
-    assert all(abs(g - TIMEOUT_US) <= 10_000 for g in gaps)
-    (ack,) = acks
-    assert ack.type == hgar.MAV_MISSION_OPERATION_CANCELLED
+    requests, acks = _silent_after_first_item(ep, gcs, 10_000)
+    assert acks == [(5_000_000, hgar.MAV_MISSION_OPERATION_CANCELLED)]
+    assert [t for t, _ in requests] == [100_000 * k for k in range(1, 50)]
     assert fw.of_type(UploadPlan) == []
     assert all(_same(a, b) for a, b in zip(_download(ep, gcs, 0, 30_000_000), old, strict=True))
 
 
-def test_resent_items_are_answered_again():
+def test_before_any_round_trip_the_first_request_is_repeated_after_250_ms():
+    ep, _fw, gcs = _setup()
+    _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 0), 1000)
+    seen = []
+    for t in range(2000, 1000 + 600_000, 1000):
+        seen += [(t - 1000, m.get_type()) for m in gcs.decode(ep.pump(t))]
+    # The other flavour every time, for a float-only client (docs/mavlink.md 3.4).
+    assert seen == [(250_000, "MISSION_REQUEST"), (500_000, "MISSION_REQUEST_INT")]
+
+
+def test_stray_copies_are_ignored_and_a_resent_last_item_gets_the_final_ack_again():
     ep, fw, gcs = _setup()
     items = PLANS[MissionType.RALLY]
     _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 2), 1000)
     first = of_type(_talk(ep, gcs, items[0], 2000), "MISSION_REQUEST_INT")
-    again = of_type(_talk(ep, gcs, items[0], 3000), "MISSION_REQUEST_INT")  # our request lost
-    assert [m.seq for m in first] == [m.seq for m in again] == [1]
-    ack1 = of_type(_talk(ep, gcs, items[1], 4000), "MISSION_ACK")
-    ack2 = of_type(_talk(ep, gcs, items[1], 5000), "MISSION_ACK")  # our ACK lost
+    assert [m.seq for m in first] == [1]
+    # A duplicate of item 0 (or the client's resend after our request was lost) is not answered
+    # at once: answering every copy would keep a duplicate echoing (PX4 ignores it too) ...
+    assert _talk(ep, gcs, items[0], 3000) == []
+    # ... the timer asks again: 1 ms round trip -> 100 ms (the lower bound).
+    later = [gcs.decode(ep.pump(t)) for t in range(3000, 110_000, 1000)]
+    assert [(i, m.seq) for i, r in enumerate(later) for m in r] == [(99, 1)]
+    ack1 = of_type(_talk(ep, gcs, items[1], 120_000), "MISSION_ACK")
+    ack2 = of_type(_talk(ep, gcs, items[1], 60_000_000), "MISSION_ACK")  # our ACK lost, late
     assert [a.type for a in ack1] == [a.type for a in ack2] == [hgar.MAV_MISSION_ACCEPTED]
     assert len(fw.of_type(UploadPlan)) == 1
 
