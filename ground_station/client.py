@@ -98,7 +98,12 @@ NO_YAW_RATE_TYPE_MASK = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 STATUSTEXT_CHUNK_LEN = 50
 MISSION_TIMEOUT_S = 1.5
 """MISSION_COUNT / ITEM resend interval [vehicle s] (docs/mavlink.md 3: 1500 ms)."""
-MISSION_RETRIES = 5
+MISSION_RETRIES = 10
+"""Resends of one MISSION_COUNT or item without an answer before an upload gives up: enough
+for a link that loses a third of the datagrams each way (0.51^10: one upload in 800)."""
+MISSION_REQUEST_RETRY_S = 0.25
+"""A download re-requests a missing MISSION_COUNT or item after this [vehicle s] (PX4's
+mission retry timeout)."""
 COMMAND_RESEND_S = 0.5
 """Resend a COMMAND_* that has no ACK after this long [vehicle s] (MAVSDK's interval)."""
 STALE_ANSWER_S = 5.0
@@ -1010,19 +1015,29 @@ class Client:
                     counts.add(m.param_count)
                 return bool(counts) and len(by_index) >= max(counts)
 
-            with self._send_lock:
-                self.mav.param_request_list_send(self.target_system or 0, self.target_component)
+            def request_list() -> None:
+                with self._send_lock:
+                    self.mav.param_request_list_send(self.target_system or 0, self.target_component)
+
+            request_list()
             with self._cv:
                 done = self._wait(drain, min(timeout_s, 5.0))
-            for _ in range(3):
-                if done or not counts:
-                    break
-                for index in range(max(counts)):
-                    if index not in by_index:
-                        with self._send_lock:
-                            self.mav.param_request_read_send(
-                                self.target_system or 0, self.target_component, b"", index
-                            )
+                expired = self._deadline(timeout_s)
+            # On a lossy link: ask again for the list until a count is known, then for every
+            # index still missing, round after round, until done or ``timeout_s``.
+            while not done:
+                with self._cv:
+                    if expired():
+                        break
+                if not counts:
+                    request_list()
+                else:
+                    for index in range(max(counts)):
+                        if index not in by_index:
+                            with self._send_lock:
+                                self.mav.param_request_read_send(
+                                    self.target_system or 0, self.target_component, b"", index
+                                )
                 with self._cv:
                     done = self._wait(drain, PARAM_RETRY_S)
         if not done:
@@ -1087,6 +1102,65 @@ class Client:
 
                 send_item()
                 last_sent = send_item
+
+    def download_mission(
+        self, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION, timeout_s: float = 60.0
+    ) -> list[WireItem]:
+        """Download a plan (MISSION_REQUEST_LIST, MISSION_COUNT, MISSION_REQUEST_INT for each
+        item, MISSION_ACK); a missing answer is asked for again every
+        ``MISSION_REQUEST_RETRY_S``. Raises TimeoutError after ``timeout_s`` of vehicle time."""
+        ts, tc = self.target_system or 0, self.target_component
+        items: list[WireItem] = []
+        count: int | None = None
+        with self._inbox("MISSION_COUNT", "MISSION_ITEM_INT") as inbox:
+
+            def ask() -> None:
+                with self._send_lock:
+                    if count is None:
+                        self.mav.mission_request_list_send(ts, tc, mission_type)
+                    else:
+                        self.mav.mission_request_int_send(ts, tc, len(items), mission_type)
+
+            def answer() -> Any:
+                while inbox.messages:
+                    m = inbox.messages.popleft()
+                    if getattr(m, "mission_type", 0) != mission_type:
+                        continue
+                    if count is None and m.get_type() == "MISSION_COUNT":
+                        return m
+                    if count is not None and m.get_type() == "MISSION_ITEM_INT":
+                        if m.seq == len(items):
+                            return m
+                return None
+
+            with self._cv:
+                expired = self._deadline(timeout_s)
+            while count is None or len(items) < count:
+                ask()
+                with self._cv:
+                    msg = self._wait(answer, MISSION_REQUEST_RETRY_S)
+                    if msg is None and expired():
+                        got = f"{len(items)} of {count}" if count is not None else "no count"
+                        raise TimeoutError(f"mission download incomplete: {got}")
+                if msg is None:
+                    continue
+                if count is None:
+                    count = int(msg.count)
+                    continue
+                items.append(
+                    WireItem(
+                        msg.frame,
+                        msg.command,
+                        (msg.param1, msg.param2, msg.param3, msg.param4),
+                        msg.x,
+                        msg.y,
+                        msg.z,
+                        bool(msg.autocontinue),
+                    )
+                )
+        with self._send_lock:
+            self.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        return items
 
     @staticmethod
     def _item_wire(seq: int, item: PlanItem | WireItem, origin: GeoOrigin | None) -> tuple:

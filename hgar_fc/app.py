@@ -218,6 +218,9 @@ class RunSummary:
     """Datagrams the kernel dropped for a full receive buffer (None: unknown)."""
     faults: dict[str, int] | None = None
     """Exceptions contained at the endpoint, by kind (None or empty: none)."""
+    commands_executed: int = 0
+    command_repeats: int = 0
+    """Command copies answered without executing them (resends, network duplicates)."""
 
     def line(self) -> str:
         jitter = (
@@ -229,7 +232,8 @@ class RunSummary:
         return (
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
-            f"frames in {self.frames_in} out {self.frames_out}"
+            f"frames in {self.frames_in} out {self.frames_out}, commands executed "
+            f"{self.commands_executed} (repeats answered {self.command_repeats})"
             + ("" if self.kernel_drops is None else f", kernel drops {self.kernel_drops}")
             + ("" if self.signing is None else f", {self.signing}")
             + (
@@ -564,6 +568,8 @@ class Emulator:
             signing=None if guard is None else guard.counters.line(),
             faults=dict(self.endpoint.stats.faults),
             kernel_drops=self.transport.kernel_drops(),
+            commands_executed=self.endpoint.stats.commands_executed,
+            command_repeats=self.endpoint.stats.command_repeats,
         )
 
     def save_params(self) -> Path | None:

@@ -68,6 +68,10 @@ _MESSAGE_ID_MAX = 0xFFFFFF
 _MESSAGE_INTERVAL_ID_MAX = 0xFFFF
 """MESSAGE_INTERVAL.message_id is a uint16."""
 
+RECENT_COMMAND_FRAMES = 32
+"""Command frames remembered per link to recognise network duplicates (same bytes, same
+sequence number): a sender's 32 consecutive frames never share a sequence number."""
+
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
@@ -154,6 +158,10 @@ class EndpointStats:
     snapshot_errors: int = 0
     """``snapshot()`` calls that raised (the firmware had no state yet)."""
     frames_out: int = 0
+    commands_executed: int = 0
+    """COMMAND_LONG / COMMAND_INT handed to the firmware (the endpoint's own requests aside)."""
+    command_repeats: int = 0
+    """Copies answered from memory, never executed: resends and network duplicates."""
 
 
 class _Outbox:
@@ -176,6 +184,7 @@ class _Link:
         "missions",
         "outbox",
         "param_cursor",
+        "recent_commands",
         "rx",
         "send",
         "signed",
@@ -193,6 +202,9 @@ class _Link:
         self.missions = MissionLinkState()
         self.last_landed: int | None = None
         self.signed = signed
+        self.recent_commands: dict[bytes, tuple[bytes, CommandResult]] = {}
+        """The link's last command frames (whole frames, so sequence number included) with
+        their dedupe key and answer: a copy of one of them is a network duplicate."""
 
 
 class MavlinkEndpoint:
@@ -609,6 +621,10 @@ class MavlinkEndpoint:
         lk = self._links.get(lc.link)
         if lk is None:
             return
+        recent = lk.recent_commands
+        for frame, (key, _) in list(recent.items()):
+            if key == lc.key:
+                recent[frame] = (key, result)
         lk.send(cmds.ack_message(lc.command, result, lc.sender_system, lc.sender_component))
         if ev.result in _REFUSALS and ev.reason:
             self._notify(lk, Severity.WARNING, ev.reason)
@@ -664,13 +680,19 @@ class MavlinkEndpoint:
 
     def _on_command_long(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us)
+            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us, bytes(msg.get_msgbuf()))
 
     def _on_command_int(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us)
+            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us, bytes(msg.get_msgbuf()))
 
-    def _on_command(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> None:
+    def _on_command(
+        self, link: _Link, args: cmds.CommandArgs, t_us: int, frame: bytes = b""
+    ) -> None:
+        """Answer a command; execute it unless it is a copy of one already executed: a resend
+        (``CommandDeduper``: the sender's last command, within its window) or a network
+        duplicate of any of the link's recent command frames (identical bytes, whatever came
+        between: a link that duplicates and reorders must not take off twice)."""
         local = self._local_commands.get(args.command)
         if local is not None:
             # Requests answered here have no side effect: a repeat is a new question (its
@@ -687,13 +709,21 @@ class MavlinkEndpoint:
             return
         key = args.dedupe_key()
         cached = self._dedupe.lookup(link.key, key, t_us)
+        if cached is None and frame in link.recent_commands:
+            cached = link.recent_commands[frame][1]
         if cached is not None:
+            self.stats.command_repeats += 1
             if cached.result is Result.IN_PROGRESS:
                 cached = CommandResult(Result.IN_PROGRESS, progress=self._progress(t_us))
             self._ack(link, args, cached)
             return
         result = self._execute(args, t_us)
+        self.stats.commands_executed += 1
         self._dedupe.remember(link.key, key, t_us, result)
+        recent = link.recent_commands
+        recent[frame] = (key, result)
+        if len(recent) > RECENT_COMMAND_FRAMES:
+            del recent[next(iter(recent))]
         self._ack(link, args, result)
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
