@@ -21,7 +21,8 @@ Task table (base 1 kHz, table order within a tick, docs/architecture.md 2):
   mavlink     1000 Hz  receive every datagram, feed the endpoint, pump every link, send. The paced
                        runner also runs it as soon as a datagram arrives, so a command is handled
                        and answered at once; the next firmware update (<= 2 ms) acts on it
-  links       1 Hz     forget endpoint links the transport has forgotten (bounded peer table)
+  links       1 Hz     forget endpoint links the transport has forgotten (also done at once by
+                       the I/O task when a newcomer pushed one out; ground stations' are parked)
   tlog        1 Hz     flush the telemetry log (only with a log)
   pace        1 Hz     paced runs: say at once (console and STATUSTEXT) when the requested speedup
                        is not kept, with the factor achieved (``hgar_fc.pace``)
@@ -97,6 +98,8 @@ payload of a 1500-byte Ethernet MTU, so remote links never fragment). PX4 packs 
 QGC, MAVSDK and pymavlink parse several frames per datagram."""
 
 SLOW_TASK_RATE_HZ = 1
+MAX_PARKED_LINKS = 64
+"""Forgotten ground-station links whose state is kept for their return (docs/mavlink.md 2)."""
 
 PAYLOAD_PARAM = "SIM_PAYLOAD_KG"
 GAIN_PRESET_PARAM = "HGAR_GAIN_PRESET"
@@ -297,7 +300,9 @@ class Emulator:
             self.endpoint.add_link(TLOG, 0)
         for link in self.transport.links():
             self._adopt(link, 0)
-        self._forgotten = 0
+        self._parked: dict[LinkId, int] = {}
+        """Forgotten ground-station links -> their endpoint key, oldest first: a peer re-learned
+        gets its link back with its stream overrides and signing state (bounded)."""
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
         self.persister = Persister(
@@ -393,8 +398,10 @@ class Emulator:
     # ------------------------------------------------------------------ the I/O task (hot)
 
     def _adopt(self, link: LinkId, t_us: int) -> int:
-        key = self._next_key
-        self._next_key += 1
+        key = self._parked.pop(link, None)
+        if key is None:
+            key = self._next_key
+            self._next_key += 1
         self._key_of[link] = key
         self._link_of[key] = link
         self.endpoint.add_link(key, t_us)
@@ -416,6 +423,11 @@ class Emulator:
             datagrams = self.transport.receive()
             if datagrams:
                 self._deliver(datagrams, t_us)
+                for key in self.endpoint.take_new_gcs_links():
+                    link = self._link_of.get(key)  # type: ignore[arg-type]
+                    if link is not None:
+                        self.transport.protect(link)
+                self._reconcile_links(t_us)
         pump = self.endpoint.pump
         recorder = self._recorder
         if recorder is not None:
@@ -460,15 +472,22 @@ class Emulator:
     # ------------------------------------------------------------------ slow tasks
 
     def _reconcile_links(self, t_us: int) -> None:
-        forgotten = self.transport.counters().forgotten_links
-        if forgotten == self._forgotten:
+        """Drop (or park, for a ground station's) the endpoint links the transport forgot."""
+        forgotten = self.transport.take_forgotten()
+        if not forgotten:
             return
-        self._forgotten = forgotten
-        alive = set(self.transport.links())
-        for link in [k for k in self._key_of if k not in alive]:
-            key = self._key_of.pop(link)
+        for link in forgotten:
+            key = self._key_of.pop(link, None)
+            if key is None:
+                continue
             del self._link_of[key]
-            self.endpoint.remove_link(key)
+            park = self.endpoint.is_gcs_link(key)
+            self.endpoint.remove_link(key, park=park)
+            if park:
+                self._parked[link] = key
+                if len(self._parked) > MAX_PARKED_LINKS:
+                    oldest = next(iter(self._parked))
+                    self.endpoint.remove_link(self._parked.pop(oldest))
         self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
 
     def _check_pace(self, t_us: int) -> None:

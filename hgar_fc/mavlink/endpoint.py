@@ -72,6 +72,11 @@ RECENT_COMMAND_FRAMES = 32
 """Command frames remembered per link to recognise network duplicates (same bytes, same
 sequence number): a sender's 32 consecutive frames never share a sequence number."""
 
+NOT_GCS_TRAFFIC = frozenset({hgar.MAVLINK_MSG_ID_HEARTBEAT, hgar.MAVLINK_MSG_ID_TIMESYNC})
+"""Handled messages that do not make a link a ground station's. Every other handled message
+does (commands, parameter and mission transfers, stream requests, control): such links are kept
+against heartbeat-only newcomers (docs/mavlink.md 2, "Link table")."""
+
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
@@ -187,6 +192,7 @@ class _Outbox:
 
 class _Link:
     __slots__ = (
+        "gcs",
         "key",
         "last_landed",
         "mav",
@@ -211,6 +217,8 @@ class _Link:
         self.missions = MissionLinkState()
         self.last_landed: int | None = None
         self.signed = signed
+        self.gcs = False
+        """The link carried GCS traffic (not only ``NOT_GCS_TRAFFIC``): the transport keeps it."""
         self.recent_commands: dict[bytes, tuple[bytes, CommandResult]] = {}
         """The link's last command frames (whole frames, so sequence number included) with
         their dedupe key and answer: a copy of one of them is a network duplicate."""
@@ -249,6 +257,8 @@ class MavlinkEndpoint:
         self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
         self._long: dict[LongCommand, cmds.PendingLongCommand] = {}
         self._links: dict[Hashable, _Link] = {}
+        self._parked: dict[Hashable, _Link] = {}
+        self._new_gcs_links: list[Hashable] = []
         self._link_counter = 0
         self._snap: TelemetrySnapshot | None = None
         self._snap_t: int | None = None
@@ -299,16 +309,47 @@ class MavlinkEndpoint:
     # ------------------------------------------------------------------- links
 
     def add_link(self, link: Hashable, t_us: int = 0) -> None:
-        """Create ``link`` (idempotent). Links also appear on first ``receive``/``pump``."""
-        if link not in self._links:
+        """Create ``link`` (idempotent), or bring back a parked one with what it kept. Links
+        also appear on first ``receive``/``pump``."""
+        if link in self._links:
+            return
+        parked = self._parked.pop(link, None)
+        if parked is None:
             self._new_link(link, t_us)
+        else:
+            self._links[link] = parked
 
-    def remove_link(self, link: Hashable) -> None:
-        """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact)."""
-        self._links.pop(link, None)
+    def remove_link(self, link: Hashable, park: bool = False) -> None:
+        """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact).
+
+        ``park``: keep what the peer chose -- stream intervals (SET_MESSAGE_INTERVAL), the
+        outgoing sequence and signing state, the mission flavour and round-trip estimate -- until
+        ``add_link`` brings the link back (a ground station re-learned after its link was
+        forgotten keeps its overrides) or it is removed for good. A parked link gets nothing:
+        no events, no streams."""
+        lk = self._links.pop(link, None)
+        self._parked.pop(link, None)
         self._dedupe.forget_link(link)
         for name in [n for n, lc in self._long.items() if lc.link == link]:
             del self._long[name]
+        if park and lk is not None:
+            lk.rx.clear()
+            lk.outbox.frames.clear()
+            lk.param_cursor = ParamListCursor()
+            lk.missions.upload = lk.missions.completed = lk.missions.download = None
+            self._parked[link] = lk
+
+    def is_gcs_link(self, link: Hashable) -> bool:
+        """True once ``link`` carried GCS traffic (any handled message but ``NOT_GCS_TRAFFIC``)."""
+        lk = self._links.get(link) or self._parked.get(link)
+        return lk is not None and lk.gcs
+
+    def take_new_gcs_links(self) -> list[Hashable]:
+        """Links seen carrying GCS traffic for the first time since the last call."""
+        if not self._new_gcs_links:
+            return []
+        out, self._new_gcs_links = self._new_gcs_links, []
+        return out
 
     def links(self) -> tuple[Hashable, ...]:
         return tuple(self._links)
@@ -375,8 +416,12 @@ class MavlinkEndpoint:
             return False
         stats.frames_in += 1
         try:
-            handler = self._handlers.get(msg.get_msgId())
+            msg_id = msg.get_msgId()
+            handler = self._handlers.get(msg_id)
             if handler is not None:
+                if not link.gcs and msg_id not in NOT_GCS_TRAFFIC:
+                    link.gcs = True
+                    self._new_gcs_links.append(link.key)
                 handler(link, msg, t_us)
         except Exception as exc:
             self._fault(f"{msg.get_type()} handler", exc, t_us)

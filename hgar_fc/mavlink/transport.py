@@ -8,8 +8,14 @@ equation. Sockets live here and in the scheduler only (docs/architecture.md 5). 
 Links. A link is (local socket, remote address). Configured targets are links from the start;
 every new peer that writes to one of our sockets becomes a link, and its replies go back to its
 address from the socket it used (so each client gets its own streams). Learned links are capped
-(``MAX_LEARNED_LINKS``); when full, the one heard from least recently is forgotten, so restarted
-clients on new ephemeral ports do not accumulate. Configured targets are never forgotten.
+(``MAX_LEARNED_LINKS``), so restarted clients on new ephemeral ports do not accumulate;
+configured targets are never forgotten. The table is fair to ground stations (docs/mavlink.md 2,
+"Link table"): a link the endpoint saw carry GCS traffic (``protect``: commands, parameter or
+mission transfers, stream requests) is never pushed out by a newcomer while it was heard within
+``GCS_LINK_HOLD_S``. When the table is full, a newcomer takes the place of the least recently
+heard unprotected link; when every link is protected, of the least recently heard protected one
+silent for longer than the hold; otherwise the newcomer is not learned (counted in
+``refused_peers``). Forgotten links are handed to the caller at once (``take_forgotten``).
 
 Port plan (PX4 SITL convention, ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink and rcS), for
 ``--instance N``:
@@ -45,7 +51,7 @@ import ipaddress
 import selectors
 import socket
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -73,6 +79,9 @@ RX_BUFFER_BYTES = 4 << 20
 thousands of commands per second waits there for the next tick instead of being dropped."""
 PROC_NET_UDP = "/proc/net/udp"
 """Linux: per-socket counters, the last column being datagrams the kernel dropped."""
+GCS_LINK_HOLD_S = 10.0
+"""A protected link heard within this wall time [s] is never forgotten for a newcomer (ten GCS
+heartbeat periods: an idle QGroundControl is heard every second)."""
 MAX_DATAGRAMS_PER_SOCKET = 512
 """Per socket and ``receive()`` call, so that a flooding peer cannot starve the loop."""
 _RECV_BUFFER_BYTES = 65535
@@ -235,6 +244,8 @@ class TransportCounters:
     links: int
     forgotten_links: int
     """Learned links dropped to stay within MAX_LEARNED_LINKS."""
+    refused_peers: int = 0
+    """Datagrams of new peers not learned: the table was full of protected links."""
 
 
 @dataclass(slots=True)
@@ -259,11 +270,21 @@ class UdpTransport:
     """Non-blocking UDP sockets for a set of endpoints, with per-peer links."""
 
     def __init__(
-        self, endpoints: Sequence[EndpointSpec], *, max_learned_links: int = MAX_LEARNED_LINKS
+        self,
+        endpoints: Sequence[EndpointSpec],
+        *,
+        max_learned_links: int = MAX_LEARNED_LINKS,
+        clock_s: Callable[[], float] = time.monotonic,
     ) -> None:
+        """``clock_s``: the monotonic clock of the protection hold [s] (injectable for tests)."""
         if max_learned_links < 0:
             raise ValueError(f"max_learned_links must be >= 0, got {max_learned_links}")
         self._max_learned = max_learned_links
+        self._clock_s = clock_s
+        self._protected: dict[LinkId, float] = {}
+        """Learned links that carried GCS traffic -> wall time last heard [s]."""
+        self._forgotten_links: list[LinkId] = []
+        self._refused = 0
         self._endpoints: list[_Endpoint] = []
         self._sock_by_local: dict[tuple[str, int], socket.socket] = {}
         self._links: dict[LinkId, None] = {}
@@ -343,6 +364,8 @@ class UdpTransport:
         buf = self._buf
         view = self._view
         learned = self._learned
+        protected = self._protected
+        now_s = self._clock_s() if protected else 0.0
         # One readiness poll is cheaper than a failing recvfrom (an exception) on every socket.
         for key, _ in self._selector.select(0.0):
             ep = key.data
@@ -366,6 +389,8 @@ class UdpTransport:
                 if link in learned:
                     self._heard_seq += 1
                     learned[link] = self._heard_seq
+                    if link in protected:
+                        protected[link] = now_s
                 self._datagrams_in += 1
                 self._bytes_in += n
                 out.append((link, bytes(view[:n])))
@@ -375,18 +400,55 @@ class UdpTransport:
         if self._max_learned == 0:
             return None
         if len(self._learned) >= self._max_learned:
-            stale = min(self._learned, key=self._learned.__getitem__)
-            del self._learned[stale]
-            del self._links[stale]
-            for other in self._endpoints:
-                if other.local == stale.local:
-                    other.peers.pop(stale.remote, None)
-            self._forgotten += 1
+            stale = self._evictable()
+            if stale is None:
+                self._refused += 1
+                return None
+            self.forget(stale)
         link = LinkId(ep.local, Address(*addr[:2]))
         ep.peers[link.remote] = link
         self._links[link] = None
         self._learned[link] = self._heard_seq
         return link
+
+    def _evictable(self) -> LinkId | None:
+        """The link a newcomer may replace (module docstring), or None."""
+        learned = self._learned
+        protected = self._protected
+        plain = [link for link in learned if link not in protected]
+        if plain:
+            return min(plain, key=learned.__getitem__)
+        if not protected:
+            return None
+        quiet = min(protected, key=protected.__getitem__)
+        if self._clock_s() - protected[quiet] > GCS_LINK_HOLD_S:
+            return quiet
+        return None
+
+    def protect(self, link: LinkId) -> None:
+        """``link`` carries GCS traffic: keep it against newcomers while it is heard."""
+        if link in self._learned:
+            self._protected[link] = self._clock_s()
+
+    def forget(self, link: LinkId) -> None:
+        """Drop a learned link (configured targets stay); the caller hears of it in
+        ``take_forgotten``."""
+        if self._learned.pop(link, None) is None:
+            return
+        self._protected.pop(link, None)
+        self._links.pop(link, None)
+        for ep in self._endpoints:
+            if ep.local == link.local:
+                ep.peers.pop(link.remote, None)
+        self._forgotten += 1
+        self._forgotten_links.append(link)
+
+    def take_forgotten(self) -> list[LinkId]:
+        """Links forgotten since the last call (empty, cheaply, when none)."""
+        if not self._forgotten_links:
+            return []
+        out, self._forgotten_links = self._forgotten_links, []
+        return out
 
     def send(self, link: LinkId, data: bytes) -> bool:
         """Send one datagram on a link; False (and counted) on any error, never raises."""
@@ -446,6 +508,7 @@ class UdpTransport:
             recv_errors=self._recv_errors,
             links=len(self._links),
             forgotten_links=self._forgotten,
+            refused_peers=self._refused,
         )
 
     def close(self) -> None:
