@@ -295,14 +295,14 @@ class Emulator:
         self._key_of: dict[LinkId, int] = {}
         self._link_of: dict[int, LinkId] = {}
         self._next_key = 0
+        self._parked: dict[LinkId, int] = {}
+        """Forgotten ground-station links -> their endpoint key, oldest first: a peer re-learned
+        gets its link back with its stream overrides and signing state (bounded)."""
         if self.tlog is not None:
             self._keys = (TLOG,)
             self.endpoint.add_link(TLOG, 0)
         for link in self.transport.links():
             self._adopt(link, 0)
-        self._parked: dict[LinkId, int] = {}
-        """Forgotten ground-station links -> their endpoint key, oldest first: a peer re-learned
-        gets its link back with its stream overrides and signing state (bounded)."""
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
         self.persister = Persister(
