@@ -85,8 +85,6 @@ SPEEDUP_MIN = 0.001
 """Slowest pacing: one 1 ms tick per wall second."""
 SPEEDUP_MAX = 1000.0
 """Fastest pacing; beyond it every tick is late anyway (use --lockstep)."""
-STOP_LATENCY_S = 0.05
-"""Longest single wait of the paced runner, so a SIGTERM ends any run within about 50 ms."""
 PERSIST_RATE_HZ = 10
 """Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
 LOG = logging.getLogger("hgar-fc")
@@ -410,7 +408,8 @@ class Emulator:
 
     def _wait(self, timeout_s: float) -> bool:
         """The paced runner's wait: the transport's, remembering that data is there."""
-        if self.transport.wait(min(timeout_s, STOP_LATENCY_S)):
+        # No cap on the wait (1 s per tick at x0.001): ``stop()`` and signals end it at once.
+        if self.transport.wait(timeout_s):
             self._rx_pending = True
             return True
         return False
@@ -545,8 +544,15 @@ class Emulator:
         return self.scheduler.run_paced(cfg.speedup, wait=self._wait, ticks=ticks, until=until)
 
     def stop(self) -> None:
-        """Ask ``run()`` to return after the current tick; safe from a signal handler."""
+        """Ask ``run()`` to return after the current tick, ending a paced wait at once; safe
+        from a signal handler and from another thread."""
         self.scheduler.stop()
+        self.transport.wake()
+
+    @property
+    def wakeup_fd(self) -> int:
+        """For ``signal.set_wakeup_fd``: a signal ends the paced runner's wait at once."""
+        return self.transport.wakeup_fd
 
     @property
     def t_us(self) -> int:

@@ -16,6 +16,7 @@ line: degrees and metres AMSL (``--home``), kg (``--payload``), simulated second
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib.util
 import logging
 import signal
@@ -302,6 +303,8 @@ class _StopOnSignal:
     def install(self) -> None:
         signal.signal(signal.SIGINT, self)
         signal.signal(signal.SIGTERM, self)
+        # A signal wakes the paced runner's wait (up to 1 s per tick at x0.001) at once.
+        signal.set_wakeup_fd(self._emulator.wakeup_fd, warn_on_full_buffer=False)
 
 
 def _print(line: str) -> None:
@@ -379,4 +382,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             LOG.error("%s", problem)
     why = f"on {stopper.received}" if stopper.received else "after --duration"
     _print(f"hgar-fc stopped {why}: {emulator.summary().line()}")
+    # Everything is saved and closed: spare the interpreter's final collection of the MAVLink
+    # dialect's objects (250-350 ms of the exit after a SIGTERM, in every timing mode).
+    gc.freeze()
     return status

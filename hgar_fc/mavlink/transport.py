@@ -292,6 +292,13 @@ class UdpTransport:
         self._heard_seq = 0
         self._buf = bytearray(_RECV_BUFFER_BYTES)
         self._view = memoryview(self._buf)
+        # The self-pipe (socketpair) that ends a wait at once: ``wake()`` writes it, and so does
+        # the C-level signal handler once ``wakeup_fd`` is given to ``signal.set_wakeup_fd``.
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._wake_w.setblocking(False)
+        self.woken = False
+        """The last ``wait`` ended because of ``wake()`` or a signal."""
         self._closed = False
         self._datagrams_in = 0
         self._bytes_in = 0
@@ -306,13 +313,16 @@ class UdpTransport:
         except BaseException:
             self.close()
             raise
-        big_fd = any(ep.sock.fileno() >= _FD_SETSIZE for ep in self._endpoints)
+        big_fd = any(
+            s.fileno() >= _FD_SETSIZE for s in [self._wake_r, *(ep.sock for ep in self._endpoints)]
+        )
         # select() has microsecond timeouts; epoll and poll round up to whole milliseconds,
         # which would stretch every sub-millisecond wait of a fast paced run.
         selector_cls = selectors.DefaultSelector if big_fd else selectors.SelectSelector
         self._selector = selector_cls()
         for ep in self._endpoints:
             self._selector.register(ep.sock, selectors.EVENT_READ, ep)
+        self._selector.register(self._wake_r, selectors.EVENT_READ, None)
 
     def _open(self, spec: EndpointSpec) -> None:
         what = f"endpoint {spec.name!r}"
@@ -369,6 +379,8 @@ class UdpTransport:
         # One readiness poll is cheaper than a failing recvfrom (an exception) on every socket.
         for key, _ in self._selector.select(0.0):
             ep = key.data
+            if ep is None:
+                continue  # the wake-up pipe: ``wait`` drains it
             recvfrom_into = ep.sock.recvfrom_into
             peers = ep.peers
             for _ in range(MAX_DATAGRAMS_PER_SOCKET):
@@ -466,12 +478,41 @@ class UdpTransport:
         return True
 
     def wait(self, timeout_s: float) -> bool:
-        """Block up to ``timeout_s`` until a socket is readable; True if one is."""
-        if self._closed or not self._endpoints:
+        """Block up to ``timeout_s`` until a socket is readable (True) or ``wake()`` or a signal
+        ends the wait (False, ``woken`` set); False on timeout."""
+        self.woken = False
+        if self._closed:
             if timeout_s > 0.0:
                 time.sleep(timeout_s)
             return False
-        return bool(self._selector.select(timeout_s if timeout_s > 0.0 else 0.0))
+        data = False
+        for key, _ in self._selector.select(timeout_s if timeout_s > 0.0 else 0.0):
+            if key.data is None:
+                self._drain_wakeups()
+            else:
+                data = True
+        return data
+
+    @property
+    def wakeup_fd(self) -> int:
+        """File descriptor for ``signal.set_wakeup_fd``: a signal then ends ``wait`` at once."""
+        return self._wake_w.fileno()
+
+    def wake(self) -> None:
+        """End the current (or the next) ``wait`` at once; safe from a signal handler and from
+        another thread."""
+        try:
+            self._wake_w.send(b"\0")
+        except OSError:  # full (a wake-up is pending anyway) or closed
+            pass
+
+    def _drain_wakeups(self) -> None:
+        self.woken = True
+        try:
+            while self._wake_r.recv(256):
+                pass
+        except OSError:
+            pass
 
     def receive_buffer_bytes(self) -> int:
         """The smallest receive buffer the kernel granted an endpoint socket [bytes]."""
@@ -522,6 +563,8 @@ class UdpTransport:
             selector.close()
         for ep in self._endpoints:
             ep.sock.close()
+        self._wake_r.close()
+        self._wake_w.close()
 
     def __enter__(self) -> UdpTransport:
         return self
