@@ -409,6 +409,12 @@ class MavlinkEndpoint:
                 stats.frames_rejected += 1
                 self._announce_signing_drop(verdict, frame, t_us)
                 return False
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
+        if msg_id not in self._handlers:
+            # CRC-valid (the framer checked it with the message's CRC extra) and nothing to do:
+            # not decoded, a third of a flood's cost (docs/mavlink.md 2, "Load").
+            stats.frames_in += 1
+            return True
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
@@ -416,7 +422,6 @@ class MavlinkEndpoint:
             return False
         stats.frames_in += 1
         try:
-            msg_id = msg.get_msgId()
             handler = self._handlers.get(msg_id)
             if handler is not None:
                 if not link.gcs and msg_id not in NOT_GCS_TRAFFIC:

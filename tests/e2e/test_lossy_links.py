@@ -93,9 +93,7 @@ def _received_commands(tlog) -> int:
     return n
 
 
-def test_30_percent_loss_with_duplicates_and_reordering_loses_and_repeats_nothing(
-    launch, tmp_path
-):
+def test_30_percent_loss_with_duplicates_and_reordering_loses_and_repeats_nothing(launch, tmp_path):
     tlog = tmp_path / "lossy.tlog"
     v = launch("--lockstep", "--tlog", str(tlog))
     direct = v.client()

@@ -1,0 +1,276 @@
+"""Load on a real-time ``hgar-fc`` (issue 10 item 8): five ground stations asking for 50 Hz
+streams plus a 10,000 messages/s flood from another peer for 10 s.
+
+Two runs of the vehicle at ``--speedup 1``, the same five links in each: a reference run without
+the flood, then the run with it. Figures (printed by ``tools/bench.py``, not asserted; the issue's
+target in brackets):
+
+* ``load_overrun_frac_ref`` / ``load_overrun_frac_flood`` [< 0.01 on an idle machine]: overruns
+  (ticks that started more than one period late) / ticks, from each run's exit summary;
+* ``load_cpu_share_ref`` / ``load_cpu_share_flood``: process CPU / wall (1.0 = one core);
+* ``load_link_rate_min_hz`` / ``load_link_rate_max_hz``: the slowest and fastest of the five
+  links' ATTITUDE rate during the flood, in vehicle time (received samples / span of their
+  ``time_boot_ms``) [50], and ``load_link_gap_max_ms`` the longest gap between two of them;
+* ``load_link_samples_lost_frac``: 50 Hz samples missing on the five links during the flood;
+* ``load_flood_sent``: flood datagrams sent; ``load_kernel_drops``: of them, dropped by the
+  kernel for a full receive buffer (from the summary);
+* ``load_rss_before_mb`` / ``load_rss_after_mb``: the vehicle's resident memory once the links
+  run and at the end of the flood [bounded];
+* ``load_rx_cost_us``: the vehicle's cost of one flood message (receive, decode, handle),
+  measured in process on the same frames: ``1e6 / load_rx_cost_us`` messages/s is what one
+  idle core can take beside the loop;
+* ``load_loadavg_1min``: the machine's load average when the flood run started (the target is
+  for an idle machine; compare with the reference run's figures).
+
+Run it in a private network namespace so that its ports meet nobody (docs/testing.md)::
+
+    unshare -n bash -c 'ip link set lo up; .venv/bin/python tools/bench.py --only emulator_load'
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+import os
+import re
+import selectors
+import signal
+import socket
+import time
+
+from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
+from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
+from tools.benchmarks.emulator import _start
+
+hgar = register_hgar_dialect()
+
+LINKS = 5
+STREAM_HZ = 50
+MAIN_STREAMS = (
+    hgar.MAVLINK_MSG_ID_ATTITUDE,
+    hgar.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    hgar.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    hgar.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    hgar.MAVLINK_MSG_ID_VFR_HUD,
+    hgar.MAVLINK_MSG_ID_HGAR_STATUS,
+)
+FLOOD_RATE = 10_000
+"""Messages per second, one per datagram."""
+FLOOD_S = 10.0
+SETTLE_S = 2.0
+"""Wall seconds the links run before a phase is measured."""
+_SUMMARY = re.compile(
+    r"sim (?P<sim>[0-9.]+) s in [0-9.]+ s wall \(x[0-9.]+, cpu (?P<cpu>[0-9.]+)%\).*"
+    r"overruns (?P<overruns>\d+)"
+)
+_DROPS = re.compile(r"kernel drops (\d+)")
+
+
+def _rss_mb(pid: int) -> float:
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def _flood_frames() -> list[bytes]:
+    """Heartbeats, parameter reads and messages the vehicle decodes but does not handle."""
+    mav = hgar.MAVLink(None, 42, 191)
+    frames = []
+    for i in range(300):
+        kind = i % 3
+        if kind == 0:
+            msg = hgar.MAVLink_heartbeat_message(
+                hgar.MAV_TYPE_ONBOARD_CONTROLLER, hgar.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+            )
+        elif kind == 1:
+            msg = hgar.MAVLink_param_request_read_message(0, 0, b"", i % 80)
+        else:
+            msg = hgar.MAVLink_attitude_message(i, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
+        frames.append(msg.pack(mav))
+    return frames
+
+
+def _flood(port: int, rate: int, seconds: float) -> None:
+    """A peer sending ``rate`` messages/s for ``seconds``, one per datagram, paced in 10 ms
+    slices."""
+    frames = _flood_frames()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 16)
+    dest = ("127.0.0.1", port)
+    per_slice = rate // 100
+    t0 = time.perf_counter()
+    sent = 0
+    while (now := time.perf_counter() - t0) < seconds:
+        due = min(int(now * rate) + per_slice, int(seconds * rate))
+        while sent < due:
+            sock.sendto(frames[sent % len(frames)], dest)
+            sent += 1
+        time.sleep(0.01)
+    sock.close()
+    os._exit(0)  # a forked child: no teardown of the parent's state
+
+
+class _Links:
+    """Five ground stations on raw sockets: 50 Hz main streams, ATTITUDE samples recorded."""
+
+    def __init__(self, port: int) -> None:
+        self.dest = ("127.0.0.1", port)
+        self.sel = selectors.DefaultSelector()
+        self.links = []
+        for i in range(LINKS):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            s.setblocking(False)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
+            mav = hgar.MAVLink(None, 250 - i, 190)
+            self.links.append((s, mav))
+            self.sel.register(s, selectors.EVENT_READ, i)
+        self.samples: list[list[int]] = [[] for _ in range(LINKS)]
+        self.recording = False
+        self._hb = 0.0
+
+    def _send_all(self, make) -> None:
+        for s, mav in self.links:
+            s.sendto(make().pack(mav), self.dest)
+
+    def start_streams(self) -> None:
+        self._send_all(
+            lambda: hgar.MAVLink_heartbeat_message(
+                hgar.MAV_TYPE_GCS, hgar.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+            )
+        )
+        for msg_id in MAIN_STREAMS:
+            self._send_all(
+                lambda msg_id=msg_id: hgar.MAVLink_command_long_message(
+                    0, 1, hgar.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / STREAM_HZ,
+                    0, 0, 0, 0, 0,
+                )
+            )  # fmt: skip
+
+    def spin(self, seconds: float) -> None:
+        end = time.perf_counter() + seconds
+        while (now := time.perf_counter()) < end:
+            if now - self._hb >= 1.0:
+                self._hb = now
+                self._send_all(
+                    lambda: hgar.MAVLink_heartbeat_message(
+                        hgar.MAV_TYPE_GCS, hgar.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+                    )
+                )
+            for key, _ in self.sel.select(0.05):
+                s, mav = self.links[key.data]
+                try:
+                    while True:
+                        data = s.recv(65535)
+                        for m in mav.parse_buffer(data) or ():
+                            if self.recording and m.get_type() == "ATTITUDE":
+                                self.samples[key.data].append(m.time_boot_ms)
+                except BlockingIOError:
+                    pass
+
+    def close(self) -> None:
+        self.sel.close()
+        for s, _ in self.links:
+            s.close()
+
+
+def _summary(proc) -> tuple[float, float, int]:
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    m = _SUMMARY.search(out)
+    if m is None:
+        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}")
+    drops = _DROPS.search(out)
+    ticks = float(m["sim"]) * 1000.0
+    return (
+        int(m["overruns"]) / ticks if ticks else float("nan"),
+        float(m["cpu"]) / 100.0,
+        int(drops[1]) if drops else -1,
+    )
+
+
+def _run(flood: bool) -> dict[str, float]:
+    proc, n = _start("--no-default-targets")
+    port = GCS_LOCAL_PORT_BASE + n
+    links = _Links(port)
+    figures: dict[str, float] = {}
+    try:
+        links.start_streams()
+        links.spin(SETTLE_S)
+        figures["rss_before"] = _rss_mb(proc.pid)
+        figures["loadavg"] = os.getloadavg()[0]
+        child = None
+        if flood:
+            ctx = multiprocessing.get_context("fork")
+            child = ctx.Process(target=_flood, args=(port, FLOOD_RATE, FLOOD_S))
+            child.start()
+        links.recording = True
+        links.spin(FLOOD_S)
+        links.recording = False
+        if child is not None:
+            child.join()
+        figures["rss_after"] = _rss_mb(proc.pid)
+    finally:
+        links.close()
+        figures["overrun_frac"], figures["cpu"], figures["drops"] = _summary(proc)
+    rates, gaps, lost = [], [], 0
+    period_ms = 1000 // STREAM_HZ
+    for samples in links.samples:
+        span_ms = samples[-1] - samples[0] if len(samples) > 1 else 0
+        rates.append((len(samples) - 1) / (span_ms / 1000.0) if span_ms else 0.0)
+        gaps.append(max((b - a for a, b in itertools.pairwise(samples)), default=0))
+        lost += span_ms // period_ms + 1 - len(samples) if samples else 0
+        expected = sum(s[-1] - s[0] for s in links.samples if len(s) > 1) // period_ms + LINKS
+    figures["rate_min"], figures["rate_max"] = min(rates), max(rates)
+    figures["gap_max"] = float(max(gaps))
+    figures["lost_frac"] = lost / expected if expected else float("nan")
+    return figures
+
+
+def _rx_cost_us() -> float:
+    from hgar_fc.app import Emulator, EmulatorConfig
+    from tools.benchmarks.timing import median_us_per_call
+
+    emu = Emulator(EmulatorConfig(instance=240, default_targets=False, sensors="ideal"))
+    try:
+        emu.run_ticks = emu.scheduler.run_lockstep(ticks=20)  # a first state to answer from
+        frames = _flood_frames()
+        receive, pump = emu.endpoint.receive, emu.endpoint.pump
+        t = [emu.t_us]
+
+        def batch(n: int) -> None:
+            for i in range(n):
+                receive(frames[i % len(frames)], t[0], "flood")
+                if i % 10 == 9:  # ten messages per 1 ms tick, as at 10,000/s
+                    t[0] += 1000
+                    pump(t[0], "flood")
+
+        return median_us_per_call(batch, 3000, batches=5)[0]
+    finally:
+        emu.close()
+
+
+def bench_load() -> dict[str, float]:
+    ref = _run(flood=False)
+    run = _run(flood=True)
+    return {
+        "load_rx_cost_us": _rx_cost_us(),
+        "load_loadavg_1min": run["loadavg"],
+        "load_overrun_frac_ref": ref["overrun_frac"],
+        "load_overrun_frac_flood": run["overrun_frac"],
+        "load_cpu_share_ref": ref["cpu"],
+        "load_cpu_share_flood": run["cpu"],
+        "load_link_rate_min_hz": run["rate_min"],
+        "load_link_rate_max_hz": run["rate_max"],
+        "load_link_gap_max_ms": run["gap_max"],
+        "load_link_samples_lost_frac": run["lost_frac"],
+        "load_flood_sent": FLOOD_RATE * FLOOD_S,
+        "load_kernel_drops": float(run["drops"]),
+        "load_rss_before_mb": run["rss_before"],
+        "load_rss_after_mb": run["rss_after"],
+    }
+
+
+BENCHMARKS = {"emulator_load": bench_load}
