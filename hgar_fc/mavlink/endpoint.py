@@ -192,6 +192,7 @@ class _Outbox:
 
 class _Link:
     __slots__ = (
+        "command_seqs",
         "gcs",
         "key",
         "last_landed",
@@ -222,6 +223,9 @@ class _Link:
         self.recent_commands: dict[bytes, tuple[bytes, CommandResult]] = {}
         """The link's last command frames (whole frames, so sequence number included) with
         their dedupe key and answer: a copy of one of them is a network duplicate."""
+        self.command_seqs: dict[tuple[int, int], int] = {}
+        """Sequence number of each sender's last command frame; -1 once it changed (the sender
+        numbers its frames, so a byte-identical copy is a network duplicate)."""
 
 
 class MavlinkEndpoint:
@@ -747,14 +751,18 @@ class MavlinkEndpoint:
 
     def _on_command_long(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us, bytes(msg.get_msgbuf()))
+            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us, _frame_key(link, msg))
 
     def _on_command_int(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us, bytes(msg.get_msgbuf()))
+            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us, _frame_key(link, msg))
 
     def _on_command(
-        self, link: _Link, args: cmds.CommandArgs, t_us: int, frame: bytes = b""
+        self,
+        link: _Link,
+        args: cmds.CommandArgs,
+        t_us: int,
+        frame: tuple[bytes, bool] = (b"", False),
     ) -> None:
         """Answer a command; execute it unless it is a copy of one already executed: a resend
         (``CommandDeduper``: the sender's last command, within its window) or a network
@@ -776,8 +784,9 @@ class MavlinkEndpoint:
             return
         key = args.dedupe_key()
         cached = self._dedupe.lookup(link.key, key, t_us)
-        if cached is None and frame in link.recent_commands:
-            cached = link.recent_commands[frame][1]
+        raw, numbered = frame
+        if cached is None and numbered and raw in link.recent_commands:
+            cached = link.recent_commands[raw][1]
         if cached is not None:
             self.stats.command_repeats += 1
             if cached.result is Result.IN_PROGRESS:
@@ -787,10 +796,11 @@ class MavlinkEndpoint:
         result = self._execute(args, t_us)
         self.stats.commands_executed += 1
         self._dedupe.remember(link.key, key, t_us, result)
-        recent = link.recent_commands
-        recent[frame] = (key, result)
-        if len(recent) > RECENT_COMMAND_FRAMES:
-            del recent[next(iter(recent))]
+        if raw:
+            recent = link.recent_commands
+            recent[raw] = (key, result)
+            if len(recent) > RECENT_COMMAND_FRAMES:
+                del recent[next(iter(recent))]
         self._ack(link, args, result)
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
@@ -1022,6 +1032,20 @@ class MavlinkEndpoint:
     def _on_manual_control(self, link: _Link, msg: Any, t_us: int) -> None:
         if msg.target in (0, self.config.sysid):
             self._submit(cmds.manual_control(msg))
+
+
+def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:
+    """The command frame's bytes and whether its sender was seen numbering its command frames
+    (two with different sequence numbers): only then is a byte-identical copy a network
+    duplicate. A script that packs every frame with sequence 0 sends ARM, DISARM, ARM as
+    byte-identical ARMs, and must be armed again."""
+    sender = (msg.get_srcSystem(), msg.get_srcComponent())
+    seqs = link.command_seqs
+    last = seqs.get(sender)
+    if last != -1:
+        seq = msg.get_seq()
+        seqs[sender] = seq if last is None or last == seq else -1
+    return bytes(msg.get_msgbuf()), seqs[sender] == -1
 
 
 _Answer = tuple[CommandResult, tuple[Any, ...]]

@@ -53,3 +53,21 @@ def test_the_memory_is_bounded_per_link():
         _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND, float(i + 1)), 2000 + i)
     _send(ep, gcs, old, 100_000)
     assert len(fw.of_type(Land)) == RECENT_COMMAND_FRAMES + 2
+
+
+def test_a_sender_that_never_numbers_its_frames_is_judged_on_every_command():
+    """``msg.pack(mav)`` without ``mav.send`` leaves every frame at sequence 0: ARM, DISARM,
+    ARM are then byte-identical ARMs and the third must arm again."""
+    ep, fw, _ = _setup()
+    mav = hgar.MAVLink(None, 254, 190)  # not the set-up's numbering ground station
+
+    def frame(p1: float) -> bytes:
+        msg = hgar.MAVLink_command_long_message(
+            1, 1, C.MAV_CMD_COMPONENT_ARM_DISARM, 0, p1, 0, 0, 0, 0, 0, 0
+        )
+        return msg.pack(mav)
+
+    for t, p1 in ((1000, 1), (2000, 0), (3000, 1)):
+        ep.receive(frame(p1), t)
+        ep.pump(t)
+    assert fw.commands == [Arm(force=False), Disarm(force=False), Arm(force=False)]
