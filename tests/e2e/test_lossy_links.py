@@ -141,8 +141,9 @@ def test_100_item_upload_through_20_percent_loss_within_15_vehicle_seconds(launc
             t0 = gcs.vehicle_time_s
             assert gcs.upload_mission(plan) == mavlink.MAV_MISSION_ACCEPTED
             took_s = gcs.vehicle_time_s - t0
-            got = gcs.download_mission(timeout_s=120.0)
         finally:
             gcs.close()
+    got = v.client().download_mission()  # what the vehicle holds, read on a clean link
+    assert len(got) == PLAN_ITEMS
     assert all(_same(a, b) for a, b in zip(got, plan, strict=True))
     assert took_s <= UPLOAD_BOUND_S, f"upload took {took_s:.1f} vehicle s"
