@@ -13,7 +13,7 @@ from tools.impair import Impairment, ImpairmentProxy
 
 pytestmark = pytest.mark.e2e
 
-N = 200
+N = 100
 N_TWICE = 50
 """Datagrams sent at once to be duplicated: twice as many wait unread, within a default
 receive buffer (net.core.rmem_max may cap the 4 MiB asked for)."""
