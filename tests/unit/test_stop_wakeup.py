@@ -12,6 +12,7 @@ import signal
 
 from hgar_fc.app import Emulator, EmulatorConfig
 from hgar_fc.mavlink.transport import Address, EndpointSpec, UdpTransport
+from hgar_fc.testing.process import INSTANCES
 
 LONG_S = 120.0
 
@@ -38,7 +39,8 @@ def test_a_signal_ends_a_wait_through_the_wakeup_fd():
 
 
 def test_emulator_stop_wakes_its_paced_wait():
-    emu = Emulator(EmulatorConfig(instance=250, default_targets=False, speedup=0.001))
+    config = EmulatorConfig(instance=INSTANCES.take(), default_targets=False, speedup=0.001)
+    emu = Emulator(config)
     try:
         emu.stop()
         # The paced runner's wait, for the longest tick gap there is (1 s at x0.001) and more.

@@ -40,7 +40,7 @@ import time
 
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
-from tools.benchmarks.emulator import _start
+from tools.benchmarks.emulator import _free_instance, _start
 
 hgar = register_hgar_dialect()
 
@@ -221,8 +221,9 @@ def _run(flood: bool) -> dict[str, float]:
         span_ms = samples[-1] - samples[0] if len(samples) > 1 else 0
         rates.append((len(samples) - 1) / (span_ms / 1000.0) if span_ms else 0.0)
         gaps.append(max((b - a for a, b in itertools.pairwise(samples)), default=0))
-        lost += span_ms // period_ms + 1 - len(samples) if samples else 0
-        expected = sum(s[-1] - s[0] for s in links.samples if len(s) > 1) // period_ms + LINKS
+        if samples:
+            lost += span_ms // period_ms + 1 - len(samples)
+    expected = sum(s[-1] - s[0] for s in links.samples if len(s) > 1) // period_ms + LINKS
     figures["rate_min"], figures["rate_max"] = min(rates), max(rates)
     figures["gap_max"] = float(max(gaps))
     figures["lost_frac"] = lost / expected if expected else float("nan")
@@ -233,9 +234,11 @@ def _rx_cost_us() -> float:
     from hgar_fc.app import Emulator, EmulatorConfig
     from tools.benchmarks.timing import median_us_per_call
 
-    emu = Emulator(EmulatorConfig(instance=240, default_targets=False, sensors="ideal"))
+    emu = Emulator(
+        EmulatorConfig(instance=_free_instance(), default_targets=False, sensors="ideal")
+    )
     try:
-        emu.run_ticks = emu.scheduler.run_lockstep(ticks=20)  # a first state to answer from
+        emu.scheduler.run_lockstep(ticks=20)  # a first state to answer from
         frames = _flood_frames()
         receive, pump = emu.endpoint.receive, emu.endpoint.pump
         t = [emu.t_us]
