@@ -78,6 +78,15 @@ _MESSAGE_ID_MAX = 0xFFFFFF
 _MESSAGE_INTERVAL_ID_MAX = 0xFFFF
 """MESSAGE_INTERVAL.message_id is a uint16."""
 
+RECENT_COMMAND_FRAMES = 32
+"""Command frames remembered per link to recognise network duplicates (same bytes, same
+sequence number): a sender's 32 consecutive frames never share a sequence number."""
+
+NOT_GCS_TRAFFIC = frozenset({hgar.MAVLINK_MSG_ID_HEARTBEAT, hgar.MAVLINK_MSG_ID_TIMESYNC})
+"""Handled messages that do not make a link a ground station's. Every other handled message
+does (commands, parameter and mission transfers, stream requests, control): such links are kept
+against heartbeat-only newcomers (docs/mavlink.md 2, "Link table")."""
+
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
@@ -120,8 +129,11 @@ class EndpointConfig:
     signing: SigningConfig | None = None
     unix_clock_us: Callable[[], int] | None = field(default=None, compare=False)
     """UNIX clock [us] of the signing time (docs/mavlink.md 3.8); None: epoch_unix_us + t_us."""
-    mission_timeout_us: int = 1_500_000
-    mission_retries: int = 5
+    mission_timeout_us: int = 5_000_000
+    """An upload with no wanted item for this long ends CANCELLED (PX4's protocol timeout)."""
+    mission_retry_min_us: int = 100_000
+    mission_retry_max_us: int = 250_000
+    """Bounds of a link's adaptive re-request timeout (PX4 re-requests after 250 ms)."""
     mission_max_items: int = 1000
     command_dedupe_us: int = 1_500_000
     progress_interval_us: int = 500_000
@@ -170,6 +182,10 @@ class EndpointStats:
     snapshot_errors: int = 0
     """``snapshot()`` calls that raised (the firmware had no state yet)."""
     frames_out: int = 0
+    commands_executed: int = 0
+    """COMMAND_LONG / COMMAND_INT handed to the firmware (the endpoint's own requests aside)."""
+    command_repeats: int = 0
+    """Copies answered from memory, never executed: resends and network duplicates."""
 
 
 class _Outbox:
@@ -186,12 +202,15 @@ class _Outbox:
 
 class _Link:
     __slots__ = (
+        "command_seqs",
+        "gcs",
         "key",
         "last_landed",
         "mav",
         "missions",
         "outbox",
         "param_cursor",
+        "recent_commands",
         "rx",
         "send",
         "signed",
@@ -209,6 +228,14 @@ class _Link:
         self.missions = MissionLinkState()
         self.last_landed: int | None = None
         self.signed = signed
+        self.gcs = False
+        """The link carried GCS traffic (not only ``NOT_GCS_TRAFFIC``): the transport keeps it."""
+        self.recent_commands: dict[bytes, tuple[bytes, CommandResult]] = {}
+        """The link's last command frames (whole frames, so sequence number included) with
+        their dedupe key and answer: a copy of one of them is a network duplicate."""
+        self.command_seqs: dict[tuple[int, int], int] = {}
+        """Sequence number of each sender's last command frame; -1 once it changed (the sender
+        numbers its frames, so a byte-identical copy is a network duplicate)."""
 
 
 class MavlinkEndpoint:
@@ -246,11 +273,17 @@ class MavlinkEndpoint:
         self._logs = LogService(store, cfg.sysid, cfg.compid)
         self._params = ParamProtocol(facade.params, cfg.param_interval_us, cfg.param_burst)
         self._missions = MissionService(
-            self._submit, cfg.mission_timeout_us, cfg.mission_retries, cfg.mission_max_items
+            self._submit,
+            cfg.mission_timeout_us,
+            cfg.mission_max_items,
+            cfg.mission_retry_min_us,
+            cfg.mission_retry_max_us,
         )
         self._dedupe = cmds.CommandDeduper(cfg.command_dedupe_us)
         self._long: dict[LongCommand, cmds.PendingLongCommand] = {}
         self._links: dict[Hashable, _Link] = {}
+        self._parked: dict[Hashable, _Link] = {}
+        self._new_gcs_links: list[Hashable] = []
         self._link_counter = 0
         self._snap: TelemetrySnapshot | None = None
         self._snap_t: int | None = None
@@ -310,18 +343,49 @@ class MavlinkEndpoint:
     # ------------------------------------------------------------------- links
 
     def add_link(self, link: Hashable, t_us: int = 0) -> None:
-        """Create ``link`` (idempotent). Links also appear on first ``receive``/``pump``."""
-        if link not in self._links:
+        """Create ``link`` (idempotent), or bring back a parked one with what it kept. Links
+        also appear on first ``receive``/``pump``."""
+        if link in self._links:
+            return
+        parked = self._parked.pop(link, None)
+        if parked is None:
             self._new_link(link, t_us)
+        else:
+            self._links[link] = parked
 
-    def remove_link(self, link: Hashable) -> None:
-        """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact)."""
-        self._links.pop(link, None)
+    def remove_link(self, link: Hashable, park: bool = False) -> None:
+        """Forget ``link``: its transfers are abandoned (an upload leaves the old plan intact).
+
+        ``park``: keep what the peer chose -- stream intervals (SET_MESSAGE_INTERVAL), the
+        outgoing sequence and signing state, the mission flavour and round-trip estimate -- until
+        ``add_link`` brings the link back (a ground station re-learned after its link was
+        forgotten keeps its overrides) or it is removed for good. A parked link gets nothing:
+        no events, no streams."""
+        lk = self._links.pop(link, None)
+        self._parked.pop(link, None)
         self._ftp.forget(link)
         self._logs.forget(link)
         self._dedupe.forget_link(link)
         for name in [n for n, lc in self._long.items() if lc.link == link]:
             del self._long[name]
+        if park and lk is not None:
+            lk.rx.clear()
+            lk.outbox.frames.clear()
+            lk.param_cursor = ParamListCursor()
+            lk.missions.upload = lk.missions.completed = lk.missions.download = None
+            self._parked[link] = lk
+
+    def is_gcs_link(self, link: Hashable) -> bool:
+        """True once ``link`` carried GCS traffic (any handled message but ``NOT_GCS_TRAFFIC``)."""
+        lk = self._links.get(link) or self._parked.get(link)
+        return lk is not None and lk.gcs
+
+    def take_new_gcs_links(self) -> list[Hashable]:
+        """Links seen carrying GCS traffic for the first time since the last call."""
+        if not self._new_gcs_links:
+            return []
+        out, self._new_gcs_links = self._new_gcs_links, []
+        return out
 
     def links(self) -> tuple[Hashable, ...]:
         return tuple(self._links)
@@ -381,6 +445,12 @@ class MavlinkEndpoint:
                 stats.frames_rejected += 1
                 self._announce_signing_drop(verdict, frame, t_us)
                 return False
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
+        if msg_id not in self._handlers:
+            # CRC-valid (the framer checked it with the message's CRC extra) and nothing to do:
+            # not decoded, a third of a flood's cost (docs/mavlink.md 2, "Load").
+            stats.frames_in += 1
+            return True
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
@@ -388,8 +458,11 @@ class MavlinkEndpoint:
             return False
         stats.frames_in += 1
         try:
-            handler = self._handlers.get(msg.get_msgId())
+            handler = self._handlers.get(msg_id)
             if handler is not None:
+                if not link.gcs and msg_id not in NOT_GCS_TRAFFIC:
+                    link.gcs = True
+                    self._new_gcs_links.append(link.key)
                 handler(link, msg, t_us)
         except Exception as exc:
             self._fault(f"{msg.get_type()} handler", exc, t_us)
@@ -651,6 +724,10 @@ class MavlinkEndpoint:
         lk = self._links.get(lc.link)
         if lk is None:
             return
+        recent = lk.recent_commands
+        for frame, (key, _) in list(recent.items()):
+            if key == lc.key:
+                recent[frame] = (key, result)
         # The state the command promised goes out just before its final ACK, so a client's
         # latest HEARTBEAT / EXTENDED_SYS_STATE / HGAR_STATUS already shows it when the ACK
         # arrives (docs/architecture.md 3), not up to one stream period later.
@@ -733,13 +810,23 @@ class MavlinkEndpoint:
 
     def _on_command_long(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us)
+            self._on_command(link, cmds.CommandArgs.from_long(msg), t_us, _frame_key(link, msg))
 
     def _on_command_int(self, link: _Link, msg: Any, t_us: int) -> None:
         if self._for_us(msg.target_system, msg.target_component):
-            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us)
+            self._on_command(link, cmds.CommandArgs.from_int(msg), t_us, _frame_key(link, msg))
 
-    def _on_command(self, link: _Link, args: cmds.CommandArgs, t_us: int) -> None:
+    def _on_command(
+        self,
+        link: _Link,
+        args: cmds.CommandArgs,
+        t_us: int,
+        frame: tuple[bytes, bool] = (b"", False),
+    ) -> None:
+        """Answer a command; execute it unless it is a copy of one already executed: a resend
+        (``CommandDeduper``: the sender's last command, within its window) or a network
+        duplicate of any of the link's recent command frames (identical bytes, whatever came
+        between: a link that duplicates and reorders must not take off twice)."""
         local = self._local_commands.get(args.command)
         if local is not None:
             # Requests answered here have no side effect: a repeat is a new question (its
@@ -756,13 +843,23 @@ class MavlinkEndpoint:
             return
         key = args.dedupe_key()
         cached = self._dedupe.lookup(link.key, key, t_us)
+        raw, numbered = frame
+        if cached is None and numbered and raw in link.recent_commands:
+            cached = link.recent_commands[raw][1]
         if cached is not None:
+            self.stats.command_repeats += 1
             if cached.result is Result.IN_PROGRESS:
                 cached = CommandResult(Result.IN_PROGRESS, progress=self._progress(t_us))
             self._ack(link, args, cached)
             return
         result = self._execute(args, t_us)
+        self.stats.commands_executed += 1
         self._dedupe.remember(link.key, key, t_us, result)
+        if raw:
+            recent = link.recent_commands
+            recent[raw] = (key, result)
+            if len(recent) > RECENT_COMMAND_FRAMES:
+                del recent[next(iter(recent))]
         self._ack(link, args, result)
         if result.result is Result.IN_PROGRESS:
             name = cmds.LONG_COMMANDS.get(args.command)
@@ -997,6 +1094,20 @@ class MavlinkEndpoint:
     def _on_manual_control(self, link: _Link, msg: Any, t_us: int) -> None:
         if msg.target in (0, self.config.sysid):
             self._submit(cmds.manual_control(msg))
+
+
+def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:
+    """The command frame's bytes and whether its sender was seen numbering its command frames
+    (two with different sequence numbers): only then is a byte-identical copy a network
+    duplicate. A script that packs every frame with sequence 0 sends ARM, DISARM, ARM as
+    byte-identical ARMs, and must be armed again."""
+    sender = (msg.get_srcSystem(), msg.get_srcComponent())
+    seqs = link.command_seqs
+    last = seqs.get(sender)
+    if last != -1:
+        seq = msg.get_seq()
+        seqs[sender] = seq if last is None or last == seq else -1
+    return bytes(msg.get_msgbuf()), seqs[sender] == -1
 
 
 _Answer = tuple[CommandResult, tuple[Any, ...]]
