@@ -25,7 +25,8 @@ from hgar_fc.firmware.modes.manager import ModeManager
 from hgar_fc.firmware.modes.mission import MissionExecutor
 from hgar_fc.firmware.modes.registry import build_modes
 from hgar_fc.firmware.parameters import PRESET_NAMES, apply_preset
-from hgar_fc.firmware.payload import PayloadBelief
+from hgar_fc.firmware.payload import EstimateUse, PayloadBelief
+from hgar_fc.firmware.payload_estimator import PayloadEstimate, PayloadEstimator
 from hgar_fc.firmware.pilot import PilotInputs
 from hgar_fc.firmware.plans import MissionStore
 from hgar_fc.firmware.router import SetpointRouter
@@ -78,6 +79,18 @@ class FirmwareCore:
         self.events: list[Event] = []
         self.payload = PayloadBelief(payload_kg)
         self._payload_version = self.payload.version
+        mp = self.payload.mass
+        self.payload_estimator = PayloadEstimator(
+            airframe.table_i.robot_mass_kg,
+            airframe.gravity_m_s2,
+            rotor.k_t_n_s2,
+            airframe.arm_length_m,
+            payload_kg,
+            (mp.cg_frd_m[0], mp.cg_frd_m[1]),
+        )
+        self.estimate_use = EstimateUse()
+        self.pld_mode = 0
+        """PLD_EST_MODE: 0 off, 1 estimate only, 2 estimate and use."""
         self.flight = FlightController(
             self.payload.mass, rotor, airframe.gravity_m_s2, airframe.rotor_spin
         )
@@ -124,6 +137,8 @@ class FirmwareCore:
     def _on_param_change(self, name: str, value: float) -> None:
         if name == "HGAR_GAIN_PRESET":
             apply_preset(self.params, preset(PRESET_NAMES[int(value)]))
+        elif name == "PLD_EST_MODE" and int(value) == 2:
+            self.payload.explicit = False  # hands the belief to the estimator (precedence rule)
         self.params_dirty = True
 
     def refresh_params(self) -> None:
@@ -140,7 +155,12 @@ class FirmwareCore:
             kd_xy=p["HGAR_XY_KD"],
             k_f=drag.k_f_n_s_m if comp else NO_DRAG,
             k_fa=drag.k_fa_n_m_s_rad if comp else NO_DRAG,
+            ki_xy=p["HGAR_XY_KI"],
+            ki_alt=p["HGAR_ALT_KI"],
+            ki_att=p["HGAR_ATT_KI"],
         )
+        self.pld_mode = int(p["PLD_EST_MODE"])
+        self._configure_payload_estimator()
         self.flight.set_filter_bandwidth(p["HGAR_TILT_FILT"])
         self.flight.set_limits(
             FlightLimits(
@@ -175,6 +195,55 @@ class FirmwareCore:
             self.estimator.reset()  # switched on: align again from the next sample
         self.ekf_enabled = ekf
         self.params_dirty = False
+
+    def _configure_payload_estimator(self) -> None:
+        """PLD_EST_* tuning, the drag the controllers cancel, the believed inertia, the rotor
+        bounds of flight (docs/payload_estimation.md 4)."""
+        p = self.params
+        gains = self.router.gains
+        assert gains is not None
+        inertia = self.payload.mass.inertia_frd_kg_m2
+        self.payload_estimator.configure(
+            p["PLD_EST_TAU"],
+            p["PLD_EST_SIG"],
+            gains.k_f[2],
+            (gains.k_fa[0], gains.k_fa[1]),
+            (inertia[0], inertia[1]),
+            self.rotor.omega_idle_rad_s,
+            self.rotor.omega_max_rad_s,
+        )
+
+    def update_payload_estimate(self, t_s: float, dt_s: float, sensors: SensorFrame) -> None:
+        """PLD_EST_MODE 1 and 2: one estimator tick while the flight controller flies in AIR
+        (docs/payload_estimation.md 4); mode 2 moves the belief towards a converged estimate."""
+        est = self.est
+        assert est is not None
+        pe = self.payload_estimator
+        if (
+            self.router.flight_active
+            and self.flying
+            and est.valid
+            and self.configuration is Configuration.AIR
+            and not self.sequencer.active
+        ):
+            vel_d = est.vel_ned_m_s[2]
+            if pe.step(t_s, sensors.rotor_omega_rad_s, est.quat_wxyz, vel_d, est.omega_frd_rad_s):
+                text = self.estimate_use.announce(pe.estimate, pe.changes)
+                if text:
+                    self.notify(Severity.INFO, text)
+        else:
+            pe.interrupt()
+        text = self.estimate_use.step(
+            self.payload, pe.estimate, self.pld_mode == 2, self.params["PLD_EST_RATE"], dt_s
+        )
+        if text:
+            self.notify(Severity.INFO, text)
+        self.apply_belief()
+
+    @property
+    def payload_estimate(self) -> PayloadEstimate | None:
+        """The estimator's output, None while PLD_EST_MODE is 0."""
+        return self.payload_estimator.estimate if self.pld_mode else None
 
     def _estimator_config(self) -> EstimatorConfig:
         k_f = self.airframe.drag.k_f_n_s_m if self.params["HGAR_DRAG_COMP"] == 1 else NO_DRAG
@@ -212,10 +281,18 @@ class FirmwareCore:
             text = payload.update_grab(t_s, sensors.gripper_force_n)
             if text:
                 self.notify(Severity.INFO, text)
+        self.apply_belief()
+
+    def apply_belief(self) -> None:
+        """A new belief re-derives the mass properties of the controllers, the mixer, the
+        estimators (docs/model.md 5.5)."""
+        payload = self.payload
         if payload.version != self._payload_version:
             self._payload_version = payload.version
             self.flight.set_mass(payload.mass)
             self.estimator.configure(self._estimator_config())
+            if self.router.gains is not None:
+                self._configure_payload_estimator()
 
     def classify_configuration(self, sensors: SensorFrame) -> None:
         """The configuration after the sequencer stepped: TO_* while it runs, else what the arms

@@ -24,6 +24,7 @@ from hgar_fc.firmware.commands import HANDLERS, STREAMED
 from hgar_fc.firmware.core import FirmwareCore
 from hgar_fc.firmware.estimate import estimate_from
 from hgar_fc.firmware.modes.base import HoldRequest, Target
+from hgar_fc.firmware.payload_estimator import PayloadEstimate
 from hgar_fc.firmware.plans import MissionStore
 from hgar_fc.firmware.results import CommandResult, Refusal, RefusalCode
 from hgar_fc.firmware.router import LOCKS_ON, NO_TORQUE, ZERO4
@@ -112,6 +113,8 @@ class Firmware:
         c.drain_sequencer()
         c.classify_configuration(sensors)  # after the sequencer: the state it left is the truth
         c.flying = not est.on_ground
+        if c.pld_mode:  # docs/payload_estimation.md: nothing at all runs while it is off
+            c.update_payload_estimate(t_s, dt_s, sensors)
         if transforming:  # this tick's command is the sequencer's; a mission waits on its item
             if c.armed:
                 c.modes.run(c.mode_inputs(), dt_s)  # type: ignore[arg-type]
@@ -201,6 +204,7 @@ class Firmware:
         """The telemetry streams' view of the vehicle: the status, in wire-neutral units."""
         s = self._core.status
         sensors, est = s.sensors, s.estimate
+        pld = self._core.payload_estimate
         if sensors is None or est is None:
             raise RuntimeError("snapshot() before the first update()")
         prearm = None if s.armed else arming_denial(arming_context(s))
@@ -263,4 +267,12 @@ class Firmware:
             plans=store.plans(),
             truth=sensors.ideal,
             estimator=s.estimator,
+            payload_estimate_kg=None if pld is None else pld.payload_kg,
+            payload_estimate_sigma_kg=None if pld is None else pld.sigma_kg,
         )
+
+    @property
+    def payload_estimate(self) -> PayloadEstimate | None:
+        """The in-flight payload estimate (docs/payload_estimation.md), None while PLD_EST_MODE
+        is 0."""
+        return self._core.payload_estimate

@@ -20,6 +20,12 @@ from dataclasses import dataclass
 from hgar_fc.airframe import MassProperties, RotorConstants
 from hgar_fc.firmware.control.altitude import altitude_thrust
 from hgar_fc.firmware.control.attitude import attitude_torque
+from hgar_fc.firmware.control.integral import (
+    ALT_LIMIT_M_S2,
+    ATT_LIMIT_RAD_S2,
+    XY_LIMIT_M_S2,
+    integrate,
+)
 from hgar_fc.firmware.control.position import TiltFilter, horizontal_accel, tilt_from_accel
 from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.mixer import Mixer
@@ -67,6 +73,10 @@ class FlightGains:
     kd_xy: float
     k_f: Vec3
     k_fa: Vec3
+    ki_xy: float = 0.0
+    ki_alt: float = 0.0
+    ki_att: float = 0.0
+    """Integral gains of the robust option (docs/payload_estimation.md 6); 0 is off."""
 
 
 class FlightController:
@@ -99,6 +109,8 @@ class FlightController:
         self._att_cmd: tuple[float, float] | None = None
         self._h_r = 0.0
         self._ref_end_s = 0.0
+        self._i_n = self._i_e = self._i_h = self._i_roll = self._i_pitch = 0.0
+        """Integrator states of the robust option (docs/payload_estimation.md 6)."""
         self.last_omega_rad_s: Quad = (0.0, 0.0, 0.0, 0.0)
         self.ref_pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
         self.ref_euler_rad: Vec3 = (0.0, 0.0, 0.0)
@@ -146,6 +158,7 @@ class FlightController:
         self.step_reference(t_s, n, e, h, yaw)
         self._roll_f.reset(0.0)
         self._pitch_f.reset(0.0)
+        self._i_n = self._i_e = self._i_h = self._i_roll = self._i_pitch = 0.0
 
     # -- references
     def reference_done(self, t_s: float) -> bool:
@@ -260,10 +273,16 @@ class FlightController:
         m = self.mass.mass_kg
         r = self.ref.sample(t_s)
         k_fx, k_fy, k_fz = gains.k_f
+        h_dd = r.h_dd
+        integrating = not est.on_ground  # no integration against the ground's reaction
+        if gains.ki_alt > 0.0:
+            if integrating:
+                self._i_h = integrate(self._i_h, r.h + pd, gains.ki_alt, dt_s, ALT_LIMIT_M_S2)
+            h_dd += gains.ki_alt * self._i_h
         thrust, u_h = altitude_thrust(
             r.h,
             r.h_d,
-            r.h_dd,
+            h_dd,
             -pd,
             h_rate,
             roll,
@@ -276,6 +295,9 @@ class FlightController:
         )
         if self._att_cmd is None:
             a_n, a_e = horizontal_accel(r.north, r.east, pn, pe, vn, ve, gains.kp_xy, gains.kd_xy)
+            if gains.ki_xy > 0.0:
+                a_n, a_e = self._xy_integral(a_n, a_e, r.n - pn, r.e - pe, gains.ki_xy, dt_s,
+                                             integrating)  # fmt: skip
             tilt = self.limits.tilt_rad if self.limits else 0.5
             wn, we, _ = est.wind_ned_m_s  # drag acts on the airspeed (0 on the truth source)
             roll_d, pitch_d = tilt_from_accel(
@@ -285,10 +307,18 @@ class FlightController:
             roll_d, pitch_d = self._att_cmd
         r_q = self._roll_f.update(roll_d, dt_s)
         p_q = self._pitch_f.update(pitch_d, dt_s)
+        roll_dd, pitch_dd = r_q[2], p_q[2]
+        if gains.ki_att > 0.0:
+            ki = gains.ki_att
+            if integrating:
+                self._i_roll = integrate(self._i_roll, r_q[0] - roll, ki, dt_s, ATT_LIMIT_RAD_S2)
+                self._i_pitch = integrate(self._i_pitch, p_q[0] - pitch, ki, dt_s, ATT_LIMIT_RAD_S2)
+            roll_dd += ki * self._i_roll
+            pitch_dd += ki * self._i_pitch
         tau = attitude_torque(
             (r_q[0], p_q[0], r.yaw),
             (r_q[1], p_q[1], r.yaw_d),
-            (r_q[2], p_q[2], r.yaw_dd),
+            (roll_dd, pitch_dd, r.yaw_dd),
             (roll, pitch, yaw),
             est.omega_frd_rad_s,
             self._inertia,
@@ -300,6 +330,15 @@ class FlightController:
         self.ref_pos_ned_m = (r.n, r.e, -r.h)
         self.ref_euler_rad = (r_q[0], p_q[0], r.yaw)
         return self._mix(thrust, tau, omega_lo_rad_s)
+
+    def _xy_integral(
+        self, a_n: float, a_e: float, e_n: float, e_e: float, ki: float, dt_s: float, on: bool
+    ) -> tuple[float, float]:
+        """(a_n, a_e) plus the north/east integral terms (docs/payload_estimation.md 6)."""
+        if on:
+            self._i_n = integrate(self._i_n, e_n, ki, dt_s, XY_LIMIT_M_S2)
+            self._i_e = integrate(self._i_e, e_e, ki, dt_s, XY_LIMIT_M_S2)
+        return a_n + ki * self._i_n, a_e + ki * self._i_e
 
     def _update_attitude_profile(
         self, est: Estimate, t_s: float, gains: FlightGains, omega_lo_rad_s: float

@@ -66,6 +66,48 @@ def _gain_defs() -> list[ParamDef]:
     return defs
 
 
+ROBUST_GAINS = {
+    "paper": {"HGAR_XY_KI": 0.0, "HGAR_ALT_KI": 0.0, "HGAR_ATT_KI": 0.0},
+    "default": {"HGAR_XY_KI": 0.0, "HGAR_ALT_KI": 0.0, "HGAR_ATT_KI": 0.0},
+}
+"""Integral gains a preset writes: off in both (the PAPER runs stay the paper's; DEFAULT keeps
+its documented behaviour). docs/payload_estimation.md 6 gives the values of the robust option."""
+
+ROBUST_PARAM_DEFS: tuple[ParamDef, ...] = (
+    ParamDef(
+        "HGAR_XY_KI", R, 0.0, 0.0, 1.5, "1/s^3",
+        "north/east integral gain, 0 off (docs/payload_estimation.md 6; stable below Kp Kd)",
+    ),
+    ParamDef(
+        "HGAR_ALT_KI", R, 0.0, 0.0, 40.0, "1/s^3",
+        "altitude integral gain, 0 off (docs/payload_estimation.md 6; stable below Kp Kd)",
+    ),
+    ParamDef(
+        "HGAR_ATT_KI", R, 0.0, 0.0, 40.0, "1/s^3",
+        "roll/pitch integral gain, 0 off (docs/payload_estimation.md 6; stable below Kp Kd)",
+    ),
+)  # fmt: skip
+
+PAYLOAD_EST_PARAM_DEFS: tuple[ParamDef, ...] = (
+    ParamDef(
+        "PLD_EST_MODE", I, 0, 0, 2, "",
+        "in-flight payload estimator (docs/payload_estimation.md)",
+        choices=((0, "off"), (1, "estimate only"), (2, "estimate and use")),
+    ),
+    ParamDef(
+        "PLD_EST_TAU", R, 5.0, 1.0, 60.0, "s",
+        "payload estimator memory: forgetting factor 1 - 0.1 s / PLD_EST_TAU",
+    ),
+    ParamDef(
+        "PLD_EST_SIG", R, 0.005, 0.001, 0.05, "kg",
+        "payload estimate counts as converged below this 1-sigma",
+    ),
+    ParamDef(
+        "PLD_EST_RATE", R, 0.5, 0.005, 1.0, "kg/s",
+        "rate at which PLD_EST_MODE 2 moves the believed payload to the estimate",
+    ),
+)  # fmt: skip
+
 FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
     ParamDef(
         "HGAR_GAIN_PRESET",
@@ -148,12 +190,16 @@ FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
     ),
     ParamDef("HGAR_TF_TILT_MAX", R, 10.0, 1.0, 30.0, "deg", "max tilt allowed to transform"),
     *ESTIMATOR_PARAM_DEFS,
+    *ROBUST_PARAM_DEFS,
+    *PAYLOAD_EST_PARAM_DEFS,
 )
 
 
 def apply_preset(registry: ParamRegistry, preset: Preset) -> None:
-    """Write every HGAR_<LOOP>_KP/KD of ``preset`` into ``registry``."""
+    """Write every HGAR_<LOOP>_KP/KD of ``preset`` into ``registry``, and its integral gains."""
     for loop, attr in GAIN_LOOPS:
         pd = getattr(preset.gains, attr)
         registry.set(f"HGAR_{loop}_KP", pd.kp)
         registry.set(f"HGAR_{loop}_KD", pd.kd)
+    for name, value in ROBUST_GAINS.get(preset.name, ROBUST_GAINS["default"]).items():
+        registry.set(name, value)

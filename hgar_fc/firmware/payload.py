@@ -1,15 +1,21 @@
 """Payload belief: the mass the controllers and mixer assume (docs/model.md 3.2, 5.5).
 
 Role: keeps what the firmware *believes* the payload to be, and where that belief comes from:
-commanded (MAV_CMD_HGAR_SET_PAYLOAD or the Simulation API), or measured by the gripper's force
-sensor after a grab. The plant keeps the true payload (``SIM_PAYLOAD_KG``), so the two can differ,
-which is exactly the paper's "unsensed payload" case (docs/model.md 8). Any change re-derives the
-mass
-properties; the mixer is rebuilt by the firmware when ``version`` changes.
+commanded (MAV_CMD_HGAR_SET_PAYLOAD or the Simulation API), measured by the gripper's force
+sensor after a grab, or estimated in flight (``EstimateUse``, docs/payload_estimation.md 5). The
+plant keeps the true payload (``SIM_PAYLOAD_KG``), so the two can differ, which is exactly the
+paper's "unsensed payload" case (docs/model.md 8). Any change re-derives the mass properties; the
+mixer is rebuilt by the firmware when ``version`` changes.
+
+Precedence (docs/payload_estimation.md 5): a gripper measurement or a MAV_CMD_HGAR_SET_PAYLOAD
+makes the belief *explicit*, and the estimator never overrides an explicit belief; the boot value
+(``Simulation(believed_payload_kg=...)``, the emulator's start) is only a prior. Writing
+PLD_EST_MODE to 2 hands an explicit belief back to the estimator.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from hgar_fc.airframe import (
@@ -19,6 +25,7 @@ from hgar_fc.airframe import (
     MassProperties,
     mass_properties,
 )
+from hgar_fc.firmware.payload_estimator import PayloadEstimate
 from hgar_fc.firmware.types import PayloadSource
 
 GRIP_SETTLE_S = 0.1
@@ -40,6 +47,9 @@ class PayloadBelief:
     def __init__(self, payload_kg: float = 0.0) -> None:
         self._state = PayloadState(payload_kg, PayloadSource.COMMANDED, mass_properties(payload_kg))
         self.version = 0
+        self.explicit = False
+        """Commanded or measured since boot (or since PLD_EST_MODE was set to 2): the estimator
+        leaves it alone."""
         self._grab_started_s: float | None = None
         self._force_sum_n = 0.0
         self._force_count = 0
@@ -57,13 +67,16 @@ class PayloadBelief:
         return self._grab_started_s is not None
 
     def set(self, payload_kg: float, source: PayloadSource) -> str | None:
-        """Believe ``payload_kg``; returns the reason when it is outside the fitted range."""
+        """Believe ``payload_kg``; returns the reason when it is outside the fitted range.
+
+        A COMMANDED or GRIPPER value is explicit (it takes precedence over the estimate)."""
         try:
             mp = mass_properties(payload_kg)
         except ValueError as exc:
             return str(exc)
         self._state = PayloadState(mp.payload_kg, source, mp)
         self.version += 1
+        self.explicit = source is not PayloadSource.ESTIMATED
         return None
 
     def start_grab(self, t_s: float) -> None:
@@ -92,3 +105,93 @@ class PayloadBelief:
         self.set(clipped, PayloadSource.GRIPPER)
         note = "" if clipped == measured else f" (measured {measured:.3f} kg, clipped)"
         return f"Gripper: payload {clipped:.3f} kg from force sensor{note}"
+
+
+APPLY_DEADBAND_KG = 0.002
+"""PLD_EST_MODE 2 starts moving the belief only when the estimate is this far from it (noise of
+a converged estimate does not rebuild the mixer at every window)."""
+ANNOUNCE_KG = 0.01
+"""A completed blend is announced when it moved the belief at least this far (or was the first
+since the belief was last set otherwise)."""
+APPLY_STEP_KG = 0.001
+"""The belief moves in steps of 1 g (docs/payload_estimation.md 5: about 0.02 rad/s of rotor
+speed each); a blend is a run of such steps at PLD_EST_RATE."""
+
+
+class EstimateUse:
+    """What the firmware does with the payload estimate (docs/payload_estimation.md 5).
+
+    Announces convergence and detected changes (modes 1 and 2); in mode 2, while the belief is
+    not explicit and the estimate has converged, moves the belief towards the estimate at
+    ``rate_kg_s`` in ``APPLY_STEP_KG`` steps (source ESTIMATED), so that the mass properties, the
+    mixer and hence the rotor speeds change smoothly; announces when a blend is complete.
+    """
+
+    __slots__ = ("_blend_kg", "_changes", "_converged", "_from_kg", "_target_kg")
+
+    def __init__(self) -> None:
+        self._converged = False
+        self._changes = 0
+        self._blend_kg: float | None = None
+        """Continuous value of a blend in progress, None when none runs."""
+        self._target_kg = 0.0
+        self._from_kg: float | None = None
+        """Belief at the start of the blend to announce, None once announced."""
+
+    @property
+    def blending(self) -> bool:
+        return self._blend_kg is not None
+
+    def announce(self, est: PayloadEstimate, changes: int) -> str | None:
+        """The status text of a window that changed what the estimator knows, or None."""
+        text = None
+        if changes != self._changes:
+            self._changes = changes
+            text = "Payload change detected: re-estimating"
+        if est.converged and not self._converged:
+            text = (
+                f"Payload estimate converged: {est.payload_kg:.3f} kg (1-sigma {est.sigma_kg:.3f})"
+            )
+        self._converged = est.converged
+        return text
+
+    def step(
+        self, belief: PayloadBelief, est: PayloadEstimate, use: bool, rate_kg_s: float, dt_s: float
+    ) -> str | None:
+        """One tick of mode 2 (``use``); returns a status text when a blend completes."""
+        if not use or belief.explicit or not est.converged:
+            self._blend_kg = None
+            return None
+        target = min(
+            max(round(est.payload_kg / APPLY_STEP_KG) * APPLY_STEP_KG, PAYLOAD_MIN_KG),
+            PAYLOAD_MAX_KG,
+        )
+        current = belief.state.payload_kg
+        blend = self._blend_kg
+        if blend is None:
+            if abs(target - current) < APPLY_DEADBAND_KG and (
+                belief.state.source is PayloadSource.ESTIMATED or target == current
+            ):
+                return None
+            blend = current
+            if belief.state.source is not PayloadSource.ESTIMATED:
+                self._from_kg = math.inf  # the first estimate over another belief: announce
+            elif self._from_kg is None:
+                self._from_kg = current  # a correction: announced if large enough
+        self._target_kg = target
+        step = rate_kg_s * dt_s
+        diff = target - blend
+        blend = target if abs(diff) <= step else blend + (step if diff > 0.0 else -step)
+        quantised = min(
+            max(round(blend / APPLY_STEP_KG) * APPLY_STEP_KG, PAYLOAD_MIN_KG), PAYLOAD_MAX_KG
+        )
+        if quantised != current or belief.state.source is not PayloadSource.ESTIMATED:
+            belief.set(quantised, PayloadSource.ESTIMATED)
+        if blend == target:
+            self._blend_kg = None
+            start, self._from_kg = self._from_kg, None
+            if start is not None and abs(target - start) >= ANNOUNCE_KG:
+                return f"Payload estimate applied: {target:.3f} kg"
+            return None
+        self._blend_kg = blend
+        return None

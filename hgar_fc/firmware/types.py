@@ -412,6 +412,10 @@ class TelemetrySnapshot:
     """The simulator's ground truth (SIM_STATE), None when SIM_IDEAL_EN = 0."""
     estimator: EstimatorStatus | None = None
     """The estimator's status (ESTIMATOR_STATUS); None when flying on the truth (EKF_EN = 0)."""
+    payload_estimate_kg: float | None = None
+    """In-flight payload estimate (NAMED_VALUE_FLOAT PLD_EST); None while PLD_EST_MODE = 0."""
+    payload_estimate_sigma_kg: float | None = None
+    """Its 1-sigma (PLD_SIG; inf before the first window)."""
 
 
 # --------------------------------------------------------------------------- events

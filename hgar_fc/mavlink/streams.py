@@ -394,22 +394,32 @@ def current_mode(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -
 
 _ARM_NAMES = tuple(f"ARM{i}".encode() for i in range(1, 5))
 _PAYLOAD_NAME = b"PAYLOAD"
+_PLD_EST_NAME = b"PLD_EST"
+_PLD_SIG_NAME = b"PLD_SIG"
 
 
 def named_values(ident: Identity, s: TelemetrySnapshot, t_us: int, index: int) -> tuple[Any, ...]:
-    """NAMED_VALUE_FLOAT mirrors for stock tools: ARM1..ARM4 in degrees, PAYLOAD in kg."""
+    """NAMED_VALUE_FLOAT mirrors for stock tools: ARM1..ARM4 in degrees, PAYLOAD in kg, and
+    while the payload estimator runs PLD_EST and its 1-sigma PLD_SIG in kg
+    (docs/payload_estimation.md 7; PLD_SIG is NaN before the first window)."""
     ms = convert.time_boot_ms(t_us)
     deg = convert.rad_to_deg
     nvf = hgar.MAVLink_named_value_float_message
     a1, a2, a3, a4 = s.arm_angle_rad
     n1, n2, n3, n4 = _ARM_NAMES
-    return (
+    mirrors = (
         nvf(ms, n1, deg(a1)),
         nvf(ms, n2, deg(a2)),
         nvf(ms, n3, deg(a3)),
         nvf(ms, n4, deg(a4)),
         nvf(ms, _PAYLOAD_NAME, s.payload_kg),
     )
+    estimate = s.payload_estimate_kg
+    if estimate is None:
+        return mirrors
+    sigma = s.payload_estimate_sigma_kg
+    sigma = sigma if sigma is not None and math.isfinite(sigma) else math.nan
+    return (*mirrors, nvf(ms, _PLD_EST_NAME, estimate), nvf(ms, _PLD_SIG_NAME, sigma))
 
 
 def mission_current(

@@ -41,7 +41,7 @@ def test_fold_drive_unfold_fly(gcs) -> None:
     status = gcs.wait_message("HGAR_STATUS")
     assert status.arm_angle == pytest.approx([ARM.beta_lock_rad] * 4, abs=math.radians(1.0))
     assert status.arm_lock == 0b1111
-    gcs.sleep(1.1)  # the 1 Hz NAMED_VALUE_FLOAT mirrors
+    gcs.sleep(1.1)  # the 2 Hz NAMED_VALUE_FLOAT mirrors
     named = gcs.named_values
     for i in range(1, 5):
         assert named[f"ARM{i}"] == pytest.approx(FOLDED_DEG, abs=1.0)

@@ -32,7 +32,7 @@ DEFAULT_HZ = {  # docs/mavlink.md 6, plus the 1 Hz mirrors of section 5 and MISS
     "HGAR_STATUS": 10,
     "SYSTEM_TIME": 1,
     "CURRENT_MODE": 0.5,
-    "NAMED_VALUE_FLOAT": 5,  # ARM1..ARM4 and PAYLOAD, 1 Hz each
+    "NAMED_VALUE_FLOAT": 10,  # ARM1..ARM4 and PAYLOAD, 2 Hz each (PLD_EST needs >= 2 Hz)
     "MISSION_CURRENT": 1,
 }
 
