@@ -16,6 +16,7 @@ Example::
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -93,6 +94,8 @@ class SimState:
     believed_payload_kg: float
     battery_soc: float
     transform_progress: int
+    payload_estimate_kg: float | None = None
+    """In-flight payload estimate (docs/payload_estimation.md), None while PLD_EST_MODE = 0."""
 
 
 LOG_FIELDS: tuple[tuple[str, int], ...] = (
@@ -116,6 +119,8 @@ LOG_FIELDS: tuple[tuple[str, int], ...] = (
     ("est_vel_ned_m_s", 3),
     ("est_euler_rad", 3),
     ("est_valid", 1),
+    ("believed_payload_kg", 1),
+    ("payload_estimate_kg", 1),
 )
 
 
@@ -238,6 +243,7 @@ class Simulation:
         refs = fw.references()
         est = status.estimate
         assert est is not None  # the firmware ran first in this tick
+        pld = fw.payload_estimate
         self.log.append(
             (
                 t_us * 1e-6,
@@ -260,6 +266,8 @@ class Simulation:
                 est.vel_ned_m_s,
                 est.euler_rad,
                 float(est.valid),
+                status.payload.payload_kg,
+                math.nan if pld is None else pld.payload_kg,
             )
         )
 
@@ -268,6 +276,7 @@ class Simulation:
     def state(self) -> SimState:
         s = self.vehicle.state
         status = self.firmware.status
+        pld = self.firmware.payload_estimate
         return SimState(
             t_s=self.t_s,
             pos_ned_m=s.pos_ned_m,
@@ -286,6 +295,7 @@ class Simulation:
             believed_payload_kg=status.payload.payload_kg,
             battery_soc=s.battery_soc,
             transform_progress=status.transform.progress,
+            payload_estimate_kg=None if pld is None else pld.payload_kg,
         )
 
     # ------------------------------------------------------------------ commands

@@ -66,13 +66,6 @@ def _gain_defs() -> list[ParamDef]:
     return defs
 
 
-ROBUST_GAINS = {
-    "paper": {"HGAR_XY_KI": 0.0, "HGAR_ALT_KI": 0.0, "HGAR_ATT_KI": 0.0},
-    "default": {"HGAR_XY_KI": 0.0, "HGAR_ALT_KI": 0.0, "HGAR_ATT_KI": 0.0},
-}
-"""Integral gains a preset writes: off in both (the PAPER runs stay the paper's; DEFAULT keeps
-its documented behaviour). docs/payload_estimation.md 6 gives the values of the robust option."""
-
 ROBUST_PARAM_DEFS: tuple[ParamDef, ...] = (
     ParamDef(
         "HGAR_XY_KI", R, 0.0, 0.0, 1.5, "1/s^3",
@@ -196,10 +189,12 @@ FIRMWARE_PARAM_DEFS: tuple[ParamDef, ...] = (
 
 
 def apply_preset(registry: ParamRegistry, preset: Preset) -> None:
-    """Write every HGAR_<LOOP>_KP/KD of ``preset`` into ``registry``, and its integral gains."""
+    """Write every HGAR_<LOOP>_KP/KD of ``preset`` into ``registry``.
+
+    The integral gains HGAR_*_KI are not part of a preset: they default to 0 (off), so the PAPER
+    and DEFAULT presets fly without them unless a user turns them on
+    (docs/payload_estimation.md 6)."""
     for loop, attr in GAIN_LOOPS:
         pd = getattr(preset.gains, attr)
         registry.set(f"HGAR_{loop}_KP", pd.kp)
         registry.set(f"HGAR_{loop}_KD", pd.kd)
-    for name, value in ROBUST_GAINS.get(preset.name, ROBUST_GAINS["default"]).items():
-        registry.set(name, value)

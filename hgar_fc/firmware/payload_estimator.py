@@ -47,8 +47,12 @@ MIN_MASS_WINDOWS = 5
 """Windows (0.5 s) before the mass can be declared converged."""
 CHANGE_MIN_WINDOWS = 20
 """Windows (2 s) of residual-variance learning before the change test may fire."""
+CHANGE_TAU_S = 1.0
+"""Time constant of the mean residual the change test watches: the per-window residuals of a
+flight on the estimator are large (its velocity jumps at each GPS fusion) but their sum
+telescopes, so a 1 s mean is several times quieter than one window."""
 CHANGE_GATE = 4.0
-"""A residual beyond this many sigma (of its prediction) is a change candidate ..."""
+"""A mean residual beyond this many of its own sigma is a change candidate ..."""
 CHANGE_COUNT = 3
 """... and this many consecutive candidates of one sign restart the filters."""
 RESET_VARIANCE_SCALE = 1e4
@@ -86,10 +90,11 @@ class ScalarRls:
 
     P is normalised by the residual variance R, so the 1-sigma of theta is sqrt(P R). In steady
     state P = (1 - lambda) / (1 + lambda): an exponentially weighted mean of the last
-    1 / (1 - lambda) windows (docs/payload_estimation.md 2).
+    1 / (1 - lambda) windows (docs/payload_estimation.md 2). Change test (4): the residual's
+    mean over CHANGE_TAU_S, e_bar <- e_bar + a (e - e_bar), against its own learnt variance V.
     """
 
-    __slots__ = ("_floor_var", "lam", "n", "p", "r", "run", "theta")
+    __slots__ = ("_alpha", "_floor_var", "e_bar", "lam", "n", "p", "r", "run", "theta", "v_bar")
 
     def __init__(self, theta: float, lam: float, noise_floor: float) -> None:
         self.lam = lam
@@ -100,6 +105,9 @@ class ScalarRls:
         self.n = 0
         self.run = 0
         """Signed count of consecutive change candidates."""
+        self._alpha = WINDOW_S / CHANGE_TAU_S
+        self.e_bar = 0.0
+        self.v_bar = self._floor_var
 
     def restart(self, theta: float) -> None:
         """Start again from ``theta`` with a wide covariance (a payload change)."""
@@ -107,6 +115,7 @@ class ScalarRls:
         self.p = RESET_VARIANCE_SCALE
         self.n = 0
         self.run = 0
+        self.e_bar = 0.0
 
     @property
     def sigma(self) -> float:
@@ -118,18 +127,24 @@ class ScalarRls:
         e = z - self.theta
         s = 1.0 + p_pred
         changed = False
-        if self.n >= CHANGE_MIN_WINDOWS and e * e > CHANGE_GATE * CHANGE_GATE * self.r * s:
-            if e > 0.0:
+        if self.n > 0:
+            self.e_bar += self._alpha * (e - self.e_bar)
+        e_bar = self.e_bar
+        if self.n >= CHANGE_MIN_WINDOWS and e_bar * e_bar > CHANGE_GATE * CHANGE_GATE * self.v_bar:
+            if e_bar > 0.0:
                 self.run = self.run + 1 if self.run > 0 else 1
             else:
                 self.run = self.run - 1 if self.run < 0 else -1
             changed = abs(self.run) >= CHANGE_COUNT
-            # a candidate does not teach the noise level (it would hide the change)
+            # a candidate does not teach the noise levels (it would hide the change)
         else:
             self.run = 0
             if self.n > 0:
-                r = self.r + (1.0 - self.lam) * (e * e / s - self.r)
+                lam1 = 1.0 - self.lam
+                r = self.r + lam1 * (e * e / s - self.r)
                 self.r = r if r > self._floor_var else self._floor_var
+                v = self.v_bar + lam1 * (e_bar * e_bar - self.v_bar)
+                self.v_bar = v if v > self._floor_var else self._floor_var
         k = p_pred / s
         self.theta += k * e
         self.p = (1.0 - k) * p_pred
