@@ -41,8 +41,16 @@ Runs (docs/model.md 8; the recipes of tests/integration/test_model_section8.py):
 Errors are actual minus desired, over the whole logged run after the start (hover included),
 and for the arms over the samples where the sequencer tracks a reference.
 
+Beyond the paper (``--payload``, docs/payload_estimation.md 8): an unsensed payload
+(``UNSENSED_KG``, the belief 0 kg) from a free hover at START_ALT_M, flown three ways with the
+same gains: the paper's controller (PD only; PLD_EST_MODE 1, so its estimate is plotted while the
+controller is bit-identical to the estimator off), the robust option (integral action,
+``ROBUST_KI``) and the estimating controller (PLD_EST_MODE 2). One PNG,
+``payload_estimation.png``: station error and payload estimate over time.
+
 Usage:
     .venv/bin/python tools/paper_figures.py [--out DIR] [--gains paper|default] [--quick]
+    .venv/bin/python tools/paper_figures.py --payload [--out DIR] [--gains paper|default]
 ``--quick`` keeps the altitude run (the docs/model.md 8 figure) exact and shortens the hover, logs
 the combined, attitude and transform runs at 100 Hz and skips the unfold: for tests, seconds.
 """
@@ -535,6 +543,104 @@ def plot_arm(spec: ArmFigure, runs: list[ArmRun], subtitle: str, out: Path) -> P
     return _save(fig, out, spec.number, spec.slug)
 
 
+# ---------------------------------------------------------------- beyond the paper: payload
+UNSENSED_KG = 0.25
+PAYLOAD_RUN_S = 45.0
+PAYLOAD_LOG_HZ = 50.0
+ROBUST_KI = {"HGAR_XY_KI": 0.4, "HGAR_ALT_KI": 5.0, "HGAR_ATT_KI": 5.0}
+"""The robust option of docs/payload_estimation.md 6 (each below the Routh bound K_p K_d)."""
+PAYLOAD_RUNS: tuple[tuple[str, str, dict[str, float]], ...] = (
+    ("paper", "paper's controller (PD; PLD_EST_MODE 1: estimate only)", {"PLD_EST_MODE": 1}),
+    ("robust", "robust option (integral action, HGAR_*_KI)", ROBUST_KI),
+    ("estimating", "estimating (PLD_EST_MODE 2)", {"PLD_EST_MODE": 2}),
+)
+PAYLOAD_SLUG = "payload_estimation.png"
+
+
+@dataclass(frozen=True)
+class PayloadRun:
+    """One unsensed-payload hover: time from the hover start, station error, estimate."""
+
+    key: str
+    label: str
+    t_s: np.ndarray
+    station_error_m: np.ndarray
+    estimate_kg: np.ndarray
+    believed_kg: np.ndarray
+
+
+def fly_unsensed(
+    key: str, label: str, params: dict[str, float], gains: str, payload_kg: float, run_s: float
+) -> PayloadRun:
+    """Free hover at START_ALT_M with ``payload_kg`` aboard and the belief 0 kg."""
+    sim = Simulation(
+        payload_kg=payload_kg,
+        believed_payload_kg=0.0,
+        gains=gains,
+        params=params,
+        log_rate_hz=PAYLOAD_LOG_HZ,
+    )
+    sim.start_hover(START_ALT_M)
+    t0 = sim.t_s
+    sim.run_for(run_s)
+    log = sim.log
+    keep = log.t_s >= t0
+    hold = np.array([0.0, 0.0, -START_ALT_M])
+    return PayloadRun(
+        key=key,
+        label=label,
+        t_s=log.t_s[keep] - t0,
+        station_error_m=np.linalg.norm(log.pos_ned_m[keep] - hold, axis=1),
+        estimate_kg=log.payload_estimate_kg[keep],
+        believed_kg=log.believed_payload_kg[keep],
+    )
+
+
+def plot_payload(runs: list[PayloadRun], payload_kg: float, gains: str, out: Path) -> Path:
+    """Station error (top, log scale) and payload estimate (bottom) of the three controllers."""
+    fig = Figure(figsize=FIGSIZE_IN, layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(1.6, 1.0))
+    for run, color in zip(runs, ROTOR_COLORS, strict=False):
+        top.semilogy(run.t_s, np.maximum(run.station_error_m, 1e-4), color=color, lw=1.3,
+                     label=run.label)  # fmt: skip
+        if np.isfinite(run.estimate_kg).any():
+            bottom.plot(run.t_s, 1000.0 * run.estimate_kg, color=color, lw=1.3,
+                        label=f"estimate, {run.key}")  # fmt: skip
+        if run.key == "estimating":
+            bottom.plot(run.t_s, 1000.0 * run.believed_kg, color=color, lw=3.0, alpha=0.3,
+                        label="believed (applied), estimating")  # fmt: skip
+    bottom.axhline(1000.0 * payload_kg, color="black", ls="--", lw=1.0, label="true payload")
+    top.set_ylabel("station error |p - p_hold| [m]")
+    top.legend(loc="best", fontsize=8)
+    bottom.set_ylabel("payload [g]")
+    bottom.set_xlabel("time since the hover start t [s]")
+    bottom.legend(loc="best", fontsize=8)
+    _grid(top, bottom)
+    fig.suptitle(
+        f"Unsensed payload {1000.0 * payload_kg:.0f} g (the firmware believes 0 g), "
+        f"free hover at {START_ALT_M:g} m, {gains.upper()} gains",
+        wrap=True,
+    )
+    path = out / PAYLOAD_SLUG
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def payload_comparison(
+    out: Path, gains: str = "paper", payload_kg: float = UNSENSED_KG, run_s: float = PAYLOAD_RUN_S
+) -> Report:
+    """Fly the three runs, write the PNG; figures: final station error per run [m], final
+    estimate error of the estimating run [kg]."""
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [fly_unsensed(k, label, p, gains, payload_kg, run_s) for k, label, p in PAYLOAD_RUNS]
+    figures = {f"payload_{r.key}_final_station_error_m": float(r.station_error_m[-1]) for r in runs}
+    for r in runs:
+        figures[f"payload_{r.key}_max_station_error_m"] = float(r.station_error_m.max())
+    est = {r.key: r for r in runs}["estimating"]
+    figures["payload_estimating_final_estimate_error_kg"] = float(est.estimate_kg[-1] - payload_kg)
+    return Report(figures, (plot_payload(runs, payload_kg, gains, out),))
+
+
 # ---------------------------------------------------------------- the whole set
 def _fly_any(
     payload_kg: float, gains: str, man: Manoeuvre | AttitudeManoeuvre, log_hz: float
@@ -583,14 +689,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="PNG directory")
     parser.add_argument("--gains", choices=GAIN_CHOICES, default="paper", help="gain preset")
     parser.add_argument("--quick", action="store_true", help="shorter runs, for tests")
+    parser.add_argument(
+        "--payload", action="store_true", help="only the unsensed-payload comparison"
+    )
     args = parser.parse_args(argv)
     try:
-        report = generate(args.out, args.gains, args.quick)
+        if args.payload:
+            report = payload_comparison(args.out, args.gains)
+        else:
+            report = generate(args.out, args.gains, args.quick)
     except (OSError, RuntimeError) as exc:  # an unwritable --out, a refused or failed run
         print(f"paper_figures: {exc}", file=sys.stderr)
         return 1
     print("\n".join(str(p) for p in report.paths))
-    print(f"maximum tracking errors and rotor speed ranges, {args.gains.upper()} gains:")
+    heading = "station errors" if args.payload else "maximum tracking errors and rotor speed ranges"
+    print(f"{heading}, {args.gains.upper()} gains:")
     print(format_table(dict(sorted(report.figures.items()))))
     print(json.dumps(report.figures, sort_keys=True))
     return 0

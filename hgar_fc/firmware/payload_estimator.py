@@ -88,10 +88,11 @@ class ScalarRls:
         P^- = P / lambda,   K = P^- / (1 + P^-),   theta <- theta + K (z - theta),   P = (1 - K) P^-
         R   <- R + (1 - lambda) ((z - theta^-)^2 / (1 + P^-) - R)       (residual variance)
 
-    P is normalised by the residual variance R, so the 1-sigma of theta is sqrt(P R). In steady
-    state P = (1 - lambda) / (1 + lambda): an exponentially weighted mean of the last
-    1 / (1 - lambda) windows (docs/payload_estimation.md 2). Change test (4): the residual's
-    mean over CHANGE_TAU_S, e_bar <- e_bar + a (e - e_bar), against its own learnt variance V.
+    P is normalised by the residual variance R, so the 1-sigma of theta is sqrt(P R). theta is
+    the exponentially weighted mean of the last 1 / (1 - lambda) windows; in steady state
+    P = 1 - lambda, conservative by sqrt(1 + lambda) (docs/payload_estimation.md 2). Change
+    test (section 4): the residual's mean over CHANGE_TAU_S, e_bar <- e_bar + a (e - e_bar),
+    against its own learnt variance V.
     """
 
     __slots__ = ("_alpha", "_floor_var", "e_bar", "lam", "n", "p", "r", "run", "theta", "v_bar")

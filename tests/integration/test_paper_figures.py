@@ -229,3 +229,26 @@ def test_unwritable_output_directory_is_a_readable_refusal(tmp_path, capsys) -> 
     blocker.write_text("")
     assert pf.main(["--quick", "--out", str(blocker / "figures")]) == 1
     assert "paper_figures:" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_payload_comparison_plots_the_three_controllers_and_only_the_pd_one_keeps_the_offset(
+    tmp_path,
+) -> None:
+    """docs/payload_estimation.md 8: unsensed 250 g, PAPER gains. The PD controller settles at
+    docs/model.md 8's offset (1.63 m N, 0.61 m E, 0.067 m low: 1.74 m); the robust and the
+    estimating controllers return to the station, the estimating one first."""
+    report = pf.payload_comparison(tmp_path, gains="paper", run_s=25.0)
+    (path,) = report.paths
+    assert path.name == pf.PAYLOAD_SLUG
+    pixels = image.imread(path)
+    assert pixels.shape[0] > 400 and pixels.shape[1] > 600
+    assert pixels[..., :3].std() > 0.05  # not blank
+    f = report.figures
+    assert f["payload_paper_final_station_error_m"] == pytest.approx(
+        math.sqrt(1.63**2 + 0.61**2 + 0.067**2), rel=0.10
+    )
+    assert f["payload_estimating_final_station_error_m"] < 0.01
+    assert f["payload_robust_final_station_error_m"] < 0.2
+    assert abs(f["payload_estimating_final_estimate_error_kg"]) < 0.005
+    assert f["payload_estimating_max_station_error_m"] < f["payload_paper_max_station_error_m"]
