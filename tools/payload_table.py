@@ -5,7 +5,8 @@ Role: fly, through ``hgar_fc.Simulation``, a takeoff to MIS_TAKEOFF_ALT and a ho
 ``HOVER_S`` with the true payload 0, 50, ..., 250 g and the belief 0 kg, for the PAPER and
 DEFAULT gains, once with PLD_EST_MODE 2 (estimate and use) and once with the estimator off (the
 paper's controller), and print per run: the estimate error after 10 s of hover and at the end,
-the time after lift-off at which the estimate entered and stayed within 10 g, the largest
+the time after lift-off at which the estimate entered and stayed within 10 g (0: the prior was
+already within 10 g), the largest
 rotor-speed step of one firmware tick while the belief blended, and the final station offsets
 (distance from the hold point) of both runs. A Markdown table, then one JSON object on the last
 line (like tools/bench.py).
@@ -111,8 +112,8 @@ def markdown(rows: list[Row], hover_s: float) -> str:
         "|---|---|---|---|---|---|---|---|"
     )
     lines = [
-        f"| {r.gains.upper()} | {1000 * r.payload_kg:.0f} | {r.error_10s_g:+.2f} | "
-        f"{r.error_end_g:+.2f} | {r.converged_after_liftoff_s:.2f} | "
+        f"| {r.gains.upper()} | {1000 * r.payload_kg:.0f} | {r.error_10s_g:+.3f} | "
+        f"{r.error_end_g:+.3f} | {max(r.converged_after_liftoff_s, 0.0):.2f} | "
         f"{r.blend_step_max_rad_s:.3f} | {r.offset_estimating_m:.3f} | {r.offset_off_m:.3f} |"
         for r in rows
     ]

@@ -89,6 +89,7 @@ class FirmwareCore:
             (mp.cg_frd_m[0], mp.cg_frd_m[1]),
         )
         self.estimate_use = EstimateUse()
+        self._pld_rate_kg_s = 0.0
         self.pld_mode = 0
         """PLD_EST_MODE: 0 off, 1 estimate only, 2 estimate and use."""
         self.flight = FlightController(
@@ -160,6 +161,7 @@ class FirmwareCore:
             ki_att=p["HGAR_ATT_KI"],
         )
         self.pld_mode = int(p["PLD_EST_MODE"])
+        self._pld_rate_kg_s = p["PLD_EST_RATE"]
         self._configure_payload_estimator()
         self.flight.set_filter_bandwidth(p["HGAR_TILT_FILT"])
         self.flight.set_limits(
@@ -233,12 +235,12 @@ class FirmwareCore:
                     self.notify(Severity.INFO, text)
         else:
             pe.interrupt()
-        text = self.estimate_use.step(
-            self.payload, pe.estimate, self.pld_mode == 2, self.params["PLD_EST_RATE"], dt_s
-        )
-        if text:
-            self.notify(Severity.INFO, text)
-        self.apply_belief()
+        use, payload = self.estimate_use, self.payload
+        if self.pld_mode == 2 and use.due(payload, pe.estimate):
+            text = use.step(payload, pe.estimate, True, self._pld_rate_kg_s, dt_s)
+            if text:
+                self.notify(Severity.INFO, text)
+            self.apply_belief()
 
     @property
     def payload_estimate(self) -> PayloadEstimate | None:

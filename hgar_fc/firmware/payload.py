@@ -127,7 +127,7 @@ class EstimateUse:
     mixer and hence the rotor speeds change smoothly; announces when a blend is complete.
     """
 
-    __slots__ = ("_blend_kg", "_changes", "_converged", "_from_kg", "_target_kg")
+    __slots__ = ("_blend_kg", "_changes", "_converged", "_from_kg", "_seen", "_target_kg")
 
     def __init__(self) -> None:
         self._converged = False
@@ -137,6 +137,21 @@ class EstimateUse:
         self._target_kg = 0.0
         self._from_kg: float | None = None
         """Belief at the start of the blend to announce, None once announced."""
+        self._seen: tuple[object, int, bool] | None = None
+        """(estimate, belief version, explicit) ``step`` last judged with nothing to do."""
+
+    def due(self, belief: PayloadBelief, est: PayloadEstimate) -> bool:
+        """Whether ``step`` has anything to do: a blend runs, or the estimate or the belief
+        changed since it last found nothing (the 500 Hz fast path is one comparison)."""
+        if self._blend_kg is not None:
+            return True
+        seen = self._seen
+        return (
+            seen is None
+            or seen[0] is not est
+            or seen[1] != belief.version
+            or seen[2] != belief.explicit
+        )
 
     @property
     def blending(self) -> bool:
@@ -161,6 +176,7 @@ class EstimateUse:
         """One tick of mode 2 (``use``); returns a status text when a blend completes."""
         if not use or belief.explicit or not est.converged:
             self._blend_kg = None
+            self._seen = (est, belief.version, belief.explicit)
             return None
         target = min(
             max(round(est.payload_kg / APPLY_STEP_KG) * APPLY_STEP_KG, PAYLOAD_MIN_KG),
@@ -172,6 +188,7 @@ class EstimateUse:
             if abs(target - current) < APPLY_DEADBAND_KG and (
                 belief.state.source is PayloadSource.ESTIMATED or target == current
             ):
+                self._seen = (est, belief.version, belief.explicit)
                 return None
             blend = current
             if belief.state.source is not PayloadSource.ESTIMATED:

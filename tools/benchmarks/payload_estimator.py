@@ -2,9 +2,11 @@
 
 Figures: ``payload_estimator_step_us`` (median cost of one ``PayloadEstimator.step`` on a hover
 frame: the per-tick integration plus, every 50th tick, the closing of a window and the three RLS
-updates), ``firmware_update_pld_off_us`` and ``firmware_update_pld_on_us`` (one whole 500 Hz
-firmware update in hover with PLD_EST_MODE 0 and 2, same frame) and their difference
-``payload_estimator_added_us``: what turning the estimator on costs the fast loop.
+updates), ``payload_estimator_tick_us`` (the whole per-tick share of the firmware,
+``FirmwareCore.update_payload_estimate``: gating, step, the blend check),
+``firmware_update_pld_off_us`` and ``firmware_update_pld_on_us`` (one whole 500 Hz firmware
+update in hover with PLD_EST_MODE 0 and 2, same frame) and their difference
+``payload_estimator_added_us``.
 """
 
 from __future__ import annotations
@@ -42,7 +44,18 @@ def bench_payload_estimator_step() -> dict[str, float]:
         clock[0] = t
 
     median, _ = median_us_per_call(batch, _UPDATES)
-    return {"payload_estimator_step_us": median}
+    core = sim.firmware._core
+
+    def ticks(n: int) -> None:
+        t = clock[0]
+        tick = core.update_payload_estimate
+        for _ in range(n):
+            t += 0.002
+            tick(t, 0.002, frame)
+        clock[0] = t
+
+    tick_median, _ = median_us_per_call(ticks, _UPDATES)
+    return {"payload_estimator_step_us": median, "payload_estimator_tick_us": tick_median}
 
 
 def _update_us(mode: int) -> float:
