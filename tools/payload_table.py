@@ -7,7 +7,9 @@ DEFAULT gains, once with PLD_EST_MODE 2 (estimate and use) and once with the est
 paper's controller), and print per run: the estimate error after 10 s of hover and at the end,
 the time after lift-off at which the estimate entered and stayed within 10 g (0: the prior was
 already within 10 g), the largest
-rotor-speed step of one firmware tick while the belief blended, and the final station offsets
+rotor-speed step of one firmware tick during the first blend (control included: meaningful on
+exact sensors, where nothing else moves the rotors), the largest rotor-speed change a single
+belief step causes through the mixer alone, and the final station offsets
 (distance from the hold point) of both runs. A Markdown table, then one JSON object on the last
 line (like tools/bench.py).
 
@@ -25,6 +27,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from hgar_fc import Simulation
+from hgar_fc.airframe import GRAVITY_M_S2, HGAR, mass_properties
+from hgar_fc.firmware.mixer import Mixer
 
 PAYLOADS_KG = (0.0, 0.05, 0.10, 0.15, 0.20, 0.25)
 GAINS = ("paper", "default")
@@ -42,6 +46,7 @@ class Row:
     error_end_g: float
     converged_after_liftoff_s: float
     blend_step_max_rad_s: float
+    mixer_step_max_rad_s: float
     offset_estimating_m: float
     offset_off_m: float
 
@@ -69,6 +74,18 @@ def _offset(sim: Simulation) -> float:
     return float(np.linalg.norm((x, y, z + alt)))
 
 
+def _mixer_step(true_kg: float, before_kg: np.ndarray, after_kg: np.ndarray) -> float:
+    """Largest rotor-speed change [rad/s] one belief step causes by itself: the mixer's output
+    for the true hover wrench (m g, 0, 0, 0) before and after the step (docs/model.md 5.6)."""
+    thrust = mass_properties(true_kg).mass_kg * GRAVITY_M_S2
+    largest = 0.0
+    for a, b in {(float(x), float(y)) for x, y in zip(before_kg, after_kg, strict=True)}:
+        wa = Mixer(mass_properties(a), HGAR.rotor).mix(thrust, 0.0, 0.0, 0.0, 0.0, 1e9)
+        wb = Mixer(mass_properties(b), HGAR.rotor).mix(thrust, 0.0, 0.0, 0.0, 0.0, 1e9)
+        largest = max(largest, max(abs(x - y) for x, y in zip(wa, wb, strict=True)))
+    return largest
+
+
 def row(payload_kg: float, gains: str, sensors: str, hover_s: float) -> Row:
     """Both runs of one payload and preset."""
     sim = _fly(payload_kg, gains, 2, sensors, hover_s)
@@ -87,10 +104,16 @@ def row(payload_kg: float, gains: str, sensors: str, hover_s: float) -> Row:
         t_conv = (log.t_s[bad[-1] + 1] if bad.size else log.t_s[0]) - t_lift
     moving = np.flatnonzero(np.diff(log.believed_payload_kg) != 0.0)
     if moving.size:
-        blend = slice(moving[0], moving[-1] + 2)
+        first = moving[0]  # the first blend: until the belief rests for 0.1 s
+        gaps = np.flatnonzero(np.diff(moving) > LOG_HZ * 0.1)
+        last = moving[gaps[0]] if gaps.size else moving[-1]
+        blend = slice(first, last + 2)
         step = float(np.abs(np.diff(log.rotor_omega_rad_s[blend], axis=0)).max())
     else:
         step = 0.0
+    mixer_step = _mixer_step(
+        payload_kg, log.believed_payload_kg[moving], log.believed_payload_kg[moving + 1]
+    )
     off = _fly(payload_kg, gains, 0, sensors, hover_s)
     return Row(
         gains=gains,
@@ -99,6 +122,7 @@ def row(payload_kg: float, gains: str, sensors: str, hover_s: float) -> Row:
         error_end_g=float(1000.0 * (log.payload_estimate_kg[-1] - payload_kg)),
         converged_after_liftoff_s=float(t_conv),
         blend_step_max_rad_s=step,
+        mixer_step_max_rad_s=mixer_step,
         offset_estimating_m=_offset(sim),
         offset_off_m=_offset(off),
     )
@@ -107,14 +131,16 @@ def row(payload_kg: float, gains: str, sensors: str, hover_s: float) -> Row:
 def markdown(rows: list[Row], hover_s: float) -> str:
     head = (
         "| gains | payload [g] | estimate error at 10 s of hover [g] | at "
-        f"{hover_s:g} s [g] | within 10 g after lift-off [s] | largest blend step [rad/s] | "
+        f"{hover_s:g} s [g] | within 10 g after lift-off [s] | largest tick step in the first "
+        "blend [rad/s] | largest step one belief step adds [rad/s] | "
         f"offset at {hover_s:g} s, estimating [m] | offset, estimator off [m] |\n"
-        "|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|"
     )
     lines = [
         f"| {r.gains.upper()} | {1000 * r.payload_kg:.0f} | {r.error_10s_g:+.3f} | "
         f"{r.error_end_g:+.3f} | {max(r.converged_after_liftoff_s, 0.0):.2f} | "
-        f"{r.blend_step_max_rad_s:.3f} | {r.offset_estimating_m:.3f} | {r.offset_off_m:.3f} |"
+        f"{r.blend_step_max_rad_s:.3f} | {r.mixer_step_max_rad_s:.4f} | "
+        f"{r.offset_estimating_m:.3f} | {r.offset_off_m:.3f} |"
         for r in rows
     ]
     return "\n".join([head, *lines])
