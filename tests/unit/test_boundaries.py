@@ -155,7 +155,7 @@ def test_the_version_leaf_matches_pyproject() -> None:
 
 FACADE_SURFACE = frozenset(
     {"update", "handle_command", "status", "snapshot", "drain_events", "references"}
-    | {"hold_reference", "params", "origin", "t_us"}
+    | {"hold_reference", "params", "origin", "t_us", "payload_estimate"}
 )
 """The public surface of hgar_fc.firmware.Firmware."""
 
