@@ -230,9 +230,13 @@ class FirmwareCore:
         ):
             vel_d = est.vel_ned_m_s[2]
             if pe.step(t_s, sensors.rotor_omega_rad_s, est.quat_wxyz, vel_d, est.omega_frd_rad_s):
-                text = self.estimate_use.announce(pe.estimate, pe.changes)
+                use = self.estimate_use
+                text = use.announce(pe.estimate, pe.changes)
                 if text:
                     self.notify(Severity.INFO, text)
+                text = use.disagreement(self.payload, pe.estimate)
+                if text:
+                    self.notify(Severity.WARNING, text)
         else:
             pe.interrupt()
         use, payload = self.estimate_use, self.payload

@@ -113,6 +113,8 @@ a converged estimate does not rebuild the mixer at every window)."""
 ANNOUNCE_KG = 0.01
 """A completed blend is announced when it moved the belief at least this far (or was the first
 since the belief was last set otherwise)."""
+DISAGREE_KG = 0.02
+"""A converged estimate this far (and 3 sigma) from an explicit belief is reported once."""
 APPLY_STEP_KG = 0.001
 """The belief moves in steps of 1 g (docs/payload_estimation.md 5: about 0.02 rad/s of rotor
 speed each); a blend is a run of such steps at PLD_EST_RATE."""
@@ -127,7 +129,15 @@ class EstimateUse:
     mixer and hence the rotor speeds change smoothly; announces when a blend is complete.
     """
 
-    __slots__ = ("_blend_kg", "_changes", "_converged", "_from_kg", "_seen", "_target_kg")
+    __slots__ = (
+        "_blend_kg",
+        "_changes",
+        "_converged",
+        "_disagreed",
+        "_from_kg",
+        "_seen",
+        "_target_kg",
+    )
 
     def __init__(self) -> None:
         self._converged = False
@@ -137,6 +147,8 @@ class EstimateUse:
         self._target_kg = 0.0
         self._from_kg: float | None = None
         """Belief at the start of the blend to announce, None once announced."""
+        self._disagreed = -1
+        """Belief version whose disagreement with the estimate was last reported."""
         self._seen: tuple[object, int, bool] | None = None
         """(estimate, belief version, explicit) ``step`` last judged with nothing to do."""
 
@@ -169,6 +181,22 @@ class EstimateUse:
             )
         self._converged = est.converged
         return text
+
+    def disagreement(self, belief: PayloadBelief, est: PayloadEstimate) -> str | None:
+        """Once per belief: the warning that a converged estimate contradicts an explicit
+        (commanded or measured) belief, which still takes precedence."""
+        if not (belief.explicit and est.converged) or belief.version == self._disagreed:
+            return None
+        state = belief.state
+        gap = abs(est.payload_kg - state.payload_kg)
+        if gap < DISAGREE_KG or gap < 3.0 * est.sigma_kg:
+            return None
+        self._disagreed = belief.version
+        source = state.source.name.lower()
+        return (
+            f"Payload estimate {est.payload_kg:.3f} kg disagrees with the {source} "
+            f"{state.payload_kg:.3f} kg, which takes precedence"
+        )
 
     def step(
         self, belief: PayloadBelief, est: PayloadEstimate, use: bool, rate_kg_s: float, dt_s: float

@@ -159,6 +159,8 @@ def test_a_commanded_payload_takes_precedence_until_the_mode_is_written_to_2_aga
     status = sim.firmware.status
     assert status.payload.source is PayloadSource.COMMANDED
     assert status.payload.payload_kg == pytest.approx(0.1)
+    warnings = [t for t in _texts(sim) if "disagrees with the commanded 0.100 kg" in t]
+    assert len(warnings) == 1
     sim.set_param("PLD_EST_MODE", 1)
     sim.set_param("PLD_EST_MODE", 2)  # hands the belief back to the estimator
     sim.run_for(3.0)

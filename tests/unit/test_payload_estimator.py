@@ -183,6 +183,24 @@ def test_an_explicit_belief_and_mode_1_are_left_alone() -> None:
     assert prior.state.payload_kg == 0.0 and prior.version == 0
 
 
+def test_a_contradicted_explicit_belief_is_reported_once_and_kept() -> None:
+    belief = PayloadBelief(0.0)
+    use = EstimateUse()
+    assert use.disagreement(belief, _converged(0.2)) is None  # a prior is not contradicted
+    belief.set(0.1, PayloadSource.GRIPPER)
+    text = use.disagreement(belief, _converged(0.2))
+    assert (
+        text
+        == "Payload estimate 0.200 kg disagrees with the gripper 0.100 kg, which takes precedence"
+    )
+    assert use.disagreement(belief, _converged(0.2)) is None  # once per belief
+    assert use.disagreement(belief, _converged(0.11)) is None
+    belief.set(0.15, PayloadSource.COMMANDED)
+    assert use.disagreement(belief, _converged(0.16)) is None  # within 20 g
+    assert "commanded 0.150 kg" in (use.disagreement(belief, _converged(0.2)) or "")
+    assert belief.state.payload_kg == 0.15
+
+
 def test_integrator_clamps_its_term_to_the_limit() -> None:
     s = 0.0
     for _ in range(1000):
