@@ -62,7 +62,7 @@ class Verdict(enum.Enum):
     SIGNED = "signed"
     """Signed with the key, fresh on its stream: accepted."""
     UNSIGNED_ALLOWED = "unsigned allowed"
-    """Not (validly) signed, but of a message id accepted unsigned: accepted."""
+    """Unsigned, of a message id accepted unsigned (HEARTBEAT, RADIO_STATUS): accepted."""
     UNSIGNED = "unsigned"
     """No signature (MAVLink 1 frames included): dropped."""
     BAD_SIGNATURE = "bad signature"
@@ -238,10 +238,9 @@ class SigningGuard:
         stream = frame_stream(frame)
         if stream is None:
             return Verdict.UNSIGNED_ALLOWED if _msg_id(frame) in self._allowed else Verdict.UNSIGNED
-        verdict = self._signed_verdict(frame, stream, t_us)
-        if verdict is not Verdict.SIGNED and _msg_id(frame) in self._allowed:
-            return Verdict.UNSIGNED_ALLOWED
-        return verdict
+        # A signed frame is judged by its signature whatever its id: the unsigned allowance is for
+        # peers without the key, not for a wrong key, a forgery or a replay (docs/mavlink.md 3.8).
+        return self._signed_verdict(frame, stream, t_us)
 
     def _signed_verdict(self, frame: bytes, stream: StreamId, t_us: int) -> Verdict:
         expected = hashlib.sha256(self._key + frame[:-6]).digest()[:6]

@@ -85,6 +85,21 @@ def test_wrong_key_and_replay_are_dropped():
     assert len(fw.commands) == 2
 
 
+def test_a_wrongly_signed_or_replayed_heartbeat_is_dropped_not_let_through_as_unsigned():
+    """The unsigned allowance is for peers without the key: a heartbeat signed with another key,
+    or a captured signed heartbeat replayed (which would keep a lost GCS "alive"), is dropped."""
+    ep, fw, gcs = _setup()
+    intruder = Gcs(key=hashlib.sha256(b"guess").digest(), sign=True)
+    intruder.mav.signing.timestamp = gcs.mav.signing.timestamp
+    assert ep.receive(intruder.heartbeat(), 1000) == []
+    genuine = gcs.heartbeat()
+    assert ep.receive(genuine, 2000) == [genuine]
+    assert ep.receive(genuine, 3000) == []  # the same frame again: replayed
+    assert fw.commands == [GcsHeartbeat()]
+    by = ep.signing.counters.by_verdict
+    assert (by[Verdict.BAD_SIGNATURE], by[Verdict.REPLAYED], by[Verdict.SIGNED]) == (1, 1, 1)
+
+
 def test_command_cancel_is_signature_checked_too():
     ep, fw, gcs = _setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
