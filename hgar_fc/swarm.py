@@ -25,7 +25,7 @@ import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
-from hgar_fc.app import STOP_LATENCY_S, Emulator, EmulatorConfig, RunSummary, run_configured
+from hgar_fc.app import Emulator, EmulatorConfig, RunSummary, run_configured
 from hgar_fc.mavlink.transport import MAX_INSTANCE, ReadinessGroup
 from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, SchedulerStats, Task
 
@@ -107,7 +107,7 @@ class Swarm:
 
     def _wait(self, timeout_s: float) -> bool:
         """The paced runner's wait over every vehicle's sockets; marks the vehicles with data."""
-        ready = self._readiness.wait(min(timeout_s, STOP_LATENCY_S))
+        ready = self._readiness.wait(timeout_s)
         vehicles = self.vehicles
         for i in ready:
             vehicles[i].mark_readable()
@@ -118,8 +118,15 @@ class Swarm:
         return run_configured(self.scheduler, self.config, self._wait, until)
 
     def stop(self) -> None:
-        """Ask ``run()`` to return after the current tick; safe from a signal handler."""
+        """Ask ``run()`` to return after the current tick, ending a paced wait at once; safe
+        from a signal handler and from another thread."""
         self.scheduler.stop()
+        self.vehicles[0].transport.wake()
+
+    @property
+    def wakeup_fd(self) -> int:
+        """For ``signal.set_wakeup_fd``: a signal ends the swarm's paced wait at once."""
+        return self.vehicles[0].wakeup_fd
 
     @property
     def t_us(self) -> int:
