@@ -140,7 +140,7 @@ class Swarm:
         return [emu.summary() for emu in self.vehicles]
 
     def summary(self) -> RunSummary:
-        """The swarm's run: the scheduler's timing, frames and datagrams summed over vehicles."""
+        """The swarm's run: the scheduler's timing; frames, datagrams and commands summed."""
         each = self.summaries()
         drops = [s.kernel_drops for s in each]
         faults: dict[str, int] = {}
@@ -153,6 +153,8 @@ class Swarm:
             frames_out=sum(s.frames_out for s in each),
             datagrams_in=sum(s.datagrams_in for s in each),
             datagrams_out=sum(s.datagrams_out for s in each),
+            commands_executed=sum(s.commands_executed for s in each),
+            command_repeats=sum(s.command_repeats for s in each),
             kernel_drops=None if None in drops else sum(d for d in drops if d is not None),
             signing=None,
             faults=faults,
