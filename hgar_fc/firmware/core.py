@@ -320,6 +320,7 @@ class FirmwareCore:
             setpoint.__class__ in (Drive, DriveTo) and command.wheel_torque_n_m != (0.0, 0.0),
             self.estimator.status if self.ekf_enabled else None,
             self.estimator_ready(),
+            setpoint,
         )
         return status
 

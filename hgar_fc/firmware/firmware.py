@@ -27,7 +27,7 @@ from hgar_fc.firmware.modes.base import HoldRequest, Target
 from hgar_fc.firmware.plans import MissionStore
 from hgar_fc.firmware.results import CommandResult, Refusal, RefusalCode
 from hgar_fc.firmware.router import LOCKS_ON, NO_TORQUE, ZERO4
-from hgar_fc.firmware.setpoints import IDLE
+from hgar_fc.firmware.setpoints import IDLE, position_target
 from hgar_fc.firmware.status import VehicleStatus, arming_context
 from hgar_fc.firmware.types import (
     Command,
@@ -259,6 +259,7 @@ class Firmware:
             mission_active=s.mission_active,
             mission_finished=s.mission_finished,
             target_pos_ned_m=s.position_target_ned_m,
+            position_target=position_target(s.setpoint, est.yaw_rad),
             failsafe_active=s.failsafe,
             plans=store.plans(),
             truth=sensors.ideal,

@@ -20,6 +20,7 @@ from hgar_fc.firmware.arming import ArmingContext
 from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.estimator.status import EstimatorStatus
 from hgar_fc.firmware.payload import PayloadState
+from hgar_fc.firmware.setpoints import IDLE, Setpoint
 from hgar_fc.firmware.transform import TransformStatus
 from hgar_fc.firmware.types import Configuration, Health, LandedState, ModeId
 from hgar_fc.interfaces import ActuatorCommand, SensorFrame, Vec3
@@ -70,6 +71,9 @@ class VehicleStatus(NamedTuple):
     """The estimator's status; None when flying on the truth (EKF_EN = 0)."""
     estimator_ready: bool = True
     """The arming condition of the estimator (docs/estimator.md 6); True on the truth."""
+    setpoint: Setpoint = IDLE
+    """What the current mode asked of the controllers in the tick (its position target is the
+    telemetry's POSITION_TARGET_*)."""
 
 
 def landed_state(flying: bool, armed: bool, mode: ModeId, landing: bool) -> LandedState:

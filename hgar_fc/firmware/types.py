@@ -23,6 +23,7 @@ from hgar_fc.firmware.results import CommandResult as CommandResult
 from hgar_fc.firmware.results import Refusal as Refusal
 from hgar_fc.firmware.results import RefusalCode as RefusalCode
 from hgar_fc.firmware.results import Result as Result
+from hgar_fc.firmware.setpoints import PositionTarget
 from hgar_fc.interfaces import IdealState, Quad, QuadBool, Vec3
 
 # --------------------------------------------------------------------------- enums
@@ -412,6 +413,8 @@ class TelemetrySnapshot:
     """The simulator's ground truth (SIM_STATE), None when SIM_IDEAL_EN = 0."""
     estimator: EstimatorStatus | None = None
     """The estimator's status (ESTIMATOR_STATUS); None when flying on the truth (EKF_EN = 0)."""
+    position_target: PositionTarget | None = None
+    """The setpoint of the tick (POSITION_TARGET_LOCAL_NED / _GLOBAL_INT); None when idle."""
 
 
 # --------------------------------------------------------------------------- events

@@ -48,6 +48,8 @@ SR_NAMED_VALUE = _rate("SR_NAMED_VALUE", 1.0, "NAMED_VALUE_FLOAT ARM1..ARM4 and 
 SR_MISSION_CUR = _rate("SR_MISSION_CUR", 1.0, "MISSION_CURRENT (also sent on change)")
 SR_SIM_STATE = _rate("SR_SIM_STATE", 10.0, "SIM_STATE (the simulator's ground truth)")
 SR_EST_STATUS = _rate("SR_EST_STATUS", 2.0, "ESTIMATOR_STATUS")
+SR_POS_TGT_LOCAL = _rate("SR_POS_TGT_LOCAL", 2.0, "POSITION_TARGET_LOCAL_NED")
+SR_POS_TGT_GLOB = _rate("SR_POS_TGT_GLOB", 1.0, "POSITION_TARGET_GLOBAL_INT")
 
 SYS_FAILURE_EN = ParamDef(
     name="SYS_FAILURE_EN",
@@ -81,5 +83,7 @@ LINK_PARAMS: tuple[ParamDef, ...] = (
     SYS_FAILURE_EN,
     SR_SIM_STATE,
     SR_EST_STATUS,
+    SR_POS_TGT_LOCAL,
+    SR_POS_TGT_GLOB,
 )
 """Every parameter of the MAVLink layer, in registry order."""

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from hgar_fc.firmware.setpoints import PositionTarget
 from hgar_fc.firmware.types import ModeId, Severity, TelemetrySnapshot
 from hgar_fc.frames import wrap_pi
 from hgar_fc.mavlink import convert, link_params
@@ -437,6 +438,84 @@ def mission_current(
     )
 
 
+_IGNORE_BITS = (
+    (hgar.POSITION_TARGET_TYPEMASK_X_IGNORE, hgar.POSITION_TARGET_TYPEMASK_Y_IGNORE,
+     hgar.POSITION_TARGET_TYPEMASK_Z_IGNORE),
+    (hgar.POSITION_TARGET_TYPEMASK_VX_IGNORE, hgar.POSITION_TARGET_TYPEMASK_VY_IGNORE,
+     hgar.POSITION_TARGET_TYPEMASK_VZ_IGNORE),
+)  # fmt: skip
+_ACCEL_IGNORE = (
+    hgar.POSITION_TARGET_TYPEMASK_AX_IGNORE
+    | hgar.POSITION_TARGET_TYPEMASK_AY_IGNORE
+    | hgar.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+)
+_YAW_IGNORE = hgar.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+_YAW_RATE_IGNORE = hgar.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+NO_TARGET_MASK = (
+    sum(sum(bits) for bits in _IGNORE_BITS) | _ACCEL_IGNORE | _YAW_IGNORE | _YAW_RATE_IGNORE
+)
+"""type_mask of a vehicle with no setpoint (idle): every field ignored."""
+_NAN = math.nan
+_NO_TARGET = PositionTarget((_NAN,) * 3, (_NAN,) * 3, _NAN, _NAN)
+
+
+def position_target_mask(pt: PositionTarget) -> int:
+    """POSITION_TARGET type_mask: an ignore bit for every part the target does not set (NaN);
+    accelerations are never set (docs/mavlink.md 6.2)."""
+    mask = _ACCEL_IGNORE
+    for values, bits in zip((pt.pos_ned_m, pt.vel_ned_m_s), _IGNORE_BITS, strict=True):
+        for v, bit in zip(values, bits, strict=True):
+            if v != v:  # NaN
+                mask |= bit
+    if pt.yaw_rad != pt.yaw_rad:
+        mask |= _YAW_IGNORE
+    if pt.yaw_rate_rad_s != pt.yaw_rate_rad_s:
+        mask |= _YAW_RATE_IGNORE
+    return mask
+
+
+def position_target_local_ned(
+    ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
+) -> tuple[Any, ...]:
+    """POSITION_TARGET_LOCAL_NED: the setpoint of the tick (``Firmware.snapshot``) in
+    MAV_FRAME_LOCAL_NED about the origin; ignored parts are NaN with their type_mask bit set (as
+    PX4 sends them), and a vehicle with no setpoint sends every bit set."""
+    pt = s.position_target
+    mask = NO_TARGET_MASK if pt is None else position_target_mask(pt)
+    if pt is None:
+        pt = _NO_TARGET
+    x, y, z = pt.pos_ned_m
+    vx, vy, vz = pt.vel_ned_m_s
+    return (
+        hgar.MAVLink_position_target_local_ned_message(
+            convert.time_boot_ms(t_us), hgar.MAV_FRAME_LOCAL_NED, mask,
+            x, y, z, vx, vy, vz, _NAN, _NAN, _NAN, pt.yaw_rad, pt.yaw_rate_rad_s,
+        ),
+    )  # fmt: skip
+
+
+def position_target_global_int(
+    ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
+) -> tuple[Any, ...]:
+    """POSITION_TARGET_GLOBAL_INT: the same target by the flat-earth map, MAV_FRAME_GLOBAL (alt
+    AMSL [m]); sent, as PX4 sends it, only while the target sets a horizontal position."""
+    pt = s.position_target
+    if pt is None:
+        return ()
+    north, east, down = pt.pos_ned_m
+    if north != north or east != east:
+        return ()
+    lat, lon = convert.ned_to_lat_lon_e7(north, east, s.origin)
+    vx, vy, vz = pt.vel_ned_m_s
+    return (
+        hgar.MAVLink_position_target_global_int_message(
+            convert.time_boot_ms(t_us), hgar.MAV_FRAME_GLOBAL, position_target_mask(pt),
+            lat, lon, convert.alt_amsl_m(down, s.origin), vx, vy, vz, _NAN, _NAN, _NAN,
+            pt.yaw_rad, pt.yaw_rate_rad_s,
+        ),
+    )  # fmt: skip
+
+
 def available_modes(
     ident: Identity, s: TelemetrySnapshot, t_us: int, index: int
 ) -> tuple[Any, ...] | None:
@@ -526,6 +605,18 @@ MESSAGES: tuple[MessageDef, ...] = (
         hgar.MAVLINK_MSG_ID_ESTIMATOR_STATUS,
         estimator_status,
         link_params.SR_EST_STATUS,
+    ),
+    MessageDef(
+        "POSITION_TARGET_LOCAL_NED",
+        hgar.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+        position_target_local_ned,
+        link_params.SR_POS_TGT_LOCAL,
+    ),
+    MessageDef(
+        "POSITION_TARGET_GLOBAL_INT",
+        hgar.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT,
+        position_target_global_int,
+        link_params.SR_POS_TGT_GLOB,
     ),
     MessageDef("AUTOPILOT_VERSION", hgar.MAVLINK_MSG_ID_AUTOPILOT_VERSION, autopilot_version),
     MessageDef("PROTOCOL_VERSION", hgar.MAVLINK_MSG_ID_PROTOCOL_VERSION, protocol_version),
