@@ -78,11 +78,8 @@ _RELATIVE_FRAMES = frozenset(
 )
 LOCAL_FRAME_SCALE = 1e4
 """MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED carries x, y in metres x 1e4 (docs/mavlink.md 6.2)."""
-_POSITION_MASK = (
-    hgar.POSITION_TARGET_TYPEMASK_X_IGNORE
-    | hgar.POSITION_TARGET_TYPEMASK_Y_IGNORE
-    | hgar.POSITION_TARGET_TYPEMASK_Z_IGNORE
-)
+_HORIZONTAL_MASK = hgar.POSITION_TARGET_TYPEMASK_X_IGNORE | hgar.POSITION_TARGET_TYPEMASK_Y_IGNORE
+_Z_MASK = hgar.POSITION_TARGET_TYPEMASK_Z_IGNORE
 
 
 def px4_mode_name(custom_mode: int) -> str:
@@ -222,6 +219,9 @@ class VehicleTrack:
     # where it goes
     home: Home | None = None
     setpoint_ned_m: tuple[float, float, float] | None = None
+    """The position the vehicle reports as its setpoint (z NaN: a ground point); None: none."""
+    setpoint_reported: bool = False
+    """The vehicle sends POSITION_TARGET_LOCAL_NED (hgar-fc, PX4): its setpoint is the target."""
     mission: list[MissionPoint] = field(default_factory=list)
     mission_seq: int = -1
     mission_total: int = 0
@@ -270,8 +270,10 @@ class VehicleTrack:
         return now_s - self.seen_s <= LOST_AFTER_S
 
     def target_ned_m(self) -> tuple[float, float, float] | None:
-        """What the vehicle is heading for: its reported setpoint, else the current mission item."""
-        if self.setpoint_ned_m is not None:
+        """What the vehicle is heading for: the setpoint it reports (None while it reports none);
+        from a vehicle that does not report one, a streamed uplink setpoint or the current
+        mission item."""
+        if self.setpoint_reported or self.setpoint_ned_m is not None:
             return self.setpoint_ned_m
         for item in self.mission:
             if item.seq == self.mission_seq:
@@ -399,12 +401,21 @@ def _mission_current(track: VehicleTrack, msg: Any) -> None:
     track.mission_total = 0 if total == UINT16_MAX else total
 
 
+def _target_point(msg: Any) -> tuple[float, float, float] | None:
+    """The position of a local NED target, z NaN when only x, y are set; None without x, y (a
+    velocity target, or none: docs/mavlink.md 6.2)."""
+    if msg.type_mask & _HORIZONTAL_MASK:
+        return None
+    z = math.nan if msg.type_mask & _Z_MASK else _finite(msg.z)
+    return (_finite(msg.x), _finite(msg.y), z)
+
+
 def _position_target(track: VehicleTrack, msg: Any) -> None:
-    if msg.type_mask & _POSITION_MASK:
-        return  # a velocity or acceleration target has no place to draw
+    """POSITION_TARGET_LOCAL_NED from the vehicle: its live setpoint."""
     if msg.coordinate_frame != hgar.MAV_FRAME_LOCAL_NED:
         return
-    track.setpoint_ned_m = (msg.x, msg.y, msg.z)
+    track.setpoint_reported = True
+    track.setpoint_ned_m = _target_point(msg)
 
 
 def _statustext(track: VehicleTrack, msg: Any) -> None:
@@ -445,7 +456,12 @@ HANDLERS: dict[str, Handler] = {
 
 
 def _uplink_setpoint(track: VehicleTrack, msg: Any) -> None:
-    _position_target(track, msg)
+    """A ground station's streamed setpoint: the target of a vehicle that reports none itself."""
+    if track.setpoint_reported or msg.coordinate_frame != hgar.MAV_FRAME_LOCAL_NED:
+        return
+    point = _target_point(msg)
+    if point is not None:
+        track.setpoint_ned_m = point
 
 
 def _uplink_mission_count(track: VehicleTrack, msg: Any) -> None:

@@ -47,6 +47,8 @@ from hgar_fc.firmware.types import (
 from hgar_fc.interfaces import ACTUATORS_SAFE, ActuatorCommand, SensorFrame, Vec3
 from hgar_fc.params import ParamRegistry
 
+_new_status = tuple.__new__
+
 FIRMWARE_RATE_HZ = 500
 """The fast loop's rate; the supervisor's task rates divide it."""
 NO_DRAG = (0.0, 0.0, 0.0)
@@ -262,19 +264,22 @@ class FirmwareCore:
             return None
         t_s = self.t_us * 1e-6
         driver = self.driver
-        return ModeInputs(
-            t_s,
-            est,
-            self.configuration if not self.sequencer.active else self.sequencer.configuration,
-            self.armed,
-            self.flying,
-            self.home_ned_m,
-            self.flight.reference_done(t_s),
-            driver.target if driver.reached else None,
-            self.sequencer.active,
-            self.payload.grabbing,
-            self.params,
-            self.pilot,
+        return _new_status(  # tuple.__new__, as in publish(): the fields in ModeInputs' order
+            ModeInputs,
+            (
+                t_s,
+                est,
+                self.configuration if not self.sequencer.active else self.sequencer.configuration,
+                self.armed,
+                self.flying,
+                self.home_ned_m,
+                self.flight.reference_done(t_s),
+                driver.target if driver.reached else None,
+                self.sequencer.active,
+                self.payload.grabbing,
+                self.params,
+                self.pilot,
+            ),
         )
 
     def publish(self) -> VehicleStatus:
@@ -289,38 +294,43 @@ class FirmwareCore:
         driver = self.driver
         executor = self.executor
         supervisor = self.supervisor
-        status = self.status = VehicleStatus(
-            self.t_us,
-            self.armed,
-            mode_id,
-            mode.name,
-            mode.arming_allowed,
-            seq.configuration if seq.active else self.configuration,
-            self.arms_locked_full,
-            landed_state(flying, self.armed, mode_id, mode.landing()),
-            flying,
-            self.est,
-            self.sensors,
-            command,
-            self.home_ned_m,
-            self.home_yaw_rad,
-            seq.status(),
-            self.payload.state,
-            self.gripper_closed,
-            self.payload.grabbing,
-            supervisor.health,
-            supervisor.failsafe_reason,
-            executor.active,
-            executor.finished,
-            executor.current_seq,
-            mode.position_target(),
-            self.flight.reference_done(t_s),
-            driver.target if driver.reached else None,
-            setpoint.__class__ is Idle,
-            setpoint.__class__ in (Drive, DriveTo) and command.wheel_torque_n_m != (0.0, 0.0),
-            self.estimator.status if self.ekf_enabled else None,
-            self.estimator_ready(),
-            setpoint,
+        # tuple.__new__ directly: the NamedTuple's generated __new__ is one more Python call
+        # per tick (the fast loop, docs/architecture.md 2); the field order is VehicleStatus's.
+        status = self.status = _new_status(
+            VehicleStatus,
+            (
+                self.t_us,
+                self.armed,
+                mode_id,
+                mode.name,
+                mode.arming_allowed,
+                seq.configuration if seq.active else self.configuration,
+                self.arms_locked_full,
+                landed_state(flying, self.armed, mode_id, mode.landing()),
+                flying,
+                self.est,
+                self.sensors,
+                command,
+                self.home_ned_m,
+                self.home_yaw_rad,
+                seq.status(),
+                self.payload.state,
+                self.gripper_closed,
+                self.payload.grabbing,
+                supervisor.health,
+                supervisor.failsafe_reason,
+                executor.active,
+                executor.finished,
+                executor.current_seq,
+                mode.position_target(),
+                self.flight.reference_done(t_s),
+                driver.target if driver.reached else None,
+                setpoint.__class__ is Idle,
+                setpoint.__class__ in (Drive, DriveTo) and command.wheel_torque_n_m != (0.0, 0.0),
+                self.estimator.status if self.ekf_enabled else None,
+                self.estimator_ready(),
+                setpoint,
+            ),
         )
         return status
 

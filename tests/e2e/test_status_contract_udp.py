@@ -6,10 +6,16 @@ answers must already reflect what the first command promised. The tick after an 
 one without a firmware update, so the probe is judged on the status of the ACK's tick -- the
 window where the unfold's ACK used to be followed by a takeoff judged on a stale configuration.
 
-One vehicle per command kind, each case repeated 200 times -- except where one repetition costs
-seconds of vehicle time: the cancelled unfold (its blades park for 0.5 s, ``UNFOLD_CANCELS``) and
-the full fold and unfold (5 s each, ``FULL_TRANSFORMS``); the in-process contract test repeats
-their final ACKs 200 times from checkpoints.
+One vehicle per command kind, each case repeated 200 times (``REPETITIONS``). The full fold and
+the full unfold each get their own vehicle, booted in the configuration the transformation starts
+from; between repetitions it is rebooted (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: firmware and plant back
+to their boot state in a few ticks), so a repetition costs one transformation (about 5 s of
+vehicle time), not a transformation there and one back. Each repetition starts its command a
+different number of ticks after the previous answer (``_stagger``), so the commands land on both
+phases of the 500 Hz firmware tick and of the telemetry schedule; with exact sensors in lockstep
+the repetitions would otherwise be identical runs. The telemetry streams are off
+(SET_MESSAGE_INTERVAL -1 for each): every probe asks for the message it judges, and a stream
+frame per tick only costs time.
 """
 
 from __future__ import annotations
@@ -21,15 +27,14 @@ import pytest
 
 from hgar_fc.app import Emulator, EmulatorConfig
 from hgar_fc.dialect import mavlink as hgar
+from hgar_fc.mavlink.streams import STREAMED_IDS
 from tests.e2e.conftest import INSTANCES
 
 pytestmark = pytest.mark.e2e
 
 REPETITIONS = 200
-FULL_TRANSFORMS = 2
-"""Full folds and unfolds over UDP (each direction): 5 s of vehicle time each."""
-UNFOLD_CANCELS = 40
-"""Cancelled unfolds over UDP: each parks the blades again (0.5 s of vehicle time)."""
+STAGGER_TICKS = 5
+"""Repetition k waits k mod STAGGER_TICKS ticks before its command (odd and even ticks)."""
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
 TRANSFORM = hgar.MAV_CMD_HGAR_TRANSFORM
 GROUND, AIR = hgar.HGAR_CONFIGURATION_GROUND, hgar.HGAR_CONFIGURATION_AIR
@@ -37,6 +42,8 @@ ACCEPTED, IN_PROGRESS = hgar.MAV_RESULT_ACCEPTED, hgar.MAV_RESULT_IN_PROGRESS
 DENIED, TEMPORARILY_REJECTED = hgar.MAV_RESULT_DENIED, hgar.MAV_RESULT_TEMPORARILY_REJECTED
 CANCELLED = 6  # MAV_RESULT_CANCELLED, newer than pymavlink 2.4.50's common.xml
 PX4_AUTO, PX4_TAKEOFF, PX4_LAND, PX4_LOITER, PX4_MISSION = 4, 2, 6, 3, 4
+FORCE_DISARM = 21196
+"""COMPONENT_ARM_DISARM param2: disarm even in the air (a takeoff that just began)."""
 
 
 class Link:
@@ -60,6 +67,9 @@ class Link:
         self.parser = hgar.MAVLink(None)
         self.send(hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3))
         self.ticks(20)
+        for msg_id in sorted(STREAMED_IDS):  # probes ask for what they judge (module docstring)
+            assert self.ack(hgar.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1).result == ACCEPTED
+        self.ticks(5)
 
     def close(self) -> None:
         self.sock.close()
@@ -113,6 +123,12 @@ class Link:
 
         return next(m for m in self.until(done, limit) if done(m))
 
+    def request(self, ask: int):
+        """REQUEST_MESSAGE(``ask``): the message, as the next tick sends it."""
+        self.send(self.command(hgar.MAV_CMD_REQUEST_MESSAGE, ask))
+        (shown,) = [m for m in self.ticks(1) if m.get_msgId() == ask]
+        return shown
+
     def probe(self, command: int, *params: float, ask: int) -> tuple:
         """In the tick after an ACK: REQUEST_MESSAGE(``ask``), then ``command``, in one datagram;
         the telemetry (what the ACK left) and the command's answer."""
@@ -142,6 +158,11 @@ STATUS = hgar.MAVLINK_MSG_ID_HGAR_STATUS
 HEARTBEAT = hgar.MAVLINK_MSG_ID_HEARTBEAT
 
 
+def _stagger(lk: Link, k: int) -> None:
+    """Repetition k starts k mod STAGGER_TICKS ticks later (see the module docstring)."""
+    lk.ticks(k % STAGGER_TICKS)
+
+
 def _armed(hb) -> bool:
     return bool(hb.base_mode & hgar.MAV_MODE_FLAG_SAFETY_ARMED)
 
@@ -152,7 +173,8 @@ def _px4(hb) -> tuple[int, int]:
 
 def test_arm_and_disarm_then_the_next_command(link) -> None:
     lk = link("air")
-    for _ in range(REPETITIONS):
+    for k in range(REPETITIONS):
+        _stagger(lk, k)
         assert lk.ack(ARM, 1).result == ACCEPTED
         ack, hb = lk.probe(TRANSFORM, AIR, ask=HEARTBEAT)  # judged armed: already in AIR
         assert ack.result == ACCEPTED and _armed(hb)
@@ -164,7 +186,8 @@ def test_arm_and_disarm_then_the_next_command(link) -> None:
 def test_mode_changes_then_the_next_command(link) -> None:
     lk = link("air")
     mode_flag = hgar.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    for _ in range(REPETITIONS):
+    for k in range(REPETITIONS):
+        _stagger(lk, k)
         assert lk.ack(hgar.MAV_CMD_DO_SET_MODE, mode_flag, PX4_AUTO, PX4_LAND).result == ACCEPTED
         ack, hb = lk.probe(ARM, 1, ask=HEARTBEAT)  # Land forbids arming
         assert ack.result == DENIED and _px4(hb) == (PX4_AUTO, PX4_LAND)
@@ -177,12 +200,13 @@ def test_mode_changes_then_the_next_command(link) -> None:
 def test_takeoff_and_land_then_the_next_command(link) -> None:
     lk = link("air")
     nan = float("nan")
-    for _ in range(REPETITIONS):
+    for k in range(REPETITIONS):
+        _stagger(lk, k)
         assert lk.ack(ARM, 1).result == ACCEPTED
         assert lk.ack(hgar.MAV_CMD_NAV_TAKEOFF, *[nan] * 7).result == ACCEPTED
         ack, hb = lk.probe(hgar.MAV_CMD_NAV_LAND, ask=HEARTBEAT)  # seen in Takeoff
         assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_TAKEOFF)
-        ack, hb = lk.probe(ARM, 0, 21196, ask=HEARTBEAT)  # seen in Land
+        ack, hb = lk.probe(ARM, 0, FORCE_DISARM, ask=HEARTBEAT)  # seen in Land
         assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_LAND)
         assert lk.ack(hgar.MAV_CMD_DO_SET_MODE, 1, PX4_AUTO, PX4_LOITER).result == ACCEPTED
 
@@ -190,6 +214,7 @@ def test_takeoff_and_land_then_the_next_command(link) -> None:
 def test_set_payload_then_the_next_telemetry(link) -> None:
     lk = link("air")
     for i in range(REPETITIONS):
+        _stagger(lk, i)
         kg = 0.05 + 0.001 * i
         assert lk.ack(hgar.MAV_CMD_HGAR_SET_PAYLOAD, kg).result == ACCEPTED
         ack, st = lk.probe(hgar.MAV_CMD_HGAR_SET_PAYLOAD, 1.0, ask=STATUS)
@@ -219,7 +244,8 @@ def test_mission_start_then_the_next_command(link) -> None:
         if m.get_type() == "MISSION_ACK"
     ]
     assert done.type == hgar.MAV_MISSION_ACCEPTED
-    for _ in range(REPETITIONS):
+    for k in range(REPETITIONS):
+        _stagger(lk, k)
         assert lk.ack(hgar.MAV_CMD_MISSION_START, 0).result == ACCEPTED
         ack, hb = lk.probe(hgar.MAV_CMD_DO_SET_MODE, 1, PX4_AUTO, PX4_LOITER, ask=HEARTBEAT)
         assert ack.result == ACCEPTED and _px4(hb) == (PX4_AUTO, PX4_MISSION)
@@ -230,7 +256,8 @@ def test_transform_cancel_final_ack_then_the_next_command(link, configuration, t
     lk = link(configuration)
     start = AIR if target == GROUND else GROUND
     assert lk.ack(ARM, 1).result == ACCEPTED
-    for _ in range(REPETITIONS if target == GROUND else UNFOLD_CANCELS):
+    for k in range(REPETITIONS):
+        _stagger(lk, k)
         assert lk.ack(TRANSFORM, target).result == IN_PROGRESS
         lk.send(hgar.MAVLink_command_cancel_message(lk.emu.sysid, 1, TRANSFORM))
         assert lk.answer(TRANSFORM, final=True).result == CANCELLED
@@ -238,16 +265,35 @@ def test_transform_cancel_final_ack_then_the_next_command(link, configuration, t
         assert ack.result == ACCEPTED and st.configuration == start
 
 
-def test_full_transform_final_ack_then_takeoff(link) -> None:
-    lk = link("air")
+def _reboot(lk: Link, booted: int) -> None:
+    """Disarmed: reboot to the boot state, then arm again (retried while it boots)."""
+    assert lk.ack(hgar.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1).result == ACCEPTED
+    for _ in range(100):
+        if lk.ack(ARM, 1).result == ACCEPTED:
+            break
+        lk.ticks(2)
+    else:
+        raise AssertionError("the rebooted vehicle never accepted arming")
+    assert lk.request(STATUS).configuration == booted
+
+
+@pytest.mark.parametrize(("configuration", "target"), [("air", GROUND), ("ground", AIR)])
+def test_full_transform_final_ack_then_takeoff(link, configuration, target) -> None:
+    lk = link(configuration)
+    booted = AIR if target == GROUND else GROUND
+    nan = float("nan")
     assert lk.ack(ARM, 1).result == ACCEPTED
-    for _ in range(FULL_TRANSFORMS):
-        assert lk.ack(TRANSFORM, GROUND, final=True).result == ACCEPTED
-        ack, st = lk.probe(hgar.MAV_CMD_NAV_TAKEOFF, *[float("nan")] * 7, ask=STATUS)
-        assert ack.result == DENIED and st.configuration == GROUND
-        assert lk.ack(TRANSFORM, AIR, final=True).result == ACCEPTED
-        ack, st = lk.probe(hgar.MAV_CMD_NAV_TAKEOFF, *[float("nan")] * 7, ask=STATUS)
-        assert ack.result == ACCEPTED and st.configuration == AIR
-        ack, _ = lk.probe(ARM, 0, 21196, ask=STATUS)  # stop the takeoff where it began
-        assert ack.result == ACCEPTED
-        assert lk.ack(ARM, 1).result == ACCEPTED
+    for k in range(REPETITIONS):
+        lk.send(hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3))
+        _stagger(lk, k)
+        assert lk.ack(TRANSFORM, target, final=True).result == ACCEPTED
+        ack, st = lk.probe(hgar.MAV_CMD_NAV_TAKEOFF, *[nan] * 7, ask=STATUS)
+        assert st.configuration == target
+        if target == GROUND:
+            assert ack.result == DENIED  # folded: the takeoff is judged on GROUND
+            assert lk.ack(ARM, 0).result == ACCEPTED
+        else:
+            assert ack.result == ACCEPTED  # unfolded: judged on AIR, one tick after the ACK
+            ack, _ = lk.probe(ARM, 0, FORCE_DISARM, ask=STATUS)  # stop it where it began
+            assert ack.result == ACCEPTED
+        _reboot(lk, booted)

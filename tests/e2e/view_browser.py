@@ -3,8 +3,8 @@ Playwright, reading the panel as a person reads it, comparing screenshots by reg
 
 Chromium is Debian's (``chromium`` on PATH, installed by ``.ci/run``), driven by the Playwright
 package with that executable (no browser download). Where either is missing the tests skip and
-say why. WebGL runs on Chromium's software rasteriser (SwiftShader), hence
-``--enable-unsafe-swiftshader``: a trusted local page, no GPU.
+say why. The flags (headless, WebGL on Chromium's software rasteriser) are
+``hgar_view.browser.CHROMIUM_FLAGS``, shared with the viewer benchmark.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -20,27 +19,16 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from hgar_view.browser import CHROMIUM_FLAGS, chromium_path
 from hgar_view.cli import RUNNING_LINE
 
-CHROMIUM = Path(shutil.which("chromium") or "chromium")
+CHROMIUM = chromium_path()
 """Debian's chromium, found on PATH."""
-CHROMIUM_FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-)
 VIEWPORT = {"width": 1280, "height": 800}
 START_TIMEOUT_S = 60.0
 PAGE_TIMEOUT_S = 120.0

@@ -177,6 +177,75 @@ def test_streamed_setpoint_from_an_uplink_is_the_target() -> None:
     assert fleet.tracks[1].target_ned_m() == pytest.approx((1.0, 2.0, -2.5))
 
 
+def target(mask: int, x: float = 0.0, y: float = 0.0, z: float = 0.0, t_ms: int = 2000):
+    """POSITION_TARGET_LOCAL_NED as hgar-fc sends it (ignored fields NaN)."""
+    nan = math.nan
+
+    def v(value: float, bit: int) -> float:
+        return nan if mask & bit else value
+
+    return hgar.MAVLink_position_target_local_ned_message(
+        t_ms, hgar.MAV_FRAME_LOCAL_NED, mask, v(x, 1), v(y, 2), v(z, 4),
+        nan, nan, nan, nan, nan, nan, 0.0, nan,
+    )  # fmt: skip
+
+
+HOVER_MASK = 8 | 16 | 32 | 64 | 128 | 256 | 2048  # position and yaw set
+IDLE_MASK = 3583  # every field ignored
+
+
+def test_the_reported_setpoint_is_the_target_not_the_mission_item() -> None:
+    fleet = fed(
+        heartbeat(),
+        hgar.MAVLink_mission_count_message(1, 1, 1, 0),
+        hgar.MAVLink_mission_item_int_message(
+            1, 1, 0, 1, 16, 0, 1, 0, 0, 0, math.nan, 30000, -20000, -1.5, 0
+        ),
+        hgar.MAVLink_mission_current_message(0, 1, 2, 1),
+    )
+    fed(
+        hgar.MAVLink_mission_count_message(1, 1, 1, 0),
+        hgar.MAVLink_mission_item_int_message(
+            1, 1, 0, 1, 16, 0, 1, 0, 0, 0, math.nan, 30000, -20000, -1.5, 0
+        ),
+        src=GCS,
+        fleet=fleet,
+    )
+    track = fleet.tracks[1]
+    assert track.target_ned_m() == pytest.approx((3.0, -2.0, -1.5))  # no report yet: the item
+    fed(target(HOVER_MASK, 5.0, 2.0, -12.0), fleet=fleet)
+    assert track.target_ned_m() == pytest.approx((5.0, 2.0, -12.0))
+    assert track.mission_ned_m() == [(0, pytest.approx((3.0, -2.0, -1.5)))]  # still drawn
+    fed(target(IDLE_MASK), fleet=fleet)
+    assert track.target_ned_m() is None  # idle: no target, not the mission item
+    # a ground point: x, y set, z not -> drawn on the ground, no altitude setpoint
+    fed(target(HOVER_MASK | 4, 6.0, -1.0, -3.0), fleet=fleet)
+    x, y, z = track.target_ned_m()
+    assert (x, y) == pytest.approx((6.0, -1.0)) and math.isnan(z)
+    # a velocity target has no point; an uplink setpoint no longer overrides the report
+    fed(target(1 | 2 | 4 | 64 | 128 | 256 | 1024), fleet=fleet)
+    assert track.target_ned_m() is None
+    fed(
+        hgar.MAVLink_set_position_target_local_ned_message(
+            0, 1, 1, hgar.MAV_FRAME_LOCAL_NED, 0b0000_1111_1111_1000, 1.0, 2.0, -2.5,
+            0, 0, 0, 0, 0, 0, 0, 0,
+        ),
+        src=GCS,
+        fleet=fleet,
+    )  # fmt: skip
+    assert track.target_ned_m() is None
+
+
+def test_altitude_setpoint_plot_follows_the_reported_target() -> None:
+    fleet = fed(heartbeat(), target(HOVER_MASK, 0.0, 0.0, -10.0))
+    fed(hgar.MAVLink_local_position_ned_message(2100, 0.0, 0.0, -9.0, 0, 0, 0), fleet=fleet)
+    fed(target(IDLE_MASK), fleet=fleet)
+    fed(hgar.MAVLink_local_position_ned_message(2200, 0.0, 0.0, -9.5, 0, 0, 0), fleet=fleet)
+    plots = fleet.tracks[1].plots
+    assert list(plots.alt_m) == pytest.approx([9.0, 9.5])
+    assert plots.alt_setpoint_m[0] == pytest.approx(10.0) and math.isnan(plots.alt_setpoint_m[1])
+
+
 def test_nan_fields_do_not_break_the_panel() -> None:
     track = fed(
         heartbeat(),

@@ -19,29 +19,19 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from hgar_view.browser import CHROMIUM_FLAGS, chromium_path
 from tools.benchmarks.emulator import _start
 
 WARMUP_S = 5.0
 MEASURE_S = 20.0
-CHROMIUM = Path(shutil.which("chromium") or "chromium")
+CHROMIUM = chromium_path()
 """Debian's chromium, found on PATH."""
-CHROMIUM_FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
 _SUMMARY = re.compile(r"\((?P<hz>[0-9.]+) Hz\), (?P<n>\d+) vehicle\(s\)")
 _TICKS = os.sysconf("SC_CLK_TCK")
 
@@ -131,7 +121,7 @@ def _with_browser(
         wall = time.perf_counter() - t0
         return {f"view_cpu_share_{tag}": (_cpu_s([viewer.pid]) - c0) / wall}
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_FLAGS)
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_FLAGS))
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(url)
