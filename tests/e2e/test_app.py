@@ -15,6 +15,9 @@ from hgar_fc.mavlink.framing import split_frames
 from hgar_fc.mavlink.transport import MAX_LEARNED_LINKS, Address
 from tests.e2e.conftest import INSTANCES
 
+ARRIVAL_GUARD_S = 60.0
+"""Hang guard of a datagram's arrival on loopback (there at once; only a stuck test waits)."""
+
 pytestmark = pytest.mark.e2e
 
 
@@ -57,7 +60,7 @@ def test_command_is_handled_and_acked_in_the_tick_it_arrives(peer) -> None:
         )
         peer.sendto(arm.pack(mav), gcs)
         _drain(peer)
-        assert emu.transport.wait(1.0)
+        assert emu.transport.wait(ARRIVAL_GUARD_S)
         emu.scheduler.tick()
         acks = [m for m in _frames(_drain(peer)) if m.get_type() == "COMMAND_ACK"]
         assert [(a.command, a.result) for a in acks] == [
@@ -153,7 +156,7 @@ def test_tlog_holds_only_frames_the_endpoint_accepted(peer, tmp_path) -> None:
         corrupted[14] ^= 0x01
         heartbeat = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3).pack(mav)
         peer.sendto(bytes(arm) + bytes(corrupted) + heartbeat, gcs)
-        assert emu.transport.wait(1.0)
+        assert emu.transport.wait(ARRIVAL_GUARD_S)
         emu.scheduler.run_lockstep(ticks=5)
         assert not emu.vehicle.firmware.status.armed
     data = path.read_bytes()

@@ -22,8 +22,9 @@ KEY_HEX = "a5" * 32
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    # timeout: a hang guard for a command that should exit at once, not a speed limit
     return subprocess.run(
-        [*hgar_fc_command(), *args], capture_output=True, text=True, timeout=30, check=False
+        [*hgar_fc_command(), *args], capture_output=True, text=True, timeout=120, check=False
     )
 
 

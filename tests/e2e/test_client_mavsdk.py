@@ -54,16 +54,15 @@ def test_mavsdk_params_and_a_refused_set_answered_at_once(system) -> None:
     param = Param(system)
     param.set_param_float("MIS_TAKEOFF_ALT", 3.5)
     assert param.get_param_float("MIS_TAKEOFF_ALT") == pytest.approx(3.5)
-    t0 = time.monotonic()
     with pytest.raises(ParamError) as refused:
         param.set_param_float("MIS_TAKEOFF_ALT", 5000.0)
-    # PARAM_ERROR names the reason; without it MAVSDK retries to a TIMEOUT
+    # PARAM_ERROR names the reason; without it MAVSDK retries to a TIMEOUT (the result says
+    # which: no wall-clock bound is needed to tell "answered at once" from "timed out")
     assert refused.value.result == ParamResult.VALUE_OUT_OF_RANGE
     with pytest.raises(ParamError) as unknown:
         param.set_param_float("NO_SUCH_PARAM", 1.0)
     assert unknown.value.result in (ParamResult.DOES_NOT_EXIST, ParamResult.WRONG_TYPE)
     assert param.get_param_float("MIS_TAKEOFF_ALT") == pytest.approx(3.5)
-    assert time.monotonic() - t0 < WALL_TIMEOUT_S
 
 
 def test_mavsdk_message_rates_with_a_non_integer_interval(system) -> None:

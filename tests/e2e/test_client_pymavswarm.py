@@ -12,7 +12,8 @@ import pytest
 
 pytestmark = pytest.mark.e2e
 
-WALL_TIMEOUT_S = 30.0
+WALL_TIMEOUT_S = 60.0
+"""Hang guard (wall time: pymavswarm has no vehicle clock to wait on)."""
 
 
 def _until(check, what: str) -> None:

@@ -20,7 +20,9 @@ from ground_station.client import mavlink
 
 pytestmark = pytest.mark.e2e
 
-WALL_TIMEOUT_S = 30.0
+WALL_TIMEOUT_S = 60.0
+"""Hang guard of the waits on MAVProxy's and MAVSDK's output (wall time: they have no vehicle
+clock to wait on); a passing test never waits this long."""
 
 
 def _free_udp_port() -> int:
@@ -155,7 +157,7 @@ def test_mavsdk_connects_reads_telemetry_arms_takes_off_and_lands(launch) -> Non
         action.takeoff()
         until(lambda: telemetry.position().relative_altitude_m > 2.9, "climb to 3 m")
         until(telemetry.in_air, "in air")
-        time.sleep(1.0)
+        v.client().sleep(2.0)  # settle for 2 s of vehicle time (MAVSDK has no vehicle clock)
         assert telemetry.position().relative_altitude_m == pytest.approx(3.0, abs=0.1)
         action.land()
         until(lambda: telemetry.landed_state() == LandedState.ON_GROUND, "on ground")

@@ -14,7 +14,8 @@ from tests.e2e.conftest import VehicleProcess
 
 KEY = bytes(range(1, 33))
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
-WAIT_S = 20.0
+WAIT_S = 60.0
+"""Hang guard of a raw socket's wait for an answer; a passing test never waits this long."""
 """Generous bound for one reply over loopback on a loaded machine (not a speed requirement)."""
 
 

@@ -22,7 +22,7 @@ pytestmark = pytest.mark.e2e
 
 
 def _get(url: str) -> str:
-    with urllib.request.urlopen(url, timeout=30) as r:
+    with urllib.request.urlopen(url, timeout=VIEWER_START_GUARD_S) as r:  # a hang guard
         assert r.status == 200
         return r.read().decode("utf-8", "replace")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import selectors
 import socket
 import time
 from collections.abc import Iterator
@@ -28,7 +29,14 @@ def _free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-def _receive_within(transport: UdpTransport, timeout_s: float = 1.0) -> list[tuple[LinkId, bytes]]:
+RECEIVE_GUARD_S = 60.0
+"""A hang guard, not a speed limit: loopback datagrams are there at once; only a stuck test
+waits this long."""
+
+
+def _receive_within(
+    transport: UdpTransport, timeout_s: float = RECEIVE_GUARD_S
+) -> list[tuple[LinkId, bytes]]:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if transport.wait(deadline - time.monotonic()):
@@ -42,7 +50,7 @@ def _receive_within(transport: UdpTransport, timeout_s: float = 1.0) -> list[tup
 def client() -> Iterator[socket.socket]:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
-    s.settimeout(1.0)
+    s.settimeout(RECEIVE_GUARD_S)
     yield s
     s.close()
 
@@ -73,13 +81,13 @@ def test_every_new_peer_becomes_its_own_link_and_gets_replies(client: socket.soc
         UdpTransport([EndpointSpec("gcs", ANY_LOOPBACK), EndpointSpec("api", ANY_LOOPBACK)]) as t,
     ):
         other.bind(("127.0.0.1", 0))
-        other.settimeout(1.0)
+        other.settimeout(RECEIVE_GUARD_S)
         gcs, api = t.local_addresses()["gcs"], t.local_addresses()["api"]
         client.sendto(b"one", gcs)
         other.sendto(b"two", gcs)
         client.sendto(b"three", api)
         got: list[tuple[LinkId, bytes]] = []
-        deadline = time.monotonic() + 1.0
+        deadline = time.monotonic() + RECEIVE_GUARD_S  # a hang guard (three datagrams sent)
         while len(got) < 3 and time.monotonic() < deadline:
             t.wait(0.05)
             got += t.receive()
@@ -164,17 +172,24 @@ def test_learned_links_are_capped_least_recently_heard_first() -> None:
             p.close()
 
 
-def test_wait_times_out_with_sub_millisecond_resolution() -> None:
+def test_wait_hands_a_sub_millisecond_timeout_to_select() -> None:
+    """The paced runner waits fractions of a millisecond: the timeout reaches the kernel whole,
+    through select(2) (a timeval, microseconds), not epoll/poll (whole milliseconds, rounded
+    up). How soon a wake-up really comes is a wall-clock figure: ``transport_wait_us`` in
+    tools/bench.py."""
     with UdpTransport([EndpointSpec("gcs", ANY_LOOPBACK)]) as t:
-        elapsed = []
-        for _ in range(20):
-            t0 = time.perf_counter()
-            assert t.wait(0.0002) is False
-            elapsed.append(time.perf_counter() - t0)
-        # The fastest of 20: a loaded machine delays some wake-ups, never all of them, while a
-        # millisecond-granular wait (epoll/poll) could never return sooner than 1 ms.
-        assert min(elapsed) < 0.0009, "epoll/poll would round up to 1 ms"
+        assert isinstance(t._selector, selectors.SelectSelector)
+        asked: list[float | None] = []
+        select = t._selector.select
+
+        def spy(timeout: float | None = None) -> list:
+            asked.append(timeout)
+            return select(timeout)
+
+        t._selector.select = spy  # type: ignore[method-assign]
+        assert t.wait(0.0002) is False
         assert t.wait(0.0) is False and t.wait(-1.0) is False
+        assert asked == [0.0002, 0.0, 0.0]
 
 
 def test_wait_reports_data(client: socket.socket) -> None:
