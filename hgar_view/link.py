@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hgar_view.dialect import hgar
-from hgar_view.telemetry import Fleet, MissionPoint, VehicleTrack
+from hgar_view.telemetry import HANDLERS, Fleet, MissionPoint, VehicleTrack
+from hgar_view.wire import frame_ids, frame_size
 
 LOG = logging.getLogger("hgar-view")
 
@@ -47,6 +48,13 @@ _ACTIVE = hgar.MAV_STATE_ACTIVE
 DEFAULT_HOST = "127.0.0.1"
 VEHICLE_GCS_PORT_BASE = 18570
 """``hgar-fc --instance N`` receives ground stations on 18570 + N (docs/mavlink.md 2)."""
+WANTED_IDS: frozenset[int] = frozenset(
+    getattr(hgar, f"MAVLINK_MSG_ID_{name}")
+    for name in (*HANDLERS, "MISSION_COUNT", "MISSION_ITEM_INT")
+)
+"""Message ids the viewer decodes: what the fleet reads, and the mission download's answers."""
+_ATTITUDE = hgar.MAVLINK_MSG_ID_ATTITUDE
+_ESC_STATUS = hgar.MAVLINK_MSG_ID_ESC_STATUS
 
 
 class LinkError(ValueError):
@@ -163,6 +171,8 @@ class LiveSource:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="hgar-view-link", daemon=True)
         self.frames_in = 0
+        self.frames_skipped = 0
+        """Frames left undecoded (not wanted, see ``_wanted``)."""
 
     def start(self) -> None:
         self._thread.start()
@@ -206,7 +216,7 @@ class LiveSource:
                     continue  # udpout talks to its one vehicle only
                 peer = conn.peers[addr] = _Peer(addr)
             try:
-                msgs = peer.mav.parse_buffer(data) or ()
+                msgs = peer.mav.parse_buffer(self._wanted(data)) or ()
             except Exception:  # pymavlink raises on some malformed frames; drop the datagram
                 LOG.debug("undecodable datagram from %s", addr)
                 continue
@@ -218,6 +228,34 @@ class LiveSource:
                     track = self.fleet.feed(msg, now)
                     if track is not None:
                         self._on_vehicle_message(conn, peer, track, msg, now)
+
+    def _wanted(self, data: bytes) -> bytes:
+        """The frames of a datagram worth decoding (``WANTED_IDS``; ATTITUDE only until the
+        vehicle's quaternion came, ESC_STATUS only until its HGAR_STATUS came): the parser is the
+        viewer's largest cost, a header read is nearly free. From the first byte that starts no
+        frame on, the rest goes to the parser whole (it resynchronises, as on any garbage)."""
+        parts = []
+        i, n = 0, len(data)
+        tracks = self.fleet.tracks
+        while i < n:
+            size = frame_size(data, i)
+            if size == 0 or i + size > n:
+                parts.append(data[i:])
+                break
+            msg_id, sysid = frame_ids(data, i)
+            if msg_id in WANTED_IDS:
+                track = tracks.get(sysid)
+                if track is None or not (
+                    (msg_id == _ATTITUDE and track.quaternion_seen)
+                    or (msg_id == _ESC_STATUS and track.hgar_seen)
+                ):
+                    parts.append(data[i : i + size])
+                else:
+                    self.frames_skipped += 1
+            else:
+                self.frames_skipped += 1
+            i += size
+        return b"".join(parts)
 
     def _periodic(self, conn: Connection, now: float) -> None:
         for peer in conn.peers.values():

@@ -23,15 +23,10 @@ from dataclasses import dataclass
 
 from hgar_view.dialect import hgar
 from hgar_view.telemetry import Fleet
+from hgar_view.wire import frame_size
 
 KEYFRAME_S = 5.0
 _STAMP = struct.Struct(">Q")
-_V2_MAGIC = 0xFD
-_V1_MAGIC = 0xFE
-_V2_OVERHEAD = 12
-_V1_OVERHEAD = 8
-_V2_SIGNED = 0x01
-_SIGNATURE = 13
 
 
 class TlogError(ValueError):
@@ -64,12 +59,8 @@ def read_tlog(path: str | os.PathLike[str]) -> Tlog:
     frames: list[bytes] = []
     skipped = 0
     while i + 8 + 2 <= n:
-        magic = data[i + 8]
-        if magic == _V2_MAGIC and i + 11 <= n:
-            size = _V2_OVERHEAD + data[i + 9] + (_SIGNATURE if data[i + 10] & _V2_SIGNED else 0)
-        elif magic == _V1_MAGIC:
-            size = _V1_OVERHEAD + data[i + 9]
-        else:
+        size = frame_size(data, i + 8)
+        if size == 0:
             i += 1
             skipped += 1
             continue
