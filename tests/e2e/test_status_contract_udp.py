@@ -6,15 +6,19 @@ answers must already reflect what the first command promised. The tick after an 
 one without a firmware update, so the probe is judged on the status of the ACK's tick -- the
 window where the unfold's ACK used to be followed by a takeoff judged on a stale configuration.
 
-One vehicle per command kind, each case repeated 200 times (``REPETITIONS``). The full fold and
-the full unfold each get their own vehicle, booted in the configuration the transformation starts
-from; between repetitions it is rebooted (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: firmware and plant back
-to their boot state in a few ticks), so a repetition costs one transformation (about 5 s of
-vehicle time), not a transformation there and one back. Each repetition starts its command a
-different number of ticks after the previous answer (``_stagger``), so the commands land on both
-phases of the 500 Hz firmware tick and of the telemetry schedule; with exact sensors in lockstep
-the repetitions would otherwise be identical runs. The telemetry streams are off
-(SET_MESSAGE_INTERVAL -1 for each): every probe asks for the message it judges, and a stream
+One vehicle per command kind, each case repeated 200 times (``REPETITIONS``), the cancelled fold
+and unfold included -- except the full fold and the full unfold, ``FULL_TRANSFORM_REPETITIONS``
+each: one costs a whole transformation, about 5 s of vehicle time and 1.2 s of CPU here, so 200
+of each would add about 8 minutes to the serial CI run (its budget is 15 minutes in all). Their
+final ACK is repeated 200 times in process, from checkpoints
+(tests/integration/test_status_contract.py). The full fold and the full unfold each get their
+own vehicle, booted in the configuration the transformation starts from; between repetitions it
+is rebooted (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: firmware and plant back to their boot state in a
+few ticks), so a repetition costs one transformation, not a transformation there and one back.
+Each repetition starts its command a different number of ticks after the previous answer
+(``_stagger``), so the commands land on both phases of the 500 Hz firmware tick; with exact
+sensors in lockstep the repetitions would otherwise be identical runs. The telemetry streams are
+off (SET_MESSAGE_INTERVAL -1 for each): every probe asks for the message it judges, and a stream
 frame per tick only costs time.
 """
 
@@ -33,6 +37,11 @@ from tests.e2e.conftest import INSTANCES
 pytestmark = pytest.mark.e2e
 
 REPETITIONS = 200
+FULL_TRANSFORM_REPETITIONS = 20
+"""Full folds, and full unfolds, over UDP (see the module docstring): every start phase of
+``_stagger`` four times."""
+ARRIVAL_GUARD_S = 60.0
+"""Hang guard of a datagram's arrival on loopback (there at once; only a stuck test waits)."""
 STAGGER_TICKS = 5
 """Repetition k waits k mod STAGGER_TICKS ticks before its command (odd and even ticks)."""
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
@@ -77,7 +86,7 @@ class Link:
 
     def send(self, *msgs) -> None:
         self.sock.sendto(b"".join(m.pack(self.mav) for m in msgs), self.vehicle)
-        assert self.emu.transport.wait(5.0)
+        assert self.emu.transport.wait(ARRIVAL_GUARD_S)
 
     def _read(self) -> list:
         out = []
@@ -283,7 +292,7 @@ def test_full_transform_final_ack_then_takeoff(link, configuration, target) -> N
     booted = AIR if target == GROUND else GROUND
     nan = float("nan")
     assert lk.ack(ARM, 1).result == ACCEPTED
-    for k in range(REPETITIONS):
+    for k in range(FULL_TRANSFORM_REPETITIONS):
         lk.send(hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3))
         _stagger(lk, k)
         assert lk.ack(TRANSFORM, target, final=True).result == ACCEPTED
