@@ -29,7 +29,9 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8080
 DEFAULT_RATE_HZ = 25.0
 PANEL_PERIOD_S = 0.2
-PLOT_PERIOD_S = 0.25
+PLOT_PERIOD_S = 0.5
+"""Plots redraw twice a second: each redraw sends the whole 30 s window of nine series, the
+largest message the page gets, and a 30 s window moves 1.7 % of its width in 0.5 s."""
 CAMERA_OFFSET_M = (0.6, -0.9, 0.5)
 """Initial camera position relative to the point it looks at, just above the CG (scene axes:
 east, north, up): from the south-east, above."""

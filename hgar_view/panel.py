@@ -106,22 +106,23 @@ def _window(t: Sequence[float], now: float) -> int:
 
 
 def plot_data(track: VehicleTrack) -> dict[str, tuple[np.ndarray, ...]]:
-    """The three plots' arrays (x = vehicle time [s]); NaN where a value was not reported."""
+    """The three plots' arrays (x = vehicle time [s]); NaN where a value was not reported.
+    float32: half the bytes of every redraw, and 1 ms of vehicle time resolved up to 2 h."""
     p = track.plots
     now = track.t_boot_s if math.isfinite(track.t_boot_s) else 0.0
     out: dict[str, tuple[np.ndarray, ...]] = {}
     t = list(p.alt_t_s)
     k = _window(t, now)
     out["altitude"] = (
-        np.array(t[k:], dtype=np.float64),
-        np.array(list(p.alt_m)[k:], dtype=np.float64),
-        np.array(list(p.alt_setpoint_m)[k:], dtype=np.float64),
+        np.array(t[k:], dtype=np.float32),
+        np.array(list(p.alt_m)[k:], dtype=np.float32),
+        np.array(list(p.alt_setpoint_m)[k:], dtype=np.float32),
     )
     t = list(p.hgar_t_s)
     k = _window(t, now)
-    tt = np.array(t[k:], dtype=np.float64)
-    out["rotors"] = (tt, *(np.array(list(s)[k:], dtype=np.float64) for s in p.rotor_rad_s))
-    out["arms"] = (tt, *(np.degrees(np.array(list(s)[k:], dtype=np.float64)) for s in p.arm_rad))
+    tt = np.array(t[k:], dtype=np.float32)
+    out["rotors"] = (tt, *(np.array(list(s)[k:], dtype=np.float32) for s in p.rotor_rad_s))
+    out["arms"] = (tt, *(np.degrees(np.array(list(s)[k:], dtype=np.float32)) for s in p.arm_rad))
     return out
 
 

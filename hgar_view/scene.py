@@ -13,7 +13,9 @@ Role: docs/viewer.md 2. ``VehicleView`` builds the viser scene nodes of one vehi
   item, with a drop line), mission items (points and their path), home (a ring and "H").
 
 Only what changed is sent: each handle property is compared with the last value written (viser
-sends a message per assignment). Poses go out at every frame; trail, mission and home at
+sends a message per assignment), and a vehicle whose reported state is the same as at the last
+frame, with its rotors stopped (nothing turns), is not recomputed at all -- most vehicles of a
+fleet stand still most of the time. Poses go out at every frame; trail, mission and home at
 ``PATH_PERIOD_S``. Colours are plain RGB tuples.
 """
 
@@ -225,6 +227,7 @@ class VehicleView:
         self._trail_last: tuple[float, float, float] | None = None
         self._mission_key: tuple[Any, ...] = ()
         self._target_last: tuple[float, ...] | None = None
+        self._state_key: tuple[Any, ...] | None = None
 
     def _add_manipulator(self, add: Any, root: str) -> None:
         bx, _, bz = g.MANIPULATOR_BASE_FRD_M
@@ -272,6 +275,25 @@ class VehicleView:
         self.body.set("visible", visible)
         if not visible:
             return
+        key = (
+            track.pos_ned_m,
+            track.q_body_ned,
+            track.arm_angle_rad,
+            track.rotor_rad_s,
+            track.gripper_closed,
+            track.payload_kg,
+            alive,
+        )
+        still = key == self._state_key and not any(track.rotor_rad_s)
+        self._state_key = key
+        if not still:
+            self._update_body(track, dt_s, alive)
+        if now_s >= self._paths_due_s:
+            self._paths_due_s = now_s + PATH_PERIOD_S
+            self._update_paths(track)
+
+    def _update_body(self, track: VehicleTrack, dt_s: float, alive: bool) -> None:
+        """Pose, arms, rotors, gripper, payload and label from the track."""
         self.body.set("position", _round(g.ned_to_scene(track.pos_ned_m)))
         self.body.set("wxyz", _round(g.body_to_scene(track.q_body_ned), 5))
         for i in range(4):
@@ -295,9 +317,6 @@ class VehicleView:
             self.payload.set("scale", (edge, edge, edge))
         text = f"sysid {track.sysid}" + ("" if alive else " (lost)")
         self.label.set("text", text)
-        if now_s >= self._paths_due_s:
-            self._paths_due_s = now_s + PATH_PERIOD_S
-            self._update_paths(track)
 
     def _update_paths(self, track: VehicleTrack) -> None:
         trail = track.trail_ned_m
