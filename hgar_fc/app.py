@@ -54,12 +54,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hgar_fc.airframe import PRESETS
-from hgar_fc.firmware.parameters import GAIN_LOOPS, PRESET_NAMES
+from hgar_fc.firmware.parameters import GAIN_PARAM_NAMES, PRESET_NAMES
 from hgar_fc.firmware.types import GeoOrigin, MissionType, Severity, UploadPlan
 from hgar_fc.mavlink import streams
 from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
+from hgar_fc.mavlink.logs import LogStore
 from hgar_fc.mavlink.signing import SECRET_KEY_LEN, SigningConfig
 from hgar_fc.mavlink.tlog import TlogWriter
 from hgar_fc.mavlink.traffic_log import TrafficRecorder
@@ -244,10 +245,6 @@ def _unix_clock_us() -> int:
     return time.time_ns() // 1000
 
 
-def _gain_param_names() -> tuple[str, ...]:
-    return tuple(f"HGAR_{loop}_{term}" for loop, _ in GAIN_LOOPS for term in ("KP", "KD"))
-
-
 class Emulator:
     """One emulated HGAR on UDP: build, ``run()``, ``stop()`` (signal-safe), ``close()``."""
 
@@ -272,8 +269,15 @@ class Emulator:
             unix_clock_us=_unix_clock_us if signing is not None else None,
         )
         self.warnings.extend(endpoint_config.warnings())
+        # The vehicle's logs are the tlogs in the --tlog file's directory (docs/mavlink.md 3.11);
+        # a listing flushes the one being written first.
+        logs = (
+            None
+            if cfg.tlog is None
+            else LogStore(Path(cfg.tlog).resolve().parent, flush=self._flush_log_now)
+        )
         self.endpoint = MavlinkEndpoint(
-            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot
+            self.vehicle.firmware, endpoint_config, reboot=self.vehicle.reboot, logs=logs
         )
         self._epoch_us = cfg.epoch_unix_us or 0
         self.tlog = TlogWriter(cfg.tlog) if cfg.tlog is not None else None
@@ -362,7 +366,7 @@ class Emulator:
         if cfg.gains is None:
             gains = PRESET_NAMES.get(int(registry[GAIN_PRESET_PARAM]), "default")
             # The Vehicle writes its preset's gains; gains tuned in the parameter file win.
-            tuned = {name: registry[name] for name in _gain_param_names()}
+            tuned = {name: registry[name] for name in GAIN_PARAM_NAMES}
         else:
             gains, tuned = cfg.gains, {}
         vehicle = Vehicle(
@@ -372,9 +376,8 @@ class Emulator:
             configuration=cfg.configuration,
             gains=gains,
             yaw_rad=cfg.home.yaw_rad,
+            gain_overrides=tuned,
         )
-        for name, value in tuned.items():
-            registry.set(name, value)
         return vehicle
 
     def _tasks(self) -> list[Task]:
@@ -484,6 +487,11 @@ class Emulator:
             LOG.warning("%s (a loaded machine?)", notice.text)
         severity = Severity.INFO if notice.kept else Severity.WARNING
         self.endpoint.announce(severity, notice.text, t_us)
+
+    def _flush_log_now(self) -> None:
+        tlog = getattr(self, "tlog", None)
+        if tlog is not None:
+            tlog.flush()
 
     def _flush_tlog(self, t_us: int) -> None:
         if self.tlog is not None:
