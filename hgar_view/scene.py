@@ -10,7 +10,8 @@ Role: docs/viewer.md 2. ``VehicleView`` builds the viser scene nodes of one vehi
   two casters, the manipulator with its gripper jaws (open/closed) and the payload cube (edge from
   the mass), and a label.
 * ``/paths/<sysid>/...``: trail (line through the CG history), target (setpoint or current mission
-  item, with a drop line), mission items (points and their path), home (a ring and "H").
+  item, with a drop line; not drawn while the vehicle is within ``TARGET_AT_M`` of it, holding
+  there), mission items (points and their path), home (a ring and "H").
 
 Only what changed is sent: each handle property is compared with the last value written (viser
 sends a message per assignment), and a vehicle whose reported state is the same as at the last
@@ -42,6 +43,18 @@ TARGET_COLOUR = (220, 30, 30)
 MISSION_COLOUR = (40, 90, 230)
 HOME_COLOUR = (20, 160, 60)
 GRID_SIZE_M = 40.0
+TARGET_AT_M = 0.3
+"""Closer to its target than this (about the vehicle's half span), the target is not drawn."""
+
+
+def _at(pos_ned_m: tuple[float, float, float], target_ned_m: tuple[float, float, float]) -> bool:
+    """The vehicle is at its target: within TARGET_AT_M (horizontally only when the target sets
+    no height, a ground point)."""
+    dn = target_ned_m[0] - pos_ned_m[0]
+    de = target_ned_m[1] - pos_ned_m[1]
+    dd = target_ned_m[2] - pos_ned_m[2]
+    d2 = dn * dn + de * de + (dd * dd if math.isfinite(dd) else 0.0)
+    return d2 < TARGET_AT_M * TARGET_AT_M
 
 
 def _round(v: tuple[float, ...], digits: int = 4) -> tuple[float, ...]:
@@ -328,6 +341,8 @@ class VehicleView:
             seg = np.stack([pts[:-1], pts[1:]], axis=1)
             self.trail.handle.points = seg
         target = track.target_ned_m()
+        if target is not None and _at(track.pos_ned_m, target):
+            target = None  # holding where it is: the ball would only hide the vehicle
         self.target.set("visible", target is not None)
         self.target_drop.set("visible", target is not None)
         if target is not None:

@@ -101,3 +101,14 @@ def test_payload_cube_from_mass() -> None:
     assert g.payload_cube_m(0.0) == 0.0
     assert g.payload_cube_m(math.nan) == 0.0
     assert g.payload_cube_m(0.25) == pytest.approx((0.25 / 1500.0) ** (1 / 3))
+
+
+def test_the_target_is_not_drawn_where_the_vehicle_holds() -> None:
+    from hgar_view.scene import TARGET_AT_M, _at
+
+    here = (1.0, 2.0, -3.0)
+    assert _at(here, (1.0, 2.0, -3.0))
+    assert _at(here, (1.0 + 0.9 * TARGET_AT_M, 2.0, -3.0))
+    assert not _at(here, (1.0, 2.0, -3.0 - 1.1 * TARGET_AT_M))
+    assert _at(here, (1.0, 2.1, float("nan")))  # a ground point: horizontal distance only
+    assert not _at(here, (4.0, -3.0, -4.0))
