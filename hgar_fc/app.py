@@ -21,7 +21,8 @@ Task table (base 1 kHz, table order within a tick, docs/architecture.md 2):
   mavlink     1000 Hz  receive every datagram, feed the endpoint, pump every link, send. The paced
                        runner also runs it as soon as a datagram arrives, so a command is handled
                        and answered at once; the next firmware update (<= 2 ms) acts on it
-  links       1 Hz     forget endpoint links the transport has forgotten (bounded peer table)
+  links       1 Hz     forget endpoint links the transport has forgotten (also done at once by
+                       the I/O task when a newcomer pushed one out; ground stations' are parked)
   tlog        1 Hz     flush the telemetry log (only with a log)
   pace        1 Hz     paced runs: say at once (console and STATUSTEXT) when the requested speedup
                        is not kept, with the factor achieved (``hgar_fc.pace``)
@@ -85,8 +86,6 @@ SPEEDUP_MIN = 0.001
 """Slowest pacing: one 1 ms tick per wall second."""
 SPEEDUP_MAX = 1000.0
 """Fastest pacing; beyond it every tick is late anyway (use --lockstep)."""
-STOP_LATENCY_S = 0.05
-"""Longest single wait of the paced runner, so a SIGTERM ends any run within about 50 ms."""
 PERSIST_RATE_HZ = 10
 """Parameters and plans are saved at most 0.1 s (vehicle time) after they change."""
 LOG = logging.getLogger("hgar-fc")
@@ -98,6 +97,8 @@ payload of a 1500-byte Ethernet MTU, so remote links never fragment). PX4 packs 
 QGC, MAVSDK and pymavlink parse several frames per datagram."""
 
 SLOW_TASK_RATE_HZ = 1
+MAX_PARKED_LINKS = 64
+"""Forgotten ground-station links whose state is kept for their return (docs/mavlink.md 2)."""
 
 PAYLOAD_PARAM = "SIM_PAYLOAD_KG"
 GAIN_PRESET_PARAM = "HGAR_GAIN_PRESET"
@@ -219,6 +220,9 @@ class RunSummary:
     """Datagrams the kernel dropped for a full receive buffer (None: unknown)."""
     faults: dict[str, int] | None = None
     """Exceptions contained at the endpoint, by kind (None or empty: none)."""
+    commands_executed: int = 0
+    command_repeats: int = 0
+    """Command copies answered without executing them (resends, network duplicates)."""
 
     def line(self) -> str:
         jitter = (
@@ -230,7 +234,8 @@ class RunSummary:
         return (
             f"sim {self.sim_time_s:.3f} s in {self.wall_time_s:.3f} s wall "
             f"(x{self.real_time_factor:.2f}, cpu {100.0 * self.cpu_share:.1f}%), {jitter}, "
-            f"frames in {self.frames_in} out {self.frames_out}"
+            f"frames in {self.frames_in} out {self.frames_out}, commands executed "
+            f"{self.commands_executed} (repeats answered {self.command_repeats})"
             + ("" if self.kernel_drops is None else f", kernel drops {self.kernel_drops}")
             + ("" if self.signing is None else f", {self.signing}")
             + (
@@ -296,12 +301,14 @@ class Emulator:
         self._key_of: dict[LinkId, int] = {}
         self._link_of: dict[int, LinkId] = {}
         self._next_key = 0
+        self._parked: dict[LinkId, int] = {}
+        """Forgotten ground-station links -> their endpoint key, oldest first: a peer re-learned
+        gets its link back with its stream overrides and signing state (bounded)."""
         if self.tlog is not None:
             self._keys = (TLOG,)
             self.endpoint.add_link(TLOG, 0)
         for link in self.transport.links():
             self._adopt(link, 0)
-        self._forgotten = 0
         self._rx_pending = True
         """Paced runs: the transport reported data since the last receive (lockstep: always)."""
         self.persister = Persister(
@@ -397,8 +404,10 @@ class Emulator:
     # ------------------------------------------------------------------ the I/O task (hot)
 
     def _adopt(self, link: LinkId, t_us: int) -> int:
-        key = self._next_key
-        self._next_key += 1
+        key = self._parked.pop(link, None)
+        if key is None:
+            key = self._next_key
+            self._next_key += 1
         self._key_of[link] = key
         self._link_of[key] = link
         self.endpoint.add_link(key, t_us)
@@ -407,7 +416,8 @@ class Emulator:
 
     def _wait(self, timeout_s: float) -> bool:
         """The paced runner's wait: the transport's, remembering that data is there."""
-        if self.transport.wait(min(timeout_s, STOP_LATENCY_S)):
+        # No cap on the wait (1 s per tick at x0.001): ``stop()`` and signals end it at once.
+        if self.transport.wait(timeout_s):
             self._rx_pending = True
             return True
         return False
@@ -420,6 +430,11 @@ class Emulator:
             datagrams = self.transport.receive()
             if datagrams:
                 self._deliver(datagrams, t_us)
+                for key in self.endpoint.take_new_gcs_links():
+                    link = self._link_of.get(key)  # type: ignore[arg-type]
+                    if link is not None:
+                        self.transport.protect(link)
+                self._reconcile_links(t_us)
         pump = self.endpoint.pump
         recorder = self._recorder
         if recorder is not None:
@@ -464,15 +479,22 @@ class Emulator:
     # ------------------------------------------------------------------ slow tasks
 
     def _reconcile_links(self, t_us: int) -> None:
-        forgotten = self.transport.counters().forgotten_links
-        if forgotten == self._forgotten:
+        """Drop (or park, for a ground station's) the endpoint links the transport forgot."""
+        forgotten = self.transport.take_forgotten()
+        if not forgotten:
             return
-        self._forgotten = forgotten
-        alive = set(self.transport.links())
-        for link in [k for k in self._key_of if k not in alive]:
-            key = self._key_of.pop(link)
+        for link in forgotten:
+            key = self._key_of.pop(link, None)
+            if key is None:
+                continue
             del self._link_of[key]
-            self.endpoint.remove_link(key)
+            park = self.endpoint.is_gcs_link(key)
+            self.endpoint.remove_link(key, park=park)
+            if park:
+                self._parked[link] = key
+                if len(self._parked) > MAX_PARKED_LINKS:
+                    oldest = next(iter(self._parked))
+                    self.endpoint.remove_link(self._parked.pop(oldest))
         self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
 
     def _check_pace(self, t_us: int) -> None:
@@ -535,8 +557,15 @@ class Emulator:
         return self.scheduler.run_paced(cfg.speedup, wait=self._wait, ticks=ticks, until=until)
 
     def stop(self) -> None:
-        """Ask ``run()`` to return after the current tick; safe from a signal handler."""
+        """Ask ``run()`` to return after the current tick, ending a paced wait at once; safe
+        from a signal handler and from another thread."""
         self.scheduler.stop()
+        self.transport.wake()
+
+    @property
+    def wakeup_fd(self) -> int:
+        """For ``signal.set_wakeup_fd``: a signal ends the paced runner's wait at once."""
+        return self.transport.wakeup_fd
 
     @property
     def t_us(self) -> int:
@@ -572,6 +601,8 @@ class Emulator:
             signing=None if guard is None else guard.counters.line(),
             faults=dict(self.endpoint.stats.faults),
             kernel_drops=self.transport.kernel_drops(),
+            commands_executed=self.endpoint.stats.commands_executed,
+            command_repeats=self.endpoint.stats.command_repeats,
         )
 
     def save_params(self) -> Path | None:

@@ -421,6 +421,10 @@ class TelemetrySnapshot:
     """The estimator's status (ESTIMATOR_STATUS); None when flying on the truth (EKF_EN = 0)."""
     position_target: PositionTarget | None = None
     """The setpoint of the tick (POSITION_TARGET_LOCAL_NED / _GLOBAL_INT); None when idle."""
+    payload_estimate_kg: float | None = None
+    """In-flight payload estimate (NAMED_VALUE_FLOAT PLD_EST); None while PLD_EST_MODE = 0."""
+    payload_estimate_sigma_kg: float | None = None
+    """Its 1-sigma (PLD_SIG; inf before the first window)."""
 
 
 # --------------------------------------------------------------------------- events
