@@ -29,6 +29,8 @@ CHUNK_TICKS = 500
 MULTI = {"NAMED_VALUE_FLOAT", "EXTENDED_SYS_STATE"}
 """Builders that send several messages, or extra ones on a landed-state change: not one per
 interval, so left out of the exact count."""
+CONDITIONAL = {"POSITION_TARGET_GLOBAL_INT", "POSITION_TARGET_LOCAL_NED"}
+"""Streams sent only while the vehicle has a setpoint to report (none on the ground here)."""
 
 
 def _drain(sock: socket.socket, counts: Counter[str], mav) -> None:
@@ -61,7 +63,7 @@ def _expected(emu: Emulator, run_us: int) -> dict[str, int]:
     """Per message type: the stream times 0, I, 2I, ... below run_us, I from its SR_* rate."""
     out = {}
     for m in streams.MESSAGES:
-        if m.rate is None or m.name in MULTI:
+        if m.rate is None or m.name in MULTI or m.name in CONDITIONAL:
             continue
         hz = emu.registry[m.rate.name]
         if hz > 0.0:
@@ -106,5 +108,8 @@ def test_lockstep_message_counts_per_vehicle_second(tmp_path) -> None:
             c.close()
     assert len(expected) >= 10
     assert {name: logged[name] for name in expected} == expected
+    everything = set(expected) | MULTI | CONDITIONAL
     for n in received:
         assert {name: n[name] for name in expected} == expected
+        # and every other stream reaches each client exactly as often as the log holds it
+        assert {name: n[name] for name in everything} == {name: logged[name] for name in everything}
