@@ -222,6 +222,9 @@ def install() -> str:
     if files is None:
         _active = "python"
         return _active
+    # Processes this one starts (test vehicles, a pytester run with its own HOME) use the same
+    # cache instead of compiling their own.
+    os.environ.setdefault(CACHE_ENV, str(cache_root()))
     loaded = [m for m in KERNEL_MODULES if m in sys.modules]
     if loaded:  # imported before the package (cannot happen through ``import hgar_fc``)
         _problem = f"kernel modules imported before the switch: {loaded}"
