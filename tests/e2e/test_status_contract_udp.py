@@ -32,6 +32,7 @@ import pytest
 from hgar_fc.app import Emulator, EmulatorConfig
 from hgar_fc.dialect import mavlink as hgar
 from hgar_fc.mavlink.streams import STREAMED_IDS
+from hgar_fc.mavlink.transport import TransportError
 from tests.e2e.conftest import INSTANCES
 
 pytestmark = pytest.mark.e2e
@@ -51,6 +52,8 @@ ACCEPTED, IN_PROGRESS = hgar.MAV_RESULT_ACCEPTED, hgar.MAV_RESULT_IN_PROGRESS
 DENIED, TEMPORARILY_REJECTED = hgar.MAV_RESULT_DENIED, hgar.MAV_RESULT_TEMPORARILY_REJECTED
 CANCELLED = 6  # MAV_RESULT_CANCELLED, newer than pymavlink 2.4.50's common.xml
 PX4_AUTO, PX4_TAKEOFF, PX4_LAND, PX4_LOITER, PX4_MISSION = 4, 2, 6, 3, 4
+BIND_ATTEMPTS = 5
+"""Instances tried when a probed-free one is bound by a parallel worker before this test."""
 FORCE_DISARM = 21196
 """COMPONENT_ARM_DISARM param2: disarm even in the air (a takeoff that just began)."""
 
@@ -59,15 +62,22 @@ class Link:
     """A ground station on a socket, talking to one in-process emulator it ticks itself."""
 
     def __init__(self, configuration: str) -> None:
-        self.emu = Emulator(
-            EmulatorConfig(
+        for attempt in range(BIND_ATTEMPTS):
+            config = EmulatorConfig(
                 instance=INSTANCES.take(),
                 lockstep=True,
                 configuration=configuration,
                 default_targets=False,
                 sensors="ideal",  # exact and ready at once, as the suite's other vehicles
             )
-        )
+            try:
+                self.emu = Emulator(config)
+                break
+            except TransportError:
+                # another xdist worker bound the probed instance first: take the next one, as
+                # the plugin's vehicles do
+                if attempt == BIND_ATTEMPTS - 1:
+                    raise
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)

@@ -52,6 +52,14 @@ def _ports_free(ports: dict[str, int]) -> bool:
     return PortPlan(0, 1, specs).can_bind()
 
 
+@pytest.fixture(autouse=True)
+def _inner_runs_are_not_xdist_workers(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The inner pytest runs in this process: without this they would inherit the outer xdist
+    worker's PYTEST_XDIST_WORKER and name their kept logs after it."""
+    for name in ("PYTEST_XDIST_WORKER", "PYTEST_XDIST_WORKER_COUNT", "PYTEST_XDIST_TESTRUNUID"):
+        monkeypatch.delenv(name, raising=False)
+
+
 @pytest.fixture
 def out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     path = tmp_path / "recorded"
