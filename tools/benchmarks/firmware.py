@@ -25,9 +25,9 @@ def _flying() -> Simulation:
     return sim
 
 
-def bench_firmware_update() -> dict[str, float]:
-    """One firmware.update on a live hover sensor frame, time advancing 2 ms per call."""
-    sim = _flying()
+def update_us(sim: Simulation) -> tuple[float, float]:
+    """(median, minimum) microseconds of one ``firmware.update`` of ``sim`` on its live sensor
+    frame, time advancing 2 ms per call."""
     fw = sim.firmware
     vehicle = sim.vehicle
     frame = vehicle.sensors.sample(vehicle.state, fw.t_us)
@@ -41,7 +41,12 @@ def bench_firmware_update() -> dict[str, float]:
             update(frame, t)
         clock[0] = t
 
-    median, minimum = median_us_per_call(batch, _UPDATES)
+    return median_us_per_call(batch, _UPDATES)
+
+
+def bench_firmware_update() -> dict[str, float]:
+    """One firmware.update on a live hover sensor frame, time advancing 2 ms per call."""
+    median, minimum = update_us(_flying())
     return {"firmware_update_us": median, "firmware_update_min_us": minimum}
 
 

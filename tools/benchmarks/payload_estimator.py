@@ -12,6 +12,7 @@ update in hover with PLD_EST_MODE 0 and 2, same frame) and their difference
 from __future__ import annotations
 
 from hgar_fc import Simulation
+from tools.benchmarks.firmware import update_us
 from tools.benchmarks.timing import median_us_per_call
 
 _UPDATES = 2000
@@ -59,21 +60,7 @@ def bench_payload_estimator_step() -> dict[str, float]:
 
 
 def _update_us(mode: int) -> float:
-    sim = _hovering(mode)
-    fw = sim.firmware
-    vehicle = sim.vehicle
-    frame = vehicle.sensors.sample(vehicle.state, fw.t_us)
-    clock = [fw.t_us]
-
-    def batch(n: int) -> None:
-        t = clock[0]
-        update = fw.update
-        for _ in range(n):
-            t += 2000
-            update(frame, t)
-        clock[0] = t
-
-    median, _ = median_us_per_call(batch, _UPDATES)
+    median, _ = update_us(_hovering(mode))
     return median
 
 
