@@ -25,10 +25,10 @@ def test_mission_lands_at_the_point_and_drives_home(hgar_vehicle):
     assert abs(at["land"][2]) < 0.1  # on the ground, not hovering
     times = [s.vehicle_time_s for s in steps]
     assert times == sorted(times)
-    # What the vehicle itself reports at the end: home, unfolded, disarmed (the telemetry of
-    # the next 0.5 s of vehicle time shows what the last acknowledged commands did).
+    # What the vehicle itself reports at the end: home, unfolded, disarmed. The unfold's state
+    # came with its final ACK; the disarm shows in the next HEARTBEAT (1 Hz).
     c.wait_configuration("air", timeout_s=0.5)
-    c.wait_disarmed(timeout_s=0.5)
+    c.wait_disarmed(timeout_s=2.0)
     assert math.dist(c.position_ned_m[:2], (0.0, 0.0)) < 0.3
 
 
