@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -161,6 +161,14 @@ class ParamRegistry:
                 if name.startswith(prefix):
                     cb(name, new)
         return SetResult(True, name, new)
+
+    def set_all(self, values: Mapping[str, float]) -> None:
+        """``set`` each of ``values`` in order; ValueError with the first refusal's reason (for
+        callers that configure a vehicle from Python, where a bad value is a programming error)."""
+        for name, value in values.items():
+            result = self.set(name, value)
+            if not result.ok:
+                raise ValueError(result.reason)
 
     def subscribe(self, prefix: str, callback: ChangeCallback) -> None:
         """Call ``callback(name, value)`` after any change of a parameter starting with

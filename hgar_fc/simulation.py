@@ -48,7 +48,7 @@ from hgar_fc.firmware.types import (
 )
 from hgar_fc.frames import euler_to_quat
 from hgar_fc.interfaces import Quad, Vec3
-from hgar_fc.params import ParamDef, ParamRegistry
+from hgar_fc.params import ParamDef
 from hgar_fc.vehicle import (
     DEFAULT_ORIGIN,
     FIRMWARE_RATE_HZ,
@@ -178,7 +178,7 @@ class Simulation:
     ) -> None:
         registry = build_registry(extra_param_defs)
         apply_sensor_profile(registry, sensors)  # "ideal" keeps the paper runs exact
-        self._apply(registry, {"SIM_PAYLOAD_KG": payload_kg, **(params or {})})
+        registry.set_all({"SIM_PAYLOAD_KG": payload_kg, **(params or {})})
         self.vehicle = Vehicle(
             registry,
             DEFAULT_ORIGIN,
@@ -197,13 +197,6 @@ class Simulation:
         self._fw_every = PHYSICS_RATE_HZ // FIRMWARE_RATE_HZ
         self._events: deque[Event] = deque(maxlen=10_000)
         self._step()  # t = 0: first sensor frame, firmware ready for commands
-
-    @staticmethod
-    def _apply(registry: ParamRegistry, values: dict[str, float]) -> None:
-        for name, value in values.items():
-            result = registry.set(name, value)
-            if not result.ok:
-                raise ValueError(result.reason)
 
     # ------------------------------------------------------------------ time
     @property
@@ -311,7 +304,7 @@ class Simulation:
 
     def set_param(self, name: str, value: float) -> None:
         """PARAM_SET equivalent; a refused value raises ValueError with the registry's reason."""
-        self._apply(self.params, {name: value})
+        self.params.set_all({name: value})
 
     def arm(self, force: bool = False) -> None:
         self.command(Arm(force=force))

@@ -91,12 +91,11 @@ class Vehicle:
         for index, name in PRESET_NAMES.items():
             if name == chosen.name:
                 registry.set("HGAR_GAIN_PRESET", index)
-        for name, value in (gain_overrides or {}).items():
+        overrides = dict(gain_overrides or {})
+        for name in overrides:
             if name not in GAIN_PARAM_NAMES:
                 raise ValueError(f"{name} is not a gain parameter ({', '.join(GAIN_PARAM_NAMES)})")
-            result = registry.set(name, value)
-            if not result.ok:
-                raise ValueError(result.reason)
+        registry.set_all(overrides)
         self.preset = chosen
         self.registry = registry
         self.origin = origin
