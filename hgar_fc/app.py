@@ -54,7 +54,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -222,6 +222,9 @@ class RunSummary:
     """Signing drops per reason (None: signing off)."""
     kernel_drops: int | None = None
     """Datagrams the kernel dropped for a full receive buffer (None: unknown)."""
+    rx: str | None = None
+    """Received frames counted but not decoded, deferred and dropped by the receive budget
+    (``EndpointStats.rx_line``; None: not reported)."""
     faults: dict[str, int] | None = None
     """Exceptions contained at the endpoint, by kind (None or empty: none)."""
     commands_executed: int = 0
@@ -241,6 +244,7 @@ class RunSummary:
             f"frames in {self.frames_in} out {self.frames_out}, commands executed "
             f"{self.commands_executed} (repeats answered {self.command_repeats})"
             + ("" if self.kernel_drops is None else f", kernel drops {self.kernel_drops}")
+            + ("" if self.rx is None else f", {self.rx}")
             + ("" if self.signing is None else f", {self.signing}")
             + (
                 ""
@@ -456,8 +460,8 @@ class Emulator:
             # Paced runs only poll after the runner's wait saw data (it waits before every tick).
             self._rx_pending = False
             datagrams = self.transport.receive()
-        if datagrams:
-            self._deliver(datagrams, t_us)
+        if datagrams or self.endpoint.rx_backlog:
+            self._deliver(datagrams or (), t_us)
             for key in self.endpoint.take_new_gcs_links():
                 link = self._link_of.get(key)  # type: ignore[arg-type]
                 if link is not None:
@@ -472,17 +476,20 @@ class Emulator:
             if key is not TLOG:
                 self._send(key, frames, t_us)
 
-    def _deliver(self, datagrams: list[tuple[LinkId, bytes]], t_us: int) -> None:
-        receive = self.endpoint.receive
+    def _deliver(self, datagrams: Iterable[tuple[LinkId, bytes]], t_us: int) -> None:
+        """Hand the tick's datagrams to the endpoint, which serves them (and what earlier ticks
+        left queued) within its per-tick receive budget."""
         key_of = self._key_of
-        recorder = self._recorder
+        batch = []
         for link, data in datagrams:
             key = key_of.get(link)
             if key is None:
                 key = self._adopt(link, t_us)
-            accepted = receive(data, t_us, key)
-            if recorder is not None and accepted:
-                recorder.received(accepted, self._epoch_us + t_us)
+            batch.append((key, data))
+        accepted = self.endpoint.receive_datagrams(batch, t_us)
+        recorder = self._recorder
+        if recorder is not None and accepted:
+            recorder.received(accepted, self._epoch_us + t_us)
 
     def _send(self, key: Hashable, frames: list[bytes], t_us: int) -> None:
         link = self._link_of[key]  # type: ignore[index]
@@ -620,6 +627,7 @@ class Emulator:
             signing=None if guard is None else guard.counters.line(),
             faults=dict(self.endpoint.stats.faults),
             kernel_drops=self.transport.kernel_drops(),
+            rx=self.endpoint.stats.rx_line(self.endpoint.rx_budget),
             commands_executed=self.endpoint.stats.commands_executed,
             command_repeats=self.endpoint.stats.command_repeats,
         )

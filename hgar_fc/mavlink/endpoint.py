@@ -11,9 +11,15 @@ list cursor and mission transfers; firmware events fan out to every link.
 
 Receiving: bytes are framed by ``framing.split_frames`` (the one CRC-checked framer, the telemetry
 log's too), not by pymavlink's parser, so garbage, truncated frames and bad CRCs cost at most the
-bad bytes. Frames that pass are decoded by pymavlink (which checks signatures when signing is on)
-and dispatched through one table of handlers; ``receive`` returns the frames it accepted (what a
-log may record) and never raises.
+bad bytes. Signatures are judged next (``SigningGuard``, when signing is on), then the header
+pre-filter (``prefilter.HeaderFilter``) counts, without decoding, the frames the vehicle would
+decode only to ignore (no handler, addressed to another system, a heartbeat not from a ground
+station); the rest are decoded by pymavlink and dispatched through one table of handlers.
+``receive`` handles what it is given at once; ``receive_datagrams`` (the composition root's,
+once per tick) queues the frames to handle per link and serves them within a per-tick budget,
+round robin between links (``rx_budget.FairQueue``), so a flooding peer cannot take the tick
+nor starve the other links (docs/mavlink.md 2, "Load"). Both return the frames accepted (what a
+log may record) and never raise.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
@@ -65,6 +71,8 @@ from hgar_fc.mavlink.logs import LogService, LogStore
 from hgar_fc.mavlink.metadata import ComponentMetadata
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
+from hgar_fc.mavlink.prefilter import SKIP_REASONS, HeaderFilter, RxClass
+from hgar_fc.mavlink.rx_budget import BudgetCounters, FairQueue
 from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
 
@@ -145,10 +153,19 @@ class EndpointConfig:
     outbox_max: int = 4096
     """Frames kept for a link that is not pumped (oldest dropped)."""
     rx_buffer_max: int = 65536
+    rx_budget_frames: int = 8
+    """Received frames decoded and handled per tick at most, all links together
+    (``receive_datagrams``): about 8 x 40 us of vehicle work on a machine whose reference step
+    takes 28 us, 8000 messages per vehicle second, far above any ground station's traffic."""
+    rx_queue_frames: int = 64
+    """Frames waiting for the budget per link; a frame that finds its link's queue full is
+    dropped and counted."""
 
     def __post_init__(self) -> None:
         if not (1 <= self.sysid <= 255 and 1 <= self.compid <= 255):
             raise ValueError("sysid and compid must be 1..255")
+        if self.rx_budget_frames < 1 or self.rx_queue_frames < 1:
+            raise ValueError("rx_budget_frames and rx_queue_frames must be >= 1")
         if self.signing is not None and self.epoch_unix_us is None:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
 
@@ -186,6 +203,17 @@ class EndpointStats:
     """COMMAND_LONG / COMMAND_INT handed to the firmware (the endpoint's own requests aside)."""
     command_repeats: int = 0
     """Copies answered from memory, never executed: resends and network duplicates."""
+    not_decoded: dict[RxClass, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
+    """CRC-valid frames counted by the header pre-filter and never decoded, by class."""
+
+    def rx_line(self, budget: BudgetCounters) -> str:
+        """``not decoded: no handler 3, ...; deferred 2, dropped (queue full) 0`` for the exit
+        summary."""
+        parts = ", ".join(f"{SKIP_REASONS[k]} {n}" for k, n in self.not_decoded.items())
+        return (
+            f"rx not decoded: {parts}; rx budget deferred {budget.deferred}, "
+            f"dropped (queue full) {budget.dropped}"
+        )
 
 
 class _Outbox:
@@ -295,6 +323,7 @@ class MavlinkEndpoint:
         if cfg.signing is not None:
             self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
         self._signing_announced: set[Verdict] = set()
+        self._rx_queue: FairQueue[bytes] = FairQueue(cfg.rx_budget_frames, cfg.rx_queue_frames)
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -325,6 +354,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_LOG_REQUEST_END: self._on_log_request_end,
             hgar.MAVLINK_MSG_ID_LOG_ERASE: self._on_log_erase,
         }
+        self._filter = HeaderFilter(cfg.sysid, self._handlers)
         self._metadata_messages: dict[int, Callable[[int], Any]] = {
             hgar.MAVLINK_MSG_ID_COMPONENT_METADATA: self._metadata.component_metadata,
             hgar.MAVLINK_MSG_ID_COMPONENT_INFORMATION: self._metadata.component_information,
@@ -363,6 +393,7 @@ class MavlinkEndpoint:
         no events, no streams."""
         lk = self._links.pop(link, None)
         self._parked.pop(link, None)
+        self._rx_queue.forget(link)
         self._ftp.forget(link)
         self._logs.forget(link)
         self._dedupe.forget_link(link)
@@ -413,15 +444,69 @@ class MavlinkEndpoint:
     # ------------------------------------------------------------------- receive
 
     def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
-        """Feed bytes that arrived on ``link`` at ``t_us``; replies wait for the next ``pump``.
+        """Feed bytes that arrived on ``link`` at ``t_us`` and handle them now, outside the
+        per-tick budget (frames of the link still queued by ``receive_datagrams`` first);
+        replies wait for the next ``pump``.
 
-        Returns the frames it accepted (CRC-valid and decoded, signature checked when signing is
-        on), which is exactly what a telemetry log of the traffic may hold. Never raises:
-        undecodable bytes are skipped and counted in ``stats``.
+        Returns the frames it accepted (CRC-valid, signature checked when signing is on, then
+        decoded or counted by the pre-filter), which is exactly what a telemetry log of the
+        traffic may hold. Never raises: undecodable bytes are skipped and counted in ``stats``.
         """
+        lk = self._link(link, t_us)
+        self._clock(lk, t_us)
+        frames = self._rx_queue.take_all(link)
+        accepted = [frame for frame in frames if self._handle(lk, frame, t_us)]
+        for frame in self._frames(lk, data, t_us):
+            kind = self._admit(frame, t_us)
+            if kind is None:
+                continue
+            if kind is RxClass.HANDLE and not self._handle(lk, frame, t_us):
+                continue
+            accepted.append(frame)
+        return accepted
+
+    def receive_datagrams(
+        self, datagrams: Iterable[tuple[Hashable, bytes]], t_us: int
+    ) -> list[bytes]:
+        """Feed the (link, bytes) datagrams that arrived for the tick at ``t_us`` and handle
+        what the tick's budget allows (``EndpointConfig.rx_budget_frames``, round robin between
+        links): the rest waits in its link's queue for the next calls; call with no datagrams
+        while ``rx_backlog`` to serve it. Returns the frames accepted by this call (those
+        counted by the pre-filter and those handled), for the log; never raises."""
+        accepted: list[bytes] = []
+        queue = self._rx_queue
+        for key, data in datagrams:
+            lk = self._link(key, t_us)
+            for frame in self._frames(lk, data, t_us):
+                kind = self._admit(frame, t_us)
+                if kind is None:
+                    continue
+                if kind is RxClass.HANDLE:
+                    queue.push(key, frame, t_us)
+                else:
+                    accepted.append(frame)
+        links = self._links
+        for key, frame in queue.serve(t_us):
+            lk = links.get(key)
+            if lk is not None:
+                self._clock(lk, t_us)
+                if self._handle(lk, frame, t_us):
+                    accepted.append(frame)
+        return accepted
+
+    @property
+    def rx_backlog(self) -> int:
+        """Received frames waiting for a tick's budget (``receive_datagrams``)."""
+        return len(self._rx_queue)
+
+    @property
+    def rx_budget(self) -> BudgetCounters:
+        """What the per-tick receive budget served, deferred and dropped."""
+        return self._rx_queue.counters
+
+    def _frames(self, lk: _Link, data: bytes, t_us: int) -> list[bytes]:
+        """The CRC-valid frames completed by ``data`` on ``lk`` (partial ones kept)."""
         try:
-            lk = self._link(link, t_us)
-            self._clock(lk, t_us)
             rx = lk.rx
             rx += data
             overflow = len(rx) - self.config.rx_buffer_max
@@ -434,23 +519,30 @@ class MavlinkEndpoint:
         except Exception as exc:
             self._fault("receive", exc, t_us)
             return []
-        return [frame for frame in frames if self._dispatch(lk, frame, t_us)]
+        return frames
 
-    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> bool:
-        """Decode and handle one frame; False when decoding refused it."""
+    def _admit(self, frame: bytes, t_us: int) -> RxClass | None:
+        """Judge one CRC-valid frame before any decode: None when signing refuses it, else its
+        pre-filter class; a frame not to handle is counted here (accepted, never decoded)."""
         stats = self.stats
         if self.signing is not None:
             verdict = self.signing.check(frame, t_us)
             if not verdict.accepted:
                 stats.frames_rejected += 1
                 self._announce_signing_drop(verdict, frame, t_us)
-                return False
-        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
-        if msg_id not in self._handlers:
-            # CRC-valid (the framer checked it with the message's CRC extra) and nothing to do:
-            # not decoded, a third of a flood's cost (docs/mavlink.md 2, "Load").
+                return None
+        kind = self._filter.classify(frame)
+        if kind is not RxClass.HANDLE:
+            # CRC-valid (the framer checked it with the message's CRC extra) and nothing the
+            # vehicle would do with it: not decoded (docs/mavlink.md 2, "Load").
             stats.frames_in += 1
-            return True
+            stats.not_decoded[kind] += 1
+        return kind
+
+    def _handle(self, link: _Link, frame: bytes, t_us: int) -> bool:
+        """Decode and handle one admitted frame; False when decoding refused it."""
+        stats = self.stats
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:

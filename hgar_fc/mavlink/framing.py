@@ -12,6 +12,10 @@ No units; no docs/model.md equation.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+from fastcrc.crc16 import mcrf4xx
+
 from hgar_fc.mavlink.dialect import hgar
 
 STX_V2 = 0xFD
@@ -22,11 +26,19 @@ SIGNATURE_LEN = 13
 IFLAG_SIGNED = 0x01
 
 
-def _crc_extras() -> dict[int, int]:
-    return {msg_id: cls.crc_extra for msg_id, cls in hgar.mavlink_map.items()}
+def _crc_extras() -> dict[int, bytes]:
+    return {msg_id: bytes((cls.crc_extra,)) for msg_id, cls in hgar.mavlink_map.items()}
 
 
 _CRC_EXTRAS = _crc_extras()
+"""CRC_EXTRA of each message id, as the one byte the X.25 CRC accumulates last."""
+_CRC_INIT = 0xFFFF
+
+
+_crc: Callable[[bytes | bytearray, int], int] = mcrf4xx
+"""X.25 (CRC-16/MCRF4XX) continued from a previous value: the C function pymavlink's own
+``x25crc`` wraps (fastcrc, a pymavlink dependency), called directly rather than through an
+``x25crc`` object per frame (docs/mavlink.md 2, "Load")."""
 
 
 _INCOMPLETE = -1
@@ -60,9 +72,8 @@ def _candidate(buf: bytes | bytearray, pos: int) -> int:
     if extra is None:
         return _INVALID
     end = pos + hdr + plen
-    crc = hgar.x25crc(bytes(buf[pos + 1 : end]))
-    crc.accumulate(bytes((extra,)))
-    return total if crc.crc == buf[end] | (buf[end + 1] << 8) else _INVALID
+    crc = _crc(extra, _crc(buf[pos + 1 : end], _CRC_INIT))
+    return total if crc == buf[end] | (buf[end + 1] << 8) else _INVALID
 
 
 def _later_frame(buf: bytes | bytearray, pos: int) -> int:

@@ -1,0 +1,109 @@
+"""Per-tick receive budget, shared fairly between links (docs/mavlink.md 2, "Load").
+
+Role: bounds the vehicle work that received messages may take in one tick, the way an
+autopilot's MAVLink receiver takes a bounded number of messages per loop, so that a peer
+flooding the vehicle cannot make the loop miss its ticks nor starve the other links. Frames to
+decode and handle wait in a bounded queue per link; each tick (one ``t_us``) serves at most
+``budget`` of them, one link at a time in turn (round robin): a link with one command in its
+queue is served within the first ``number of links`` frames of a tick, however many frames a
+flooding link has queued. The turn carries over from tick to tick, so a link served last in one
+tick is not served first in the next. Within a link, frames keep their order.
+
+What does not fit waits for the next tick (``deferred``: frames that were not served in the tick
+they arrived in); a frame that finds its link's queue full is dropped (``dropped``). The budget
+is a count of frames, a proxy for vehicle work, never a wall-clock measure: the same traffic in
+the same vehicle time is served the same way at any speed and on any machine.
+No units beyond ``t_us`` (the tick's simulation time, us); no docs/model.md equation.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Hashable, Iterator
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+T = TypeVar("T")
+
+
+@dataclass
+class BudgetCounters:
+    """What the budget did since start (mutable)."""
+
+    served: int = 0
+    """Frames handed out to be handled."""
+    deferred: int = 0
+    """Frames served in a later tick than the one they were queued in (each counted once)."""
+    dropped: int = 0
+    """Frames refused because their link's queue was full."""
+
+
+class FairQueue(Generic[T]):
+    """Bounded per-link FIFO queues served round robin within a per-tick budget."""
+
+    def __init__(self, budget: int, queue_max: int) -> None:
+        """``budget``: items served per tick (>= 1); ``queue_max``: items queued per link."""
+        if budget < 1 or queue_max < 1:
+            raise ValueError(f"budget {budget} and queue_max {queue_max} must be >= 1")
+        self.budget = budget
+        self.queue_max = queue_max
+        self.counters = BudgetCounters()
+        self._queues: dict[Hashable, deque[tuple[int, T]]] = {}
+        self._turn: deque[Hashable] = deque()
+        """Links with queued items, the next to be served first."""
+        self._tick_us: int | None = None
+        self._left = budget
+        self._queued = 0
+
+    def __len__(self) -> int:
+        """Items waiting, all links together."""
+        return self._queued
+
+    def push(self, key: Hashable, item: T, t_us: int) -> bool:
+        """Queue ``item`` on ``key``'s queue at ``t_us``; False (counted) when it is full."""
+        q = self._queues.get(key)
+        if q is None:
+            q = self._queues[key] = deque()
+        if len(q) >= self.queue_max:
+            self.counters.dropped += 1
+            return False
+        if not q:
+            self._turn.append(key)
+        q.append((t_us, item))
+        self._queued += 1
+        return True
+
+    def serve(self, t_us: int) -> Iterator[tuple[Hashable, T]]:
+        """Items to handle now, (key, item), round robin, within what is left of the budget of
+        the tick at ``t_us``. Stop consuming early and the rest stays queued."""
+        if t_us != self._tick_us:
+            self._tick_us = t_us
+            self._left = self.budget
+        queues, turn, counters = self._queues, self._turn, self.counters
+        while self._left > 0 and turn:
+            key = turn.popleft()
+            q = queues[key]
+            queued_us, item = q.popleft()
+            if q:
+                turn.append(key)
+            else:
+                del queues[key]
+            self._queued -= 1
+            self._left -= 1
+            counters.served += 1
+            if queued_us != t_us:
+                counters.deferred += 1
+            yield key, item
+
+    def take_all(self, key: Hashable) -> list[T]:
+        """Remove and return ``key``'s queued items, oldest first, outside the budget."""
+        q = self._queues.pop(key, None)
+        if not q:
+            return []
+        self._turn.remove(key)
+        self._queued -= len(q)
+        return [item for _, item in q]
+
+    def forget(self, key: Hashable) -> int:
+        """Drop ``key``'s queue (a link that went away); returns how many items it held."""
+        return len(self.take_all(key))
