@@ -153,10 +153,12 @@ class EndpointConfig:
     outbox_max: int = 4096
     """Frames kept for a link that is not pumped (oldest dropped)."""
     rx_buffer_max: int = 65536
-    rx_budget_frames: int = 8
+    rx_budget_frames: int = 4
     """Received frames decoded and handled per tick at most, all links together
-    (``receive_datagrams``): about 8 x 40 us of vehicle work on a machine whose reference step
-    takes 28 us, 8000 messages per vehicle second, far above any ground station's traffic."""
+    (``receive_datagrams``). A handled frame costs 60-140 k instructions (decode, handler,
+    reply), so 4 of them take about a third of a 1 ms tick on an idle machine, leaving the
+    tick's own work its time; 4000 messages per vehicle second is still a hundred times a ground
+    station's traffic (docs/mavlink.md 2, "Load")."""
     rx_queue_frames: int = 64
     """Frames waiting for the budget per link; a frame that finds its link's queue full is
     dropped and counted."""

@@ -12,6 +12,12 @@ target in brackets):
   links' ATTITUDE rate during the flood, in vehicle time (received samples / span of their
   ``time_boot_ms``) [50], and ``load_link_gap_max_ms`` the longest gap between two of them;
 * ``load_link_samples_lost_frac``: 50 Hz samples missing on the five links during the flood;
+* ``load_commands_acked_frac`` [1.0]: of the commands the five links send during the flood (a
+  MAV_CMD_REQUEST_MESSAGE every ``COMMAND_GAP_S``, links in turn), those ACKed within
+  ``ACK_TIMEOUT_S``; ``load_command_ack_p99_ms``: their ACK latency (wall time);
+* ``load_rx_not_decoded`` / ``load_rx_deferred`` / ``load_rx_dropped``: flood frames counted by the
+  header pre-filter without a decode, frames the per-tick receive budget served a tick later,
+  and frames it dropped for a full link queue (from the summary);
 * ``load_flood_sent``: flood datagrams sent; ``load_kernel_drops``: of them, dropped by the
   kernel for a full receive buffer (from the summary);
 * ``load_rss_before_mb`` / ``load_rss_after_mb``: the vehicle's resident memory once the links
@@ -64,6 +70,13 @@ _SUMMARY = re.compile(
     r"overruns (?P<overruns>\d+)"
 )
 _DROPS = re.compile(r"kernel drops (\d+)")
+_RX = re.compile(
+    r"rx not decoded: no handler (\d+), for another system (\d+), heartbeat not from a GCS (\d+); "
+    r"rx budget deferred (\d+), dropped \(queue full\) (\d+)"
+)
+COMMAND_GAP_S = 0.1
+"""During the flood a command every 100 ms, on the five links in turn."""
+ACK_TIMEOUT_S = 1.0
 
 
 def _rss_mb(pid: int) -> float:
@@ -130,6 +143,11 @@ class _Links:
         self.samples: list[list[int]] = [[] for _ in range(LINKS)]
         self.recording = False
         self._hb = 0.0
+        self._cmd = 0.0
+        self.commands = 0
+        self.sent_at: dict[int, float] = {}
+        """Link index -> wall time of its command waiting for an ACK."""
+        self.ack_ms: list[float] = []
 
     def _send_all(self, make) -> None:
         for s, mav in self.links:
@@ -159,16 +177,40 @@ class _Links:
                         hgar.MAV_TYPE_GCS, hgar.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
                     )
                 )
-            for key, _ in self.sel.select(0.05):
+            if self.recording and now - self._cmd >= COMMAND_GAP_S:
+                self._cmd = now
+                self._command(self.commands % LINKS, now)
+            for key, _ in self.sel.select(0.01):
                 s, mav = self.links[key.data]
                 try:
                     while True:
                         data = s.recv(65535)
                         for m in mav.parse_buffer(data) or ():
-                            if self.recording and m.get_type() == "ATTITUDE":
+                            kind = m.get_type()
+                            if self.recording and kind == "ATTITUDE":
                                 self.samples[key.data].append(m.time_boot_ms)
+                            elif kind == "COMMAND_ACK":
+                                self._acked(key.data, m, time.perf_counter())
                 except BlockingIOError:
                     pass
+
+    def _command(self, i: int, now: float) -> None:
+        s, mav = self.links[i]
+        msg = hgar.MAVLink_command_long_message(
+            0, 1, hgar.MAV_CMD_REQUEST_MESSAGE, 0,
+            hgar.MAVLINK_MSG_ID_PROTOCOL_VERSION, 0, 0, 0, 0, 0, 0,
+        )  # fmt: skip
+        s.sendto(msg.pack(mav), self.dest)
+        self.commands += 1
+        self.sent_at[i] = now
+
+    def _acked(self, i: int, ack, now: float) -> None:
+        sent = self.sent_at.get(i)
+        if sent is None or ack.command != hgar.MAV_CMD_REQUEST_MESSAGE:
+            return
+        del self.sent_at[i]
+        if now - sent <= ACK_TIMEOUT_S:
+            self.ack_ms.append((now - sent) * 1e3)
 
     def close(self) -> None:
         self.sel.close()
@@ -176,19 +218,23 @@ class _Links:
             s.close()
 
 
-def _summary(proc) -> tuple[float, float, int]:
+def _summary(proc) -> dict[str, float]:
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
     m = _SUMMARY.search(out)
     if m is None:
         raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}")
     drops = _DROPS.search(out)
+    rx = _RX.search(out)
     ticks = float(m["sim"]) * 1000.0
-    return (
-        int(m["overruns"]) / ticks if ticks else float("nan"),
-        float(m["cpu"]) / 100.0,
-        int(drops[1]) if drops else -1,
-    )
+    return {
+        "overrun_frac": int(m["overruns"]) / ticks if ticks else float("nan"),
+        "cpu": float(m["cpu"]) / 100.0,
+        "drops": int(drops[1]) if drops else -1,
+        "not_decoded": sum(int(rx[i]) for i in (1, 2, 3)) if rx else -1,
+        "deferred": int(rx[4]) if rx else -1,
+        "dropped": int(rx[5]) if rx else -1,
+    }
 
 
 def _run(flood: bool) -> dict[str, float]:
@@ -214,7 +260,7 @@ def _run(flood: bool) -> dict[str, float]:
         figures["rss_after"] = _rss_mb(proc.pid)
     finally:
         links.close()
-        figures["overrun_frac"], figures["cpu"], figures["drops"] = _summary(proc)
+        figures.update(_summary(proc))
     rates, gaps, lost = [], [], 0
     period_ms = 1000 // STREAM_HZ
     for samples in links.samples:
@@ -227,6 +273,9 @@ def _run(flood: bool) -> dict[str, float]:
     figures["rate_min"], figures["rate_max"] = min(rates), max(rates)
     figures["gap_max"] = float(max(gaps))
     figures["lost_frac"] = lost / expected if expected else float("nan")
+    acks = sorted(links.ack_ms)
+    figures["acked_frac"] = len(acks) / links.commands if links.commands else float("nan")
+    figures["ack_p99"] = acks[min(len(acks) - 1, int(0.99 * len(acks)))] if acks else float("nan")
     return figures
 
 
@@ -271,6 +320,11 @@ def bench_load() -> dict[str, float]:
         "load_link_samples_lost_frac": run["lost_frac"],
         "load_flood_sent": FLOOD_RATE * FLOOD_S,
         "load_kernel_drops": float(run["drops"]),
+        "load_commands_acked_frac": run["acked_frac"],
+        "load_command_ack_p99_ms": run["ack_p99"],
+        "load_rx_not_decoded": float(run["not_decoded"]),
+        "load_rx_deferred": float(run["deferred"]),
+        "load_rx_dropped": float(run["dropped"]),
         "load_rss_before_mb": run["rss_before"],
         "load_rss_after_mb": run["rss_after"],
     }
