@@ -95,6 +95,15 @@ NOT_GCS_TRAFFIC = frozenset({hgar.MAVLINK_MSG_ID_HEARTBEAT, hgar.MAVLINK_MSG_ID_
 does (commands, parameter and mission transfers, stream requests, control): such links are kept
 against heartbeat-only newcomers (docs/mavlink.md 2, "Link table")."""
 
+RX_HANDLE_COST = 4
+"""Receive budget units of decoding and handling one frame, beyond the 1 of framing its
+datagram: measured with callgrind, a PARAM_REQUEST_READ answered costs about 4 times the
+instructions of a frame counted by the pre-filter (docs/performance.md 2.1)."""
+_DATAGRAM = 0
+_FRAME = 1
+_RX_COSTS = (1, RX_HANDLE_COST)
+"""Budget cost of a queued item by kind: a datagram to frame, a frame to handle."""
+
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
 
@@ -153,21 +162,22 @@ class EndpointConfig:
     outbox_max: int = 4096
     """Frames kept for a link that is not pumped (oldest dropped)."""
     rx_buffer_max: int = 65536
-    rx_budget_frames: int = 4
-    """Received frames decoded and handled per tick at most, all links together
-    (``receive_datagrams``). A handled frame costs 60-140 k instructions (decode, handler,
-    reply), so 4 of them take about a third of a 1 ms tick on an idle machine, leaving the
-    tick's own work its time; 4000 messages per vehicle second is still a hundred times a ground
-    station's traffic (docs/mavlink.md 2, "Load")."""
-    rx_queue_frames: int = 64
-    """Frames waiting for the budget per link; a frame that finds its link's queue full is
+    rx_budget_frames: int = 16
+    """Receive work per tick, all links together (``receive_datagrams``), counted in frames of
+    the cheapest kind: framing and pre-filtering a datagram costs 1, decoding and handling a
+    frame ``RX_HANDLE_COST`` more (docs/mavlink.md 2, "Load"). 16 is 16 frames counted without
+    a decode, or 3 handled ones (16,000 or 3,200 per vehicle second, many times a ground
+    station's traffic), about a third of a 1 ms tick on an idle machine: the tick's own work
+    keeps its time."""
+    rx_queue_datagrams: int = 64
+    """Datagrams waiting for the budget per link; one that finds its link's queue full is
     dropped and counted."""
 
     def __post_init__(self) -> None:
         if not (1 <= self.sysid <= 255 and 1 <= self.compid <= 255):
             raise ValueError("sysid and compid must be 1..255")
-        if self.rx_budget_frames < 1 or self.rx_queue_frames < 1:
-            raise ValueError("rx_budget_frames and rx_queue_frames must be >= 1")
+        if self.rx_budget_frames < 1 or self.rx_queue_datagrams < 1:
+            raise ValueError("rx_budget_frames and rx_queue_datagrams must be >= 1")
         if self.signing is not None and self.epoch_unix_us is None:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
 
@@ -325,7 +335,9 @@ class MavlinkEndpoint:
         if cfg.signing is not None:
             self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
         self._signing_announced: set[Verdict] = set()
-        self._rx_queue: FairQueue[bytes] = FairQueue(cfg.rx_budget_frames, cfg.rx_queue_frames)
+        self._rx_queue: FairQueue[tuple[int, bytes]] = FairQueue(
+            cfg.rx_budget_frames, cfg.rx_queue_datagrams
+        )
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -447,8 +459,8 @@ class MavlinkEndpoint:
 
     def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
         """Feed bytes that arrived on ``link`` at ``t_us`` and handle them now, outside the
-        per-tick budget (frames of the link still queued by ``receive_datagrams`` first);
-        replies wait for the next ``pump``.
+        per-tick budget (what ``receive_datagrams`` left queued on the link first); replies wait
+        for the next ``pump``.
 
         Returns the frames it accepted (CRC-valid, signature checked when signing is on, then
         decoded or counted by the pre-filter), which is exactly what a telemetry log of the
@@ -456,45 +468,55 @@ class MavlinkEndpoint:
         """
         lk = self._link(link, t_us)
         self._clock(lk, t_us)
-        frames = self._rx_queue.take_all(link)
-        accepted = [frame for frame in frames if self._handle(lk, frame, t_us)]
-        for frame in self._frames(lk, data, t_us):
-            kind = self._admit(frame, t_us)
-            if kind is None:
+        accepted: list[bytes] = []
+        for kind, item in [*self._rx_queue.take_all(link), (_DATAGRAM, data)]:
+            if kind == _FRAME:
+                if self._handle(lk, item, t_us):
+                    accepted.append(item)
                 continue
-            if kind is RxClass.HANDLE and not self._handle(lk, frame, t_us):
-                continue
-            accepted.append(frame)
+            for frame in self._admitted(lk, item, t_us, accepted):
+                if self._handle(lk, frame, t_us):
+                    accepted.append(frame)
         return accepted
 
     def receive_datagrams(
         self, datagrams: Iterable[tuple[Hashable, bytes]], t_us: int
     ) -> list[bytes]:
-        """Feed the (link, bytes) datagrams that arrived for the tick at ``t_us`` and handle
+        """Queue the (link, bytes) datagrams that arrived for the tick at ``t_us`` and serve
         what the tick's budget allows (``EndpointConfig.rx_budget_frames``, round robin between
         links): the rest waits in its link's queue for the next calls; call with no datagrams
         while ``rx_backlog`` to serve it. Returns the frames accepted by this call (those
         counted by the pre-filter and those handled), for the log; never raises."""
-        accepted: list[bytes] = []
         queue = self._rx_queue
         for key, data in datagrams:
-            lk = self._link(key, t_us)
-            for frame in self._frames(lk, data, t_us):
-                kind = self._admit(frame, t_us)
-                if kind is None:
-                    continue
-                if kind is RxClass.HANDLE:
-                    queue.push(key, frame, t_us)
-                else:
-                    accepted.append(frame)
+            self._link(key, t_us)
+            queue.push(key, (_DATAGRAM, data), t_us)
+        accepted: list[bytes] = []
         links = self._links
-        for key, frame in queue.serve(t_us):
+        for key, (kind, item) in queue.serve(t_us, _rx_cost):
             lk = links.get(key)
-            if lk is not None:
+            if lk is None:
+                continue
+            if kind == _FRAME:
                 self._clock(lk, t_us)
-                if self._handle(lk, frame, t_us):
-                    accepted.append(frame)
+                if self._handle(lk, item, t_us):
+                    accepted.append(item)
+            else:
+                frames = self._admitted(lk, item, t_us, accepted)
+                queue.push_front(key, [(_FRAME, f) for f in frames], t_us)
         return accepted
+
+    def _admitted(self, lk: _Link, data: bytes, t_us: int, accepted: list[bytes]) -> list[bytes]:
+        """Frame ``data`` on ``lk`` and judge each frame (``_admit``): the frames to handle, in
+        order; those counted by the pre-filter are appended to ``accepted``."""
+        out = []
+        for frame in self._frames(lk, data, t_us):
+            kind = self._admit(frame, t_us)
+            if kind is RxClass.HANDLE:
+                out.append(frame)
+            elif kind is not None:
+                accepted.append(frame)
+        return out
 
     @property
     def rx_backlog(self) -> int:
@@ -1232,6 +1254,10 @@ class MavlinkEndpoint:
     def _on_manual_control(self, link: _Link, msg: Any, t_us: int) -> None:
         if msg.target in (0, self.config.sysid):
             self._submit(cmds.manual_control(msg))
+
+
+def _rx_cost(item: tuple[int, bytes]) -> int:
+    return _RX_COSTS[item[0]]
 
 
 def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:

@@ -1,25 +1,27 @@
 """Per-tick receive budget, shared fairly between links (docs/mavlink.md 2, "Load").
 
-Role: bounds the vehicle work that received messages may take in one tick, the way an
+Role: bounds the vehicle work that received traffic may take in one tick, the way an
 autopilot's MAVLink receiver takes a bounded number of messages per loop, so that a peer
-flooding the vehicle cannot make the loop miss its ticks nor starve the other links. Frames to
-decode and handle wait in a bounded queue per link; each tick (one ``t_us``) serves at most
-``budget`` of them, one link at a time in turn (round robin): a link with one command in its
-queue is served within the first ``number of links`` frames of a tick, however many frames a
+flooding the vehicle cannot make the loop miss its ticks nor starve the other links. Work waits
+in a bounded queue per link (datagrams as they arrived, then the frames cut out of a datagram
+that need handling, ahead of that link's later datagrams); each tick (one ``t_us``) serves items
+costing at most ``budget`` units, one item per link in turn (round robin): a link with one
+command queued is served within the first ``number of links`` items of a tick, however much a
 flooding link has queued. The turn carries over from tick to tick, so a link served last in one
-tick is not served first in the next. Within a link, frames keep their order.
+tick is not served first in the next. Within a link, items keep their order.
 
-What does not fit waits for the next tick (``deferred``: frames that were not served in the tick
-they arrived in); a frame that finds its link's queue full is dropped (``dropped``). The budget
-is a count of frames, a proxy for vehicle work, never a wall-clock measure: the same traffic in
-the same vehicle time is served the same way at any speed and on any machine.
+What does not fit waits for the next tick (``deferred``: items served in a later tick than the
+one they arrived in); a datagram that finds its link's queue full is dropped (``dropped``). The
+budget is a count of work units (the caller's ``cost`` of each item), a proxy for vehicle work,
+never a wall-clock measure: the same traffic in the same vehicle time is served the same way at
+any speed and on any machine.
 No units beyond ``t_us`` (the tick's simulation time, us); no docs/model.md equation.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Hashable, Iterator
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
@@ -31,18 +33,19 @@ class BudgetCounters:
     """What the budget did since start (mutable)."""
 
     served: int = 0
-    """Frames handed out to be handled."""
+    """Items handed out."""
     deferred: int = 0
-    """Frames served in a later tick than the one they were queued in (each counted once)."""
+    """Items served in a later tick than the one they arrived in (each counted once)."""
     dropped: int = 0
-    """Frames refused because their link's queue was full."""
+    """Items refused because their link's queue was full."""
 
 
 class FairQueue(Generic[T]):
-    """Bounded per-link FIFO queues served round robin within a per-tick budget."""
+    """Bounded per-link FIFO queues served round robin within a per-tick budget of work."""
 
     def __init__(self, budget: int, queue_max: int) -> None:
-        """``budget``: items served per tick (>= 1); ``queue_max``: items queued per link."""
+        """``budget``: work units served per tick (>= 1); ``queue_max``: items ``push`` may
+        queue per link."""
         if budget < 1 or queue_max < 1:
             raise ValueError(f"budget {budget} and queue_max {queue_max} must be >= 1")
         self.budget = budget
@@ -59,23 +62,35 @@ class FairQueue(Generic[T]):
         """Items waiting, all links together."""
         return self._queued
 
-    def push(self, key: Hashable, item: T, t_us: int) -> bool:
-        """Queue ``item`` on ``key``'s queue at ``t_us``; False (counted) when it is full."""
+    def _queue(self, key: Hashable) -> deque[tuple[int, T]]:
         q = self._queues.get(key)
         if q is None:
             q = self._queues[key] = deque()
-        if len(q) >= self.queue_max:
+            self._turn.append(key)
+        return q
+
+    def push(self, key: Hashable, item: T, t_us: int) -> bool:
+        """Queue ``item`` last on ``key``'s queue at ``t_us``; False (counted) when full."""
+        q = self._queues.get(key)
+        if q is not None and len(q) >= self.queue_max:
             self.counters.dropped += 1
             return False
-        if not q:
-            self._turn.append(key)
-        q.append((t_us, item))
+        self._queue(key).append((t_us, item))
         self._queued += 1
         return True
 
-    def serve(self, t_us: int) -> Iterator[tuple[Hashable, T]]:
-        """Items to handle now, (key, item), round robin, within what is left of the budget of
-        the tick at ``t_us``. Stop consuming early and the rest stays queued."""
+    def push_front(self, key: Hashable, items: list[T], t_us: int) -> None:
+        """Queue ``items`` (in order) ahead of ``key``'s other items, outside the bound: the
+        parts of an item just served (a datagram's frames), arrived at ``t_us``."""
+        if items:
+            self._queue(key).extendleft((t_us, item) for item in reversed(items))
+            self._queued += len(items)
+
+    def serve(self, t_us: int, cost: Callable[[T], int]) -> Iterator[tuple[Hashable, T]]:
+        """Items to handle now, (key, item), round robin, while the budget of the tick at
+        ``t_us`` lasts; each costs ``cost(item)`` units (the last one served may overdraw, and
+        the overdraft is not carried). Stop consuming early and the rest stays queued; items
+        ``push_front`` adds meanwhile are served in the same turn order."""
         if t_us != self._tick_us:
             self._tick_us = t_us
             self._left = self.budget
@@ -89,7 +104,7 @@ class FairQueue(Generic[T]):
             else:
                 del queues[key]
             self._queued -= 1
-            self._left -= 1
+            self._left -= cost(item)
             counters.served += 1
             if queued_us != t_us:
                 counters.deferred += 1
