@@ -41,7 +41,16 @@ def test_pymavswarm_connects_reads_and_arms(launch) -> None:
         agent = next(a for a in swarm.agents if a.system_id == v.sysid)
         _until(lambda: agent.battery.voltage > 20.0, "battery voltage from SYS_STATUS")
         assert agent.armed.value is False
-        future = swarm.arm(agent_ids=[(v.sysid, 1)], retry=True, verify_state=True)
+        # pymavswarm's own wall-clock defaults (0.5 s per ACK, 1 s to see the state) are shorter
+        # than a paced vehicle may lag on a loaded machine: give them the hang guard's scale
+        future = swarm.arm(
+            agent_ids=[(v.sysid, 1)],
+            retry=True,
+            message_timeout=WALL_TIMEOUT_S,
+            ack_timeout=5.0,
+            verify_state=True,
+            verify_state_timeout=WALL_TIMEOUT_S / 2,
+        )
         _until(future.done, "arm response")
         (response,) = future.result()
         assert response.result, response.code
