@@ -16,10 +16,10 @@ pre-filter (``prefilter.HeaderFilter``) counts, without decoding, the frames the
 decode only to ignore (no handler, addressed to another system, a heartbeat not from a ground
 station); the rest are decoded by pymavlink and dispatched through one table of handlers.
 ``receive`` handles what it is given at once; ``receive_datagrams`` (the composition root's,
-once per tick) queues the frames to handle per link and serves them within a per-tick budget,
-round robin between links (``rx_budget.FairQueue``), so a flooding peer cannot take the tick
-nor starve the other links (docs/mavlink.md 2, "Load"). Both return the frames accepted (what a
-log may record) and never raise.
+once per tick) queues each link's datagrams and serves their framing, pre-filter and handling
+within a per-tick budget, round robin between links (``rx_budget.FairQueue``), so a flooding
+peer cannot take the tick nor starve the other links (docs/mavlink.md 2, "Load"). Both return
+the frames accepted (what a log may record) and never raise.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
@@ -219,8 +219,8 @@ class EndpointStats:
     """CRC-valid frames counted by the header pre-filter and never decoded, by class."""
 
     def rx_line(self, budget: BudgetCounters) -> str:
-        """``not decoded: no handler 3, ...; deferred 2, dropped (queue full) 0`` for the exit
-        summary."""
+        """``rx not decoded: no handler 3, ...; rx budget deferred 2, dropped (queue full) 0``,
+        for the exit summary."""
         parts = ", ".join(f"{SKIP_REASONS[k]} {n}" for k, n in self.not_decoded.items())
         return (
             f"rx not decoded: {parts}; rx budget deferred {budget.deferred}, "
@@ -520,7 +520,7 @@ class MavlinkEndpoint:
 
     @property
     def rx_backlog(self) -> int:
-        """Received frames waiting for a tick's budget (``receive_datagrams``)."""
+        """Received datagrams and frames waiting for a tick's budget (``receive_datagrams``)."""
         return len(self._rx_queue)
 
     @property
