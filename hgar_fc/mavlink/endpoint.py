@@ -169,15 +169,18 @@ class EndpointConfig:
     a decode, or 3 handled ones (16,000 or 3,200 per vehicle second, many times a ground
     station's traffic), about a third of a 1 ms tick on an idle machine: the tick's own work
     keeps its time."""
-    rx_queue_datagrams: int = 64
-    """Datagrams waiting for the budget per link; one that finds its link's queue full is
-    dropped and counted."""
+    rx_queue_datagrams: int = 512
+    rx_queue_bytes: int = 262_144
+    """Datagrams, and their bytes, waiting for the budget per link: a ground station's burst
+    (hundreds of parameter requests at once) waits, a flood beyond either bound is dropped on
+    its own link and counted. 512 is what the transport reads per socket at once; 256 KiB per
+    link keeps the whole table's queues under 10 MB."""
 
     def __post_init__(self) -> None:
         if not (1 <= self.sysid <= 255 and 1 <= self.compid <= 255):
             raise ValueError("sysid and compid must be 1..255")
-        if self.rx_budget_frames < 1 or self.rx_queue_datagrams < 1:
-            raise ValueError("rx_budget_frames and rx_queue_datagrams must be >= 1")
+        if min(self.rx_budget_frames, self.rx_queue_datagrams, self.rx_queue_bytes) < 1:
+            raise ValueError("rx_budget_frames, rx_queue_datagrams and rx_queue_bytes must be >= 1")
         if self.signing is not None and self.epoch_unix_us is None:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
 
@@ -336,7 +339,7 @@ class MavlinkEndpoint:
             self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
         self._signing_announced: set[Verdict] = set()
         self._rx_queue: FairQueue[tuple[int, bytes]] = FairQueue(
-            cfg.rx_budget_frames, cfg.rx_queue_datagrams
+            cfg.rx_budget_frames, cfg.rx_queue_datagrams, cfg.rx_queue_bytes
         )
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
@@ -490,7 +493,7 @@ class MavlinkEndpoint:
         queue = self._rx_queue
         for key, data in datagrams:
             self._link(key, t_us)
-            queue.push(key, (_DATAGRAM, data), t_us)
+            queue.push(key, (_DATAGRAM, data), t_us, len(data))
         accepted: list[bytes] = []
         links = self._links
         for key, (kind, item) in queue.serve(t_us, _rx_cost):
@@ -502,6 +505,7 @@ class MavlinkEndpoint:
                 if self._handle(lk, item, t_us):
                     accepted.append(item)
             else:
+                queue.release(key, len(item))
                 frames = self._admitted(lk, item, t_us, accepted)
                 queue.push_front(key, [(_FRAME, f) for f in frames], t_us)
         return accepted

@@ -43,13 +43,15 @@ class BudgetCounters:
 class FairQueue(Generic[T]):
     """Bounded per-link FIFO queues served round robin within a per-tick budget of work."""
 
-    def __init__(self, budget: int, queue_max: int) -> None:
+    def __init__(self, budget: int, queue_max: int, bytes_max: int | None = None) -> None:
         """``budget``: work units served per tick (>= 1); ``queue_max``: items ``push`` may
-        queue per link."""
-        if budget < 1 or queue_max < 1:
-            raise ValueError(f"budget {budget} and queue_max {queue_max} must be >= 1")
+        queue per link, ``bytes_max`` (None: no limit): their summed ``size`` per link."""
+        if budget < 1 or queue_max < 1 or (bytes_max is not None and bytes_max < 1):
+            raise ValueError(f"budget {budget}, queue_max {queue_max}, bytes_max {bytes_max}")
         self.budget = budget
         self.queue_max = queue_max
+        self.bytes_max = bytes_max
+        self._bytes: dict[Hashable, int] = {}
         self.counters = BudgetCounters()
         self._queues: dict[Hashable, deque[tuple[int, T]]] = {}
         self._turn: deque[Hashable] = deque()
@@ -69,15 +71,30 @@ class FairQueue(Generic[T]):
             self._turn.append(key)
         return q
 
-    def push(self, key: Hashable, item: T, t_us: int) -> bool:
-        """Queue ``item`` last on ``key``'s queue at ``t_us``; False (counted) when full."""
+    def push(self, key: Hashable, item: T, t_us: int, size: int = 0) -> bool:
+        """Queue ``item`` (of ``size`` bytes) last on ``key``'s queue at ``t_us``; False
+        (counted) when the queue holds ``queue_max`` items or would exceed ``bytes_max``."""
         q = self._queues.get(key)
-        if q is not None and len(q) >= self.queue_max:
+        held = self._bytes.get(key, 0)
+        if q is not None and (
+            len(q) >= self.queue_max
+            or (self.bytes_max is not None and held + size > self.bytes_max)
+        ):
             self.counters.dropped += 1
             return False
         self._queue(key).append((t_us, item))
+        if size:
+            self._bytes[key] = held + size
         self._queued += 1
         return True
+
+    def release(self, key: Hashable, size: int) -> None:
+        """``size`` bytes of ``key``'s pushed items were served: room for as many."""
+        held = self._bytes.get(key, 0) - size
+        if held > 0:
+            self._bytes[key] = held
+        else:
+            self._bytes.pop(key, None)
 
     def push_front(self, key: Hashable, items: list[T], t_us: int) -> None:
         """Queue ``items`` (in order) ahead of ``key``'s other items, outside the bound: the
@@ -113,6 +130,7 @@ class FairQueue(Generic[T]):
     def take_all(self, key: Hashable) -> list[T]:
         """Remove and return ``key``'s queued items, oldest first, outside the budget."""
         q = self._queues.pop(key, None)
+        self._bytes.pop(key, None)
         if not q:
             return []
         self._turn.remove(key)

@@ -70,6 +70,15 @@ def test_a_full_queue_drops_and_counts_and_keeps_the_order():
     assert [item for _, item in q.serve(0, _one)] == [0, 1, 2, 3]
 
 
+def test_the_byte_bound_drops_and_serving_makes_room_again():
+    q: FairQueue[bytes] = FairQueue(budget=1, queue_max=100, bytes_max=10)
+    assert [q.push("a", b"x" * 4, 0, 4) for _ in range(3)] == [True, True, False]
+    assert q.counters.dropped == 1
+    ((key, item),) = q.serve(0, _one)
+    q.release(key, len(item))
+    assert q.push("a", b"y" * 6, 0, 6) and not q.push("a", b"z", 0, 1)
+
+
 def test_take_all_and_forget_leave_the_other_links_queued():
     q: FairQueue[int] = FairQueue(budget=10, queue_max=10)
     q.push("a", 1, 0)
