@@ -57,7 +57,7 @@ from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.failure_injection import inject_failure
-from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
+from hgar_fc.mavlink.framing import IFLAG_SIGNED, STX_V2, payload, split_frames, with_sequence
 from hgar_fc.mavlink.ftp import FtpServer
 from hgar_fc.mavlink.ftp_files import vehicle_tree
 from hgar_fc.mavlink.heartbeat import (
@@ -728,7 +728,7 @@ class MavlinkEndpoint:
             self._poll(t_us)
         by_key = self._links
         ftp, logs = self._ftp.active, self._logs.active
-        built: dict[int, tuple[Any, ...]] = {}
+        built: _Built = {}
         out: list[tuple[Hashable, list[bytes]]] = []
         for key in links:
             lk = by_key.get(key)
@@ -752,7 +752,7 @@ class MavlinkEndpoint:
         """``pump`` every link; links with nothing to send are left out."""
         return dict(self.pump_links(t_us, list(self._links)))
 
-    def _pump_link(self, lk: _Link, t_us: int, built: dict[int, tuple[Any, ...]]) -> list[bytes]:
+    def _pump_link(self, lk: _Link, t_us: int, built: _Built) -> list[bytes]:
         """One link's frames at ``t_us`` (the tick's events already polled); ``built`` caches
         the stream messages built in this tick, shared by the links pumped with it."""
         self._clock(lk, t_us)
@@ -794,20 +794,33 @@ class MavlinkEndpoint:
         due: list[int],
         snap: TelemetrySnapshot,
         t_us: int,
-        built: dict[int, tuple[Any, ...]],
+        built: _Built,
     ) -> None:
         ident = self._ident
         send = link.send
         table = streams.MESSAGES
+        signed = link.signed
         for i in due:
             try:
                 msgs = built.get(i)
                 if msgs is None:
                     # Built from the snapshot and t_us only, so every link due in this tick
-                    # sends the same message objects; pack() stamps each link's header.
-                    msgs = built[i] = tuple(table[i].build(ident, snap, t_us, 0) or ())
-                for m in msgs:
-                    send(m)
+                    # sends the same messages: packed by pymavlink on the first unsigned link,
+                    # then that frame restamped with each further link's sequence number (a
+                    # signed link packs its own: its signature covers the frame).
+                    msgs = built[i] = tuple(
+                        [m, None] for m in table[i].build(ident, snap, t_us, 0) or ()
+                    )
+                for entry in msgs:
+                    frame = entry[1]
+                    if frame is None or signed:
+                        send(entry[0])
+                        if not signed:
+                            last = link.outbox.frames[-1]
+                            if last[0] == STX_V2 and not last[2] & IFLAG_SIGNED:
+                                entry[1] = last
+                    else:
+                        self._send_restamped(link, frame)
             except Exception as exc:
                 self.stats.encode_errors += 1
                 self._fault(f"{table[i].name} stream", exc, t_us)
@@ -818,6 +831,17 @@ class MavlinkEndpoint:
                 for m in streams.extended_sys_state(ident, snap, t_us, 0):
                     send(m)
             link.last_landed = landed
+
+    @staticmethod
+    def _send_restamped(link: _Link, frame: bytes) -> None:
+        """Queue ``frame`` on ``link`` with the link's next sequence number, as ``mav.send``
+        would have packed it."""
+        mav = link.mav
+        out = with_sequence(frame, mav.seq)
+        link.outbox.write(out)
+        mav.seq = (mav.seq + 1) % 256
+        mav.total_packets_sent += 1
+        mav.total_bytes_sent += len(out)
 
     def _poll(self, t_us: int) -> None:
         """Once per distinct pump time: firmware events to every link, long-command progress."""
@@ -1279,4 +1303,7 @@ def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:
 
 
 _Answer = tuple[CommandResult, tuple[Any, ...]]
+_Built = dict[int, tuple[list[Any], ...]]
+"""Stream messages built in one tick, by message id: [message, its unsigned packed frame or
+None until a link has packed it]."""
 _ACCEPTED = CommandResult(Result.ACCEPTED)

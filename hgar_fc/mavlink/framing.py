@@ -129,6 +129,18 @@ def _next_marker(buf: bytes | bytearray, start: int) -> int:
     return a if b < 0 or a < b else b
 
 
+def with_sequence(frame: bytes, seq: int) -> bytes:
+    """An unsigned MAVLink 2 ``frame`` with sequence number ``seq`` and its CRC recomputed:
+    byte for byte what the sender's packer gives for the same message at that sequence number
+    (the CRC covers the header). The endpoint packs a stream message once per tick and stamps
+    this copy for each further link (docs/performance.md 2.1)."""
+    end = HEADER_V2 + frame[1]
+    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
+    body = frame[1:4] + bytes((seq,)) + frame[5:end]
+    crc = _crc(_CRC_EXTRAS[msg_id], _crc(body, _CRC_INIT))
+    return b"\xfd" + body + crc.to_bytes(2, "little")
+
+
 def payload(frame: bytes | bytearray, min_len: int) -> bytes:
     """The payload of a frame, zero-extended to ``min_len`` (MAVLink 2 trims trailing zeros)."""
     hdr = HEADER_V2 if frame[0] == STX_V2 else HEADER_V1
