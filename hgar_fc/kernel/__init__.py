@@ -6,7 +6,11 @@ listed in ``KERNEL_MODULES``; that source is the specification the docs explain 
 read. The compiled path is the same source compiled by Cython (Python semantics kept:
 ``annotation_typing=False``, so every float operation is the one CPython performs, in the same
 order, with the same libm), built into an on-disk cache and imported instead of the ``.py``
-module by a meta-path finder installed when the package is imported.
+module by a meta-path finder installed when the package is imported. Where compiling the same
+semantics buys little (the plant step: object traffic, not arithmetic), a typed kernel in
+``TYPED_MODULES`` (a ``.pyx`` beside the module it mirrors) performs the same floating-point
+operations in the same order on C doubles; the Python module uses it when the finder provides it
+and stays the specification.
 
 Switch (environment variable ``HGAR_FC_KERNEL``, read once at import):
 
@@ -40,6 +44,7 @@ import sysconfig
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
 
 ENV = "HGAR_FC_KERNEL"
 CACHE_ENV = "HGAR_FC_KERNEL_CACHE"
@@ -58,11 +63,19 @@ KERNEL_MODULES: tuple[str, ...] = (
     "hgar_fc.firmware.estimator.navigator",
 )
 """What runs every tick: the plant step and its parts, the sensor models, the estimator."""
+TYPED_MODULES: tuple[str, ...] = ("hgar_fc.sim.plant_typed",)
+"""Typed kernels (``.pyx``): the same equations as a Python module, in C doubles, in the same
+floating-point order. They have no ``.py``: only the compiled path's finder imports them (the
+Python module they mirror looks for its kernel and runs its own code without one), and that
+Python module stays the specification."""
 DIRECTIVES = {"language_level": 3, "annotation_typing": False, "binding": True}
-"""Cython directives: Python semantics everywhere (no C types from the annotations)."""
+"""Cython directives: Python semantics everywhere (no C types from the annotations); a typed
+kernel sets its own in its header."""
 COMPILE_ARGS = ("-O1",)
 """-O1: the generated code is mostly CPython API calls, so -O2 buys little and compiles slower;
 no -ffast-math and no FMA contraction: the C arithmetic rounds as CPython's does."""
+TYPED_COMPILE_ARGS = ("-O2", "-ffp-contract=off")
+"""The typed kernels are C arithmetic, where -O2 pays; still no fast-math and no FMA."""
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 _SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 
@@ -71,9 +84,10 @@ _problem: str | None = None
 
 
 def source_path(module: str) -> Path:
-    """The ``.py`` file of a kernel module."""
+    """The source of a kernel module: its ``.py`` file, or the ``.pyx`` of a typed kernel."""
     parts = module.split(".")
-    return _PACKAGE_DIR.joinpath(*parts[1:]).with_suffix(".py")
+    suffix = ".pyx" if module in TYPED_MODULES else ".py"
+    return _PACKAGE_DIR.joinpath(*parts[1:]).with_suffix(suffix)
 
 
 def cache_root() -> Path:
@@ -94,10 +108,11 @@ def _cython_version() -> str | None:
 def tag() -> str:
     """Hash of everything a build depends on: sources, directives, Cython, interpreter."""
     h = hashlib.sha256()
-    for module in KERNEL_MODULES:
+    for module in KERNEL_MODULES + TYPED_MODULES:
         h.update(module.encode())
         h.update(source_path(module).read_bytes())
-    h.update(repr((DIRECTIVES, COMPILE_ARGS, _cython_version(), sys.version, _SUFFIX)).encode())
+    build_options = (DIRECTIVES, COMPILE_ARGS, TYPED_COMPILE_ARGS)
+    h.update(repr((build_options, _cython_version(), sys.version, _SUFFIX)).encode())
     return h.hexdigest()[:16]
 
 
@@ -106,7 +121,7 @@ def build_dir(for_tag: str | None = None) -> Path:
 
 
 def _built_files(directory: Path) -> dict[str, Path] | None:
-    files = {m: directory / (m + _SUFFIX) for m in KERNEL_MODULES}
+    files = {m: directory / (m + _SUFFIX) for m in KERNEL_MODULES + TYPED_MODULES}
     return files if all(f.exists() for f in files.values()) else None
 
 
@@ -141,6 +156,9 @@ def build(jobs: int | None = None) -> Path:
         extensions = [
             Extension(m, [str(source_path(m))], extra_compile_args=list(COMPILE_ARGS))
             for m in KERNEL_MODULES
+        ] + [
+            Extension(m, [str(source_path(m))], extra_compile_args=list(TYPED_COMPILE_ARGS))
+            for m in TYPED_MODULES
         ]
         modules = cythonize(
             extensions,
@@ -158,7 +176,7 @@ def build(jobs: int | None = None) -> Path:
         cmd.run()
         out = work / "out"
         out.mkdir()
-        for m in KERNEL_MODULES:
+        for m in KERNEL_MODULES + TYPED_MODULES:
             produced = work / "lib" / Path(*m.split(".")).with_suffix(_SUFFIX)
             shutil.copy2(produced, out / (m + _SUFFIX))
         try:
@@ -225,7 +243,7 @@ def install() -> str:
     # Processes this one starts (test vehicles, a pytester run with its own HOME) use the same
     # cache instead of compiling their own.
     os.environ.setdefault(CACHE_ENV, str(cache_root()))
-    loaded = [m for m in KERNEL_MODULES if m in sys.modules]
+    loaded = [m for m in KERNEL_MODULES + TYPED_MODULES if m in sys.modules]
     if loaded:  # imported before the package (cannot happen through ``import hgar_fc``)
         _problem = f"kernel modules imported before the switch: {loaded}"
         _active = "python"
@@ -233,6 +251,23 @@ def install() -> str:
     sys.meta_path.insert(0, _KernelFinder(files))
     _active = "compiled"
     return _active
+
+
+def load_typed(module: str) -> ModuleType | None:
+    """The typed kernel ``module`` from the cache whatever the path (None when not built), so a
+    test on the pure-Python path can compare it with the Python spec it mirrors."""
+    if _active == "compiled" or module in sys.modules:
+        return importlib.import_module(module)
+    files = _built_files(build_dir())
+    if files is None:
+        return None
+    loader = importlib.machinery.ExtensionFileLoader(module, str(files[module]))
+    spec = importlib.util.spec_from_file_location(module, files[module], loader=loader)
+    assert spec is not None
+    loaded = importlib.util.module_from_spec(spec)
+    sys.modules[module] = loaded
+    loader.exec_module(loaded)
+    return loaded
 
 
 def active() -> str:

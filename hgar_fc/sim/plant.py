@@ -22,6 +22,11 @@ wheel drives give no torque and the pack's terminals read 0 V, 0 A (steps 2, 5).
 
 Mass properties, the rotor geometry relative to the CG and the ground constants are cached per
 payload value; the Table II polynomials are never evaluated in the step.
+
+Two paths (docs/performance.md 4): this module is the specification of the step. On the compiled
+path a ``Plant`` runs the typed kernel ``plant_typed.PlantKernel`` instead (``self.step`` is
+its ``step``): the same equations in C doubles, in the same floating-point order, so the same
+result bit for bit; ``Plant.step`` below stays what the docs explain and the tests read.
 """
 
 from __future__ import annotations
@@ -62,6 +67,14 @@ _ALL_TRUE = (True, True, True, True)
 _PAYLOAD_CACHE_SIZE = 64
 """Distinct payload values kept; SIM_PAYLOAD_KG takes few values in a run."""
 
+try:  # only the compiled path's finder (hgar_fc.kernel) knows the module: it has no .py
+    import hgar_fc.sim.plant_typed as _typed_kernel
+except ModuleNotFoundError as exc:
+    if exc.name != "hgar_fc.sim.plant_typed":
+        raise
+    _typed_kernel = None
+"""The typed kernel of ``Plant.step`` on the compiled path, None on the pure-Python path."""
+
 
 @dataclass(frozen=True)
 class PayloadModels:
@@ -80,7 +93,16 @@ class Plant:
         self._airframe = airframe
         self._models: dict[float, PayloadModels] = {}
         self._config = config
+        self._typed = None
         self.reconfigure(config)
+        if _typed_kernel is not None:
+            self._typed = _typed_kernel.PlantKernel(self, Plant.step)
+            self.step = self._typed.step  # type: ignore[method-assign]
+
+    @property
+    def typed(self) -> bool:
+        """True when ``step`` runs the typed kernel (the compiled path)."""
+        return self._typed is not None
 
     @property
     def config(self) -> PlantConfig:
@@ -114,6 +136,8 @@ class Plant:
         )
         self._battery = BatteryModel.build(af.battery, config.battery_capacity_ah)
         self._folded = (af.arm.beta_lock_rad,) * 4
+        if self._typed is not None:
+            self._typed.sync()
 
     def models(self, payload_kg: float) -> PayloadModels:
         """The cached per-payload models (built on first use)."""
