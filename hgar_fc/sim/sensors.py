@@ -23,12 +23,19 @@ parts they come from are in docs/estimator.md 2.
 SIM_GPS_FAIL drops the fix (fix_type 0, no satellites, zero position and velocity); SIM_BAT_FAIL
 off (and cut) makes the battery monitor read 0 V, 0 A and 0 % remaining, stuck freezes its
 readings at the sample before the fault.
+
+Two paths (docs/performance.md 4): this module is the specification. On the compiled path a
+``Sensors`` samples with the typed kernel ``sensors_typed.SensorKernel`` instead (``self.sample``
+is its ``sample``; it calls this class's ``_gps_fix`` and ``_battery``, which keep the state
+between samples): the same readings bit for bit; ``Sensors.sample`` stays what the docs explain.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections import deque
+from types import ModuleType
 
 import numpy as np
 
@@ -125,6 +132,10 @@ class Sensors:
         self._fix: GpsSample | None = None
         self._stuck_battery: BatterySample | None = None
         """SIM_BAT_FAIL stuck: the reading frozen when the fault began."""
+        self.typed = _typed_kernel is not None
+        """True when ``sample`` runs the typed kernel (the compiled path)."""
+        if _typed_kernel is not None:
+            self.sample = _typed_kernel.SensorKernel(self).sample  # type: ignore[method-assign]
 
     @property
     def origin(self) -> tuple[float, float, float]:
@@ -285,3 +296,18 @@ class Sensors:
             ground_contact=state.landed,
             ideal=ideal,
         )
+
+
+def _find_typed_kernel() -> ModuleType | None:
+    """The typed kernel of ``Sensors.sample``: only the compiled path's finder (hgar_fc.kernel)
+    knows it (it has no .py); imported after this module's constants, which it reads."""
+    try:
+        return importlib.import_module("hgar_fc.sim.sensors_typed")
+    except ModuleNotFoundError as exc:
+        if exc.name != "hgar_fc.sim.sensors_typed":
+            raise
+        return None
+
+
+_typed_kernel = _find_typed_kernel()
+"""The typed kernel of ``Sensors.sample`` on the compiled path, None on the pure-Python path."""

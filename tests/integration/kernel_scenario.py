@@ -3,8 +3,8 @@
 ``python -m tests.integration.kernel_scenario`` prints one JSON object: the kernel path that ran,
 where the plant module was loaded from, and the full state every 0.25 s of vehicle time -- every
 float of the true ``PlantState`` and of the firmware's telemetry snapshot (its estimate), plus the
-discrete facts (landed, configuration, mode), and whether the plant stepped with the typed
-kernel. The run uses everything the kernel compiles: noisy
+discrete facts (landed, configuration, mode), and whether the plant and the sensors ran their
+typed kernels. The run uses everything the kernel compiles: noisy
 sensors and the estimator (EKF_EN = 1), wind with turbulence and drag, the ground model, the
 arms unfolding under rotor thrust, lift-off, flight and a touchdown.
 """
@@ -92,6 +92,7 @@ def run() -> dict[str, object]:
         "kernel": kernel.active(),
         "plant_module": plant.__file__,
         "plant_typed": sim.vehicle.plant.typed,
+        "sensors_typed": sim.vehicle.sensors.typed,
         "flew": any(not s["facts"][0] for s in samples),
         "touched_down": samples[-1]["facts"][0],
         "samples": samples,

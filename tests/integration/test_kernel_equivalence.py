@@ -3,10 +3,11 @@ fly the same 60 s closed-loop scenario to the same state, within 1e-9 in every f
 
 Each path runs in a fresh interpreter (the switch is read once, at import), chosen by
 ``HGAR_FC_KERNEL``; the child reports which path ran and where the plant module came from, so the
-test fails when the compiled path silently fell back to Python, or its plant to the Python step
-instead of the typed kernel (``hgar_fc/sim/plant_typed.pyx``). The scenario
-(``tests/integration/kernel_scenario.py``) uses noisy sensors and the estimator, wind, the ground
-model, the arms unfolding, lift-off, flight and touchdown.
+test fails when the compiled path silently fell back to Python, or its plant or sensors to their
+Python code instead of the typed kernels (``hgar_fc/sim/plant_typed.pyx``,
+``sensors_typed.pyx``). The scenario (``tests/integration/kernel_scenario.py``) uses noisy
+sensors and the estimator, wind, the ground model, the arms unfolding, lift-off, flight and
+touchdown.
 """
 
 from __future__ import annotations
@@ -52,10 +53,11 @@ def runs() -> tuple[dict, dict]:
 def test_each_path_is_the_one_asked_for(runs) -> None:
     python, compiled = runs
     assert python["kernel"] == "python" and python["plant_module"].endswith(".py")
-    assert not python["plant_typed"]
+    assert not python["plant_typed"] and not python["sensors_typed"]
     assert compiled["kernel"] == "compiled"
     assert compiled["plant_module"].endswith(tuple(importlib.machinery.EXTENSION_SUFFIXES))
     assert compiled["plant_typed"]  # the plant stepped with the typed kernel, not its spec
+    assert compiled["sensors_typed"]
 
 
 def test_the_scenario_exercises_the_kernel(runs) -> None:
