@@ -95,9 +95,26 @@ class Plant:
         self._config = config
         self._typed = None
         self.reconfigure(config)
+        self._bind_typed()
+
+    def _bind_typed(self) -> None:
+        """On the compiled path, ``step`` becomes the typed kernel's, bound to this plant."""
+        self._typed = None
         if _typed_kernel is not None:
             self._typed = _typed_kernel.PlantKernel(self, Plant.step)
             self.step = self._typed.step  # type: ignore[method-assign]
+
+    def __getstate__(self) -> dict[str, object]:
+        # a copy (copy.deepcopy of a vehicle) binds its own kernel: the bound ``step`` would
+        # be copied as is and step with the original plant's configuration
+        state = self.__dict__.copy()
+        state.pop("step", None)
+        state["_typed"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._bind_typed()
 
     @property
     def typed(self) -> bool:

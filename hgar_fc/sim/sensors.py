@@ -132,10 +132,25 @@ class Sensors:
         self._fix: GpsSample | None = None
         self._stuck_battery: BatterySample | None = None
         """SIM_BAT_FAIL stuck: the reading frozen when the fault began."""
+        self._bind_typed()
+
+    def _bind_typed(self) -> None:
+        """On the compiled path, ``sample`` becomes the typed kernel's, bound to these sensors."""
         self.typed = _typed_kernel is not None
         """True when ``sample`` runs the typed kernel (the compiled path)."""
         if _typed_kernel is not None:
             self.sample = _typed_kernel.SensorKernel(self).sample  # type: ignore[method-assign]
+
+    def __getstate__(self) -> dict[str, object]:
+        # a copy binds its own kernel: the bound ``sample`` would be copied as is and draw from
+        # the original's generator and GPS receiver
+        state = self.__dict__.copy()
+        state.pop("sample", None)
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._bind_typed()
 
     @property
     def origin(self) -> tuple[float, float, float]:

@@ -15,6 +15,7 @@ the tests skip, and fail instead when ``HGAR_FC_KERNEL=compiled`` asked for the 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -230,6 +231,16 @@ def test_a_compiled_path_plant_steps_with_the_typed_kernel() -> None:
     if plant.typed:
         state = _flying(plant)
         assert_same_state(Plant.step(plant, state, _cmd()), plant.step(state, _cmd()))
+
+
+def test_a_copied_plant_steps_with_its_own_configuration() -> None:
+    plant = Plant(PlantConfig.default())
+    copied = copy.deepcopy(plant)
+    copied.reconfigure(PlantConfig.from_params({"SIM_MOTOR_TAU_S": 0.05, "SIM_DRAG_EN": 0}))
+    state = _flying(plant, vel_ned_m_s=(2.0, 0.0, 0.0), rotor_omega_rad_s=(0.0,) * 4)
+    assert copied.typed == plant.typed
+    assert_same_state(Plant.step(copied, state, _cmd()), copied.step(state, _cmd()))
+    assert_same_state(Plant.step(plant, state, _cmd()), plant.step(state, _cmd()))
 
 
 # ---------------------------------------------------------------------- random states

@@ -14,6 +14,7 @@ fails instead under ``HGAR_FC_KERNEL=compiled``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -135,6 +136,19 @@ def test_above_the_troposphere(typed) -> None:
 def test_a_compiled_path_sensors_sample_with_the_typed_kernel() -> None:
     sensors = Sensors(PlantConfig.default(), *ORIGIN, np.random.default_rng(0))
     assert sensors.typed == (kernel.active() == "compiled")
+
+
+def test_a_copy_samples_from_its_own_generator_and_receiver() -> None:
+    config = PlantConfig.from_params({"SIM_NOISE_EN": 1, "SIM_GPS_HZ": 50})
+    sensors = Sensors(config, *ORIGIN, np.random.default_rng(5))
+    copied = copy.deepcopy(sensors)
+    assert copied.typed == sensors.typed
+    states = _flight(40)
+    # interleaved: a copy bound to the original would advance the original's noise stream
+    for i, state in enumerate(states):
+        a = sensors.sample(state, 1000 * i)
+        b = copied.sample(state, 1000 * i)
+        assert _bits(a) == _bits(b)
 
 
 finite = st.floats(-50.0, 50.0, allow_nan=False)
