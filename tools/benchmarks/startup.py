@@ -2,8 +2,16 @@
 
 Figures: ``startup_heartbeat_s`` (median of ``RUNS`` starts of ``hgar-fc --no-default-targets``
 on the path this process runs: a GCS socket sends heartbeats to the vehicle's GCS port until a
-HEARTBEAT comes back) and ``kernel_cache_built`` (1.0 when the compiled kernel's cache holds a
-build of the current sources, so the compiled path starts without compiling). The first run on a
+HEARTBEAT comes back), ``startup_first_run_s`` (the start before them, which writes Python's
+bytecode caches where they are missing) and ``kernel_cache_built`` (1.0 when the compiled
+kernel's cache holds a build of the current sources, so the compiled path starts without
+compiling).
+
+"After the first run" means with the bytecode caches written, as Python writes them on a user's
+machine: the vehicles started here run without ``PYTHONDONTWRITEBYTECODE`` even where this
+process has it (CI environments set it). Without a cache the generated 1.9 MB dialect module
+alone is compiled again on every start, about a second of CPU (docs/performance.md 5). The first
+run on a
 fresh machine has no cache: it starts on the pure-Python path, as fast as ``startup_heartbeat_s``
 with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and an interactive run compiles the
 kernel in the background for the next one; ``kernel_build_s`` (only with
@@ -31,6 +39,11 @@ RUNS = 3
 TIMEOUT_S = 60.0
 
 
+def _vehicle_env() -> dict[str, str]:
+    """This process's environment, with Python allowed to write bytecode caches."""
+    return {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _first_heartbeat_s() -> float:
     instance = next(n for n in range(200, 255) if PortPlan.for_instance(n).can_bind())
     script = Path(sys.executable).parent / "hgar-fc"
@@ -45,6 +58,7 @@ def _first_heartbeat_s() -> float:
         [*cmd, "--instance", str(instance), "--no-default-targets", "--log-level", "error"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        env=_vehicle_env(),
     )
     try:
         while time.perf_counter() - t0 < TIMEOUT_S:
@@ -64,8 +78,10 @@ def _first_heartbeat_s() -> float:
 
 
 def bench_startup() -> dict[str, float]:
+    first = _first_heartbeat_s()
     out = {
         "startup_heartbeat_s": statistics.median(_first_heartbeat_s() for _ in range(RUNS)),
+        "startup_first_run_s": first,
         "kernel_cache_built": float(kernel.built()),
     }
     if os.environ.get("HGAR_BENCH_KERNEL_BUILD") == "1":
