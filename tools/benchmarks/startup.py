@@ -2,10 +2,12 @@
 
 Figures: ``startup_heartbeat_s`` (median of ``RUNS`` starts of ``hgar-fc --no-default-targets``
 on the path this process runs: a GCS socket sends heartbeats to the vehicle's GCS port until a
-HEARTBEAT comes back), ``startup_first_run_s`` (the start before them, which writes Python's
-bytecode caches where they are missing) and ``kernel_cache_built`` (1.0 when the compiled
-kernel's cache holds a build of the current sources, so the compiled path starts without
-compiling).
+HEARTBEAT comes back), ``startup_cpu_s`` (the median CPU time, user + system, the vehicle process
+had used when that HEARTBEAT came back: what the start-up costs whatever else loads the machine,
+and about its wall time on an idle one; Linux only), ``startup_first_run_s`` (the start before
+them, which writes Python's bytecode caches where they are missing) and ``kernel_cache_built``
+(1.0 when the compiled kernel's cache holds a build of the current sources, so the compiled path
+starts without compiling).
 
 "After the first run" means with the bytecode caches written, as Python writes them on a user's
 machine: the vehicles started here run without ``PYTHONDONTWRITEBYTECODE`` even where this
@@ -20,6 +22,7 @@ kernel in the background for the next one; ``kernel_build_s`` (only with
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import socket
@@ -44,7 +47,18 @@ def _vehicle_env() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
-def _first_heartbeat_s() -> float:
+def _cpu_s(pid: int) -> float:
+    """CPU time (user + system) process ``pid`` has used so far [s]; NaN where /proc has none."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return math.nan
+    fields = stat[stat.rindex(")") + 2 :].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _first_heartbeat_s() -> tuple[float, float]:
+    """Wall time to the first HEARTBEAT of a fresh ``hgar-fc``, and its CPU time by then."""
     instance = next(n for n in range(200, 255) if PortPlan.for_instance(n).can_bind())
     script = Path(sys.executable).parent / "hgar-fc"
     cmd = [str(script)] if script.exists() else [sys.executable, "-m", "hgar_fc"]
@@ -69,7 +83,7 @@ def _first_heartbeat_s() -> float:
                 continue
             for m in mav.parse_buffer(data) or ():
                 if m.get_type() == "HEARTBEAT":
-                    return time.perf_counter() - t0
+                    return time.perf_counter() - t0, _cpu_s(proc.pid)
         raise RuntimeError("no HEARTBEAT from hgar-fc")
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -78,9 +92,11 @@ def _first_heartbeat_s() -> float:
 
 
 def bench_startup() -> dict[str, float]:
-    first = _first_heartbeat_s()
+    first, _ = _first_heartbeat_s()
+    runs = [_first_heartbeat_s() for _ in range(RUNS)]
     out = {
-        "startup_heartbeat_s": statistics.median(_first_heartbeat_s() for _ in range(RUNS)),
+        "startup_heartbeat_s": statistics.median(wall for wall, _ in runs),
+        "startup_cpu_s": statistics.median(cpu for _, cpu in runs),
         "startup_first_run_s": first,
         "kernel_cache_built": float(kernel.built()),
     }
