@@ -12,11 +12,11 @@ starts without compiling).
 "After the first run" means with the bytecode caches written, as Python writes them on a user's
 machine: the vehicles started here run without ``PYTHONDONTWRITEBYTECODE`` even where this
 process has it (CI environments set it). Without a cache the generated 1.9 MB dialect module
-alone is compiled again on every start, about a second of CPU (docs/performance.md 5). The first
-run on a
-fresh machine has no cache: it starts on the pure-Python path, as fast as ``startup_heartbeat_s``
-with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and an interactive run compiles the
-kernel in the background for the next one; ``kernel_build_s`` (only with
+alone is compiled again on every start, about a second of CPU (docs/performance.md 5).
+
+The first run on a fresh machine has no kernel cache either: it starts on the pure-Python path,
+as fast as ``startup_heartbeat_s`` with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and
+an interactive run compiles the kernel in the background for the next one; ``kernel_build_s`` (only with
 ``HGAR_BENCH_KERNEL_BUILD=1``: minutes of CPU) times that build into an empty cache.
 """
 
