@@ -523,8 +523,8 @@ class Emulator:
         self._keys = tuple(k for k in self._keys if k is TLOG or k in self._link_of)
 
     def _check_pace(self, t_us: int) -> None:
-        s = self.scheduler.stats()
-        notice = self._pace.update(s.sim_time_s, s.wall_time_s)
+        # The two times only: the full stats() walks every histogram (milliseconds a call).
+        notice = self._pace.update(*self.scheduler.sim_and_wall_s())
         if notice is None:
             return
         self.pace_notices.append(notice)

@@ -27,7 +27,10 @@ Statistics (``stats()``): tick-start jitter (actual minus ideal wall time) p50/p
 ``max_lag_s`` behind and re-anchored its timeline instead of racing to catch up), per-task cost
 median/p99/max, wall and simulated time, real-time factor, CPU share (process time / wall time).
 Percentiles come from log-bucketed histograms (1.6 % resolution), so memory stays bounded on
-runs of any length.
+runs of any length. Every tick's lateness is recorded; a task's cost is sampled, one run in
+``COST_SAMPLE_EVERY`` (every run of a task that runs fewer times per hyperperiod), because two
+clock reads and a histogram update per task and tick cost as much as a fast task itself
+(docs/performance.md 5). ``sim_and_wall_s()`` gives the two times alone, without the percentiles.
 """
 
 from __future__ import annotations
@@ -43,6 +46,11 @@ BASE_RATE_HZ = 1000
 
 DEFAULT_MAX_LAG_S = 0.1
 """Paced runs further behind than this re-anchor rather than run a burst of catch-up ticks."""
+
+COST_SAMPLE_EVERY = 7
+"""A task's cost is timed on one run in this many. Prime, so that the sampled runs do not alias
+with the periods of the work inside a task (streams every 20 or 100 ticks, a 50 Hz loop every 10
+firmware runs): each phase of such a period is sampled as often as it occurs."""
 
 _US_PER_S = 1_000_000
 _NS_PER_US = 1_000
@@ -105,10 +113,11 @@ class TaskStats:
     runs: int
     """Scheduled runs plus early I/O runs."""
     median_us: float
+    """Median wall time of one run [us], over the sampled runs (``COST_SAMPLE_EVERY``)."""
     p99_us: float
     max_us: float
     total_s: float
-    """Summed wall time spent in the task [s]."""
+    """Wall time spent in the task [s]: the sampled runs' mean times ``runs``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,6 +222,24 @@ class _Histogram:
         return min(max(centre, float(self.min_value)), float(self.max_value))
 
 
+def _sampled(run_index: int, runs_per_hyperperiod: int) -> bool:
+    """Whether a task's run of this index in the hyperperiod is timed (module docstring)."""
+    return runs_per_hyperperiod < COST_SAMPLE_EVERY or run_index % COST_SAMPLE_EVERY == 0
+
+
+def _task_stats(task: Task, runs: int, h: _Histogram) -> TaskStats:
+    mean_ns = h.total / h.count if h.count else 0.0
+    return TaskStats(
+        name=task.name,
+        rate_hz=task.rate_hz,
+        runs=runs,
+        median_us=h.quantile(0.5) / _NS_PER_US,
+        p99_us=h.quantile(0.99) / _NS_PER_US,
+        max_us=h.max_value / _NS_PER_US,
+        total_s=mean_ns * runs / _NS_PER_S,
+    )
+
+
 class Scheduler:
     """The simulation clock and the task table, with lockstep and paced runners."""
 
@@ -254,12 +281,31 @@ class Scheduler:
         self._max_lag_ns = int(max_lag_s * _NS_PER_S)
         self._stop_requested = False
         self._running = False
+        self._in_tick = False
         divisors = [base_rate_hz // t.rate_hz for t in self._tasks]
+        self._divisors = tuple(divisors)
         hyper = math.lcm(*divisors) if divisors else 1
-        self._schedule: tuple[tuple[tuple[int, Callable[[int], None]], ...], ...] = tuple(
-            tuple((i, t.run) for i, t in enumerate(self._tasks) if phase % divisors[i] == 0)
-            for phase in range(hyper)
-        )
+        self._hyper = hyper
+        # Per phase of the hyperperiod, the runs in table order; a phase with a sampled run keeps
+        # (index, run) pairs, index -1 for a run that is not timed (module docstring). The pairs
+        # are shared between phases: a swarm's table has a thousand phases of hundreds of runs.
+        timed_pair = [(i, t.run) for i, t in enumerate(self._tasks)]
+        plain_pair = [(-1, t.run) for t in self._tasks]
+        plain: list[tuple[Callable[[int], None], ...] | None] = []
+        timed: list[tuple[tuple[int, Callable[[int], None]], ...]] = []
+        for phase in range(hyper):
+            due = [i for i in range(len(self._tasks)) if phase % divisors[i] == 0]
+            marked = tuple(
+                timed_pair[i]
+                if _sampled(phase // divisors[i], hyper // divisors[i])
+                else plain_pair[i]
+                for i in due
+            )
+            timed.append(marked)
+            sampled = any(i >= 0 for i, _ in marked)
+            plain.append(None if sampled else tuple(self._tasks[i].run for i in due))
+        self._plain = tuple(plain)
+        self._timed = tuple(timed)
         self._io_runs = tuple((i, t.run) for i, t in enumerate(self._tasks) if t.runs_on_io)
         self.reset_stats()
 
@@ -304,6 +350,10 @@ class Scheduler:
     def reset_stats(self) -> None:
         """Start a new statistics window (clock and tick count are kept)."""
         self._cost = [_Histogram() for _ in self._tasks]
+        self._io_counts = [0] * len(self._tasks)
+        # A run belongs to the window it started in: a reset from a task leaves that tick's
+        # runs to the old window (its tick still counts in the new one, as it ends there).
+        self._runs_tick0 = self._tick + 1 if self._in_tick else self._tick
         self._jitter = _Histogram()
         self._stats_ticks = 0
         self._overruns = 0
@@ -410,27 +460,24 @@ class Scheduler:
             self._end()
         return n
 
-    def stats(self) -> SchedulerStats:
-        """Statistics of the current window; valid mid-run (for example from a slow task)."""
+    def sim_and_wall_s(self) -> tuple[float, float]:
+        """Simulated and wall time of the current window [s], as ``stats()`` gives them, without
+        the percentiles (cheap enough for a task)."""
         wall_ns = self._wall_ns
-        cpu_s = self._cpu_s
         if self._running:
             wall_ns += self._now_ns() - self._segment_wall0
+        return self._stats_ticks * self._period_us / _US_PER_S, wall_ns / _NS_PER_S
+
+    def stats(self) -> SchedulerStats:
+        """Statistics of the current window; valid mid-run (for example from a slow task)."""
+        sim_s, wall_s = self.sim_and_wall_s()
+        cpu_s = self._cpu_s
+        if self._running:
             cpu_s += self._clock.cpu_s() - self._segment_cpu0
-        wall_s = wall_ns / _NS_PER_S
-        sim_s = self._stats_ticks * self._period_us / _US_PER_S
         jitter = self._jitter
         tasks = tuple(
-            TaskStats(
-                name=t.name,
-                rate_hz=t.rate_hz,
-                runs=h.count,
-                median_us=h.quantile(0.5) / _NS_PER_US,
-                p99_us=h.quantile(0.99) / _NS_PER_US,
-                max_us=h.max_value / _NS_PER_US,
-                total_s=h.total / _NS_PER_S,
-            )
-            for t, h in zip(self._tasks, self._cost, strict=True)
+            _task_stats(t, self._runs(i), h)
+            for i, (t, h) in enumerate(zip(self._tasks, self._cost, strict=True))
         )
         return SchedulerStats(
             ticks=self._stats_ticks,
@@ -448,16 +495,37 @@ class Scheduler:
             tasks=tasks,
         )
 
+    def _runs(self, i: int) -> int:
+        """Runs of task i in the window: its scheduled ticks (counted, not tallied per tick)
+        plus its early I/O runs."""
+        d = self._divisors[i]
+        end = self._tick
+        start = self._runs_tick0
+        if end < start:  # reset by a task of the tick still running
+            return self._io_counts[i]
+        return (end + d - 1) // d - (start + d - 1) // d + self._io_counts[i]
+
     def _run_tick(self) -> None:
-        clock = self._now_ns
-        cost = self._cost
         t_us = self._t_us
+        phase = self._tick % self._hyper
+        self._in_tick = True
         try:
-            for i, run in self._schedule[self._tick % len(self._schedule)]:
-                t0 = clock()
-                run(t_us)
-                cost[i].add(clock() - t0)
+            runs = self._plain[phase]
+            if runs is not None:
+                for run in runs:
+                    run(t_us)
+            else:
+                clock = self._now_ns
+                cost = self._cost
+                for i, run in self._timed[phase]:
+                    if i < 0:
+                        run(t_us)
+                    else:
+                        t0 = clock()
+                        run(t_us)
+                        cost[i].add(clock() - t0)
         finally:
+            self._in_tick = False
             self._t_us = t_us + self._period_us
             self._tick += 1
             self._stats_ticks += 1
@@ -465,11 +533,13 @@ class Scheduler:
     def _run_io(self, io_runs: tuple[tuple[int, Callable[[int], None]], ...]) -> None:
         clock = self._now_ns
         cost = self._cost
+        counts = self._io_counts
         t_us = self._t_us
         for i, run in io_runs:
             t0 = clock()
             run(t_us)
             cost[i].add(clock() - t0)
+            counts[i] += 1
 
     @staticmethod
     def _check_limit(ticks: int | None) -> float:

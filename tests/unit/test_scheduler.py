@@ -14,7 +14,7 @@ import socket
 import numpy as np
 import pytest
 
-from hgar_fc.scheduler import BASE_RATE_HZ, Scheduler, Task, _Histogram
+from hgar_fc.scheduler import BASE_RATE_HZ, COST_SAMPLE_EVERY, Scheduler, Task, _Histogram
 
 
 class FakeClock:
@@ -402,3 +402,55 @@ def test_reset_stats_from_a_task_starts_a_new_window_mid_run() -> None:
     assert s.paced_ticks == 29 and s.tasks[0].runs == 29
     assert s.sim_time_s == pytest.approx(0.030)
     assert s.wall_time_s == pytest.approx(29 * 0.25e-3, abs=1e-9), "x4: 0.25 ms a tick"
+
+
+def test_sampled_task_costs_stand_for_every_run() -> None:
+    """Costs are timed on one run in COST_SAMPLE_EVERY; the figures still describe all runs:
+    exact run counts, a total that matches the work done, and no aliasing with a period of the
+    work inside a task (every 20th run ten times dearer, as a 50 Hz stream in a 1 kHz task)."""
+    clock = FakeClock()
+    cheap_s, dear_s = 10e-6, 100e-6
+
+    def io(t_us: int) -> None:
+        clock.work(dear_s if (t_us // 1000) % 20 == 0 else cheap_s)
+
+    tasks = [
+        Task("io", 1000, io),
+        Task("firmware", 500, lambda t: clock.work(50e-6)),
+        Task("slow", 1, lambda t: clock.work(1e-3)),
+    ]
+    sched = Scheduler(tasks, clock=clock)
+    sched.run_lockstep(ticks=3000)
+    io_s, fw_s, slow_s = sched.stats().tasks
+    assert [io_s.runs, fw_s.runs, slow_s.runs] == [3000, 1500, 3]
+    true_io_s = 150 * dear_s + 2850 * cheap_s
+    assert io_s.total_s == pytest.approx(true_io_s, rel=0.05), "every 20th run weighed as often"
+    assert io_s.median_us == pytest.approx(10.0, rel=0.02)
+    assert io_s.max_us == pytest.approx(100.0, rel=0.02)
+    assert fw_s.total_s == pytest.approx(1500 * 50e-6, rel=1e-6)
+    assert slow_s.total_s == pytest.approx(3e-3, rel=1e-6), "a slow task is timed on every run"
+    # The lockstep wall time is the work: the sampled totals add up to it.
+    total = io_s.total_s + fw_s.total_s + slow_s.total_s
+    assert total == pytest.approx(sched.stats().wall_time_s, rel=0.05)
+
+
+def test_task_costs_are_sampled_not_timed_on_every_run() -> None:
+    """The point of sampling: a 1 kHz task in a table with a 1 Hz task reads the clock around
+    one run in COST_SAMPLE_EVERY, not around every run."""
+    reads = 0
+
+    class CountingClock(FakeClock):
+        def now_ns(self) -> int:
+            nonlocal reads
+            reads += 1
+            return self.t_ns
+
+    clock = CountingClock()
+    sched = Scheduler(
+        [Task("fast", 1000, lambda t: None), Task("slow", 1, lambda t: None)], clock=clock
+    )
+    before = reads
+    sched.run_lockstep(ticks=7000)
+    per_tick = (reads - before) / 7000
+    assert per_tick == pytest.approx(2 / COST_SAMPLE_EVERY, abs=0.01)
+    assert sched.stats().tasks[0].runs == 7000

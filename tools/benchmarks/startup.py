@@ -16,8 +16,8 @@ alone is compiled again on every start, about a second of CPU (docs/performance.
 
 The first run on a fresh machine has no kernel cache either: it starts on the pure-Python path,
 as fast as ``startup_heartbeat_s`` with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and
-an interactive run compiles the kernel in the background for the next one; ``kernel_build_s`` (only with
-``HGAR_BENCH_KERNEL_BUILD=1``: minutes of CPU) times that build into an empty cache.
+an interactive run compiles the kernel in the background for the next one; ``kernel_build_s``
+(only with ``HGAR_BENCH_KERNEL_BUILD=1``: minutes of CPU) times that build into an empty cache.
 """
 
 from __future__ import annotations
