@@ -454,3 +454,25 @@ def test_task_costs_are_sampled_not_timed_on_every_run() -> None:
     per_tick = (reads - before) / 7000
     assert per_tick == pytest.approx(2 / COST_SAMPLE_EVERY, abs=0.01)
     assert sched.stats().tasks[0].runs == 7000
+
+
+def test_sim_and_wall_s_are_the_times_stats_gives_mid_run_and_after() -> None:
+    """The pace monitor's cheap read: the same two times as stats(), inside a task and after."""
+    clock = FakeClock()
+    seen: list[tuple[tuple[float, float], float, float]] = []
+    sched: Scheduler
+
+    def report(t_us: int) -> None:
+        s = sched.stats()
+        seen.append((sched.sim_and_wall_s(), s.sim_time_s, s.wall_time_s))
+
+    tasks = [Task("work", 1000, lambda t: clock.work(2e-4)), Task("report", 10, report)]
+    sched = Scheduler(tasks, clock=clock)
+    sched.run_paced(1.0, ticks=350)
+    assert len(seen) == 4
+    for (sim_s, wall_s), stats_sim_s, stats_wall_s in seen:
+        assert sim_s == stats_sim_s and wall_s == stats_wall_s
+    assert [sim for (sim, _), _, _ in seen] == [0.0, 0.1, 0.2, 0.3], "ticks before this one"
+    end = sched.stats()
+    assert sched.sim_and_wall_s() == (end.sim_time_s, end.wall_time_s) == (0.35, end.wall_time_s)
+    assert end.wall_time_s == pytest.approx(0.3492, abs=1e-9), "349 periods, then the last tick"

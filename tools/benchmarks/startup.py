@@ -12,7 +12,7 @@ starts without compiling).
 "After the first run" means with the bytecode caches written, as Python writes them on a user's
 machine: the vehicles started here run without ``PYTHONDONTWRITEBYTECODE`` even where this
 process has it (CI environments set it). Without the caches every start compiles the package
-again, 1.2-1.4 s of CPU, the generated 1.9 MB dialect module 0.6 s of it (docs/performance.md 5).
+again, 1.1-1.3 s of CPU, the generated 1.9 MB dialect module 0.6 s of it (docs/performance.md 5).
 
 The first run on a fresh machine has no kernel cache either: it starts on the pure-Python path,
 as fast as ``startup_heartbeat_s`` with ``HGAR_FC_KERNEL=python`` (the ``_python`` figure), and
