@@ -289,21 +289,24 @@ class Scheduler:
         # Per phase of the hyperperiod, the runs in table order; a phase with a sampled run keeps
         # (index, run) pairs, index -1 for a run that is not timed (module docstring). The pairs
         # are shared between phases: a swarm's table has a thousand phases of hundreds of runs.
-        timed_pair = [(i, t.run) for i, t in enumerate(self._tasks)]
-        plain_pair = [(-1, t.run) for t in self._tasks]
-        plain: list[tuple[Callable[[int], None], ...] | None] = []
-        timed: list[tuple[tuple[int, Callable[[int], None]], ...]] = []
-        for phase in range(hyper):
-            due = [i for i in range(len(self._tasks)) if phase % divisors[i] == 0]
-            marked = tuple(
-                timed_pair[i]
-                if _sampled(phase // divisors[i], hyper // divisors[i])
-                else plain_pair[i]
-                for i in due
-            )
-            timed.append(marked)
-            sampled = any(i >= 0 for i, _ in marked)
-            plain.append(None if sampled else tuple(self._tasks[i].run for i in due))
+        # Built task by task, over the phases each task runs at (a swarm's table is hundreds of
+        # tasks, most of them at 1-10 Hz), in table order within each phase.
+        marked: list[list[tuple[int, Callable[[int], None]]]] = [[] for _ in range(hyper)]
+        any_timed = [False] * hyper
+        for i, (t, d) in enumerate(zip(self._tasks, divisors, strict=True)):
+            timed_pair, plain_pair = (i, t.run), (-1, t.run)
+            runs_per_hyperperiod = hyper // d
+            for run_index, phase in enumerate(range(0, hyper, d)):
+                if _sampled(run_index, runs_per_hyperperiod):
+                    marked[phase].append(timed_pair)
+                    any_timed[phase] = True
+                else:
+                    marked[phase].append(plain_pair)
+        timed = [tuple(due) for due in marked]
+        plain = [
+            None if any_timed[phase] else tuple(run for _, run in due)
+            for phase, due in enumerate(timed)
+        ]
         self._plain = tuple(plain)
         self._timed = tuple(timed)
         self._io_runs = tuple((i, t.run) for i, t in enumerate(self._tasks) if t.runs_on_io)
