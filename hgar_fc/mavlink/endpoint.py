@@ -11,9 +11,15 @@ list cursor and mission transfers; firmware events fan out to every link.
 
 Receiving: bytes are framed by ``framing.split_frames`` (the one CRC-checked framer, the telemetry
 log's too), not by pymavlink's parser, so garbage, truncated frames and bad CRCs cost at most the
-bad bytes. Frames that pass are decoded by pymavlink (which checks signatures when signing is on)
-and dispatched through one table of handlers; ``receive`` returns the frames it accepted (what a
-log may record) and never raises.
+bad bytes. Signatures are judged next (``SigningGuard``, when signing is on), then the header
+pre-filter (``prefilter.HeaderFilter``) counts, without decoding, the frames the vehicle would
+decode only to ignore (no handler, addressed to another system, a heartbeat not from a ground
+station); the rest are decoded by pymavlink and dispatched through one table of handlers.
+``receive`` handles what it is given at once; ``receive_datagrams`` (the composition root's,
+once per tick) queues each link's datagrams and serves their framing, pre-filter and handling
+within a per-tick budget, round robin between links (``rx_budget.FairQueue``), so a flooding
+peer cannot take the tick nor starve the other links (docs/mavlink.md 2, "Load"). Both return
+the frames accepted (what a log may record) and never raise.
 
 Sending: ``pump(t_us)`` emits, for one link, the events' messages, mission timeouts, paced
 PARAM_VALUEs and the streams due at ``t_us``. The common case -- nothing due -- costs one
@@ -51,7 +57,7 @@ from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.failure_injection import inject_failure
-from hgar_fc.mavlink.framing import STX_V2, payload, split_frames
+from hgar_fc.mavlink.framing import IFLAG_SIGNED, STX_V2, payload, split_frames, with_sequence
 from hgar_fc.mavlink.ftp import FtpServer
 from hgar_fc.mavlink.ftp_files import vehicle_tree
 from hgar_fc.mavlink.heartbeat import (
@@ -65,6 +71,8 @@ from hgar_fc.mavlink.logs import LogService, LogStore
 from hgar_fc.mavlink.metadata import ComponentMetadata
 from hgar_fc.mavlink.missions import MissionLinkState, MissionService
 from hgar_fc.mavlink.params import ParamListCursor, ParamProtocol, ParamRefusal
+from hgar_fc.mavlink.prefilter import SKIP_REASONS, HeaderFilter, RxClass
+from hgar_fc.mavlink.rx_budget import BudgetCounters, FairQueue
 from hgar_fc.mavlink.signing import SigningConfig, SigningGuard, Verdict
 from hgar_fc.params import ParamRegistry
 
@@ -86,6 +94,15 @@ NOT_GCS_TRAFFIC = frozenset({hgar.MAVLINK_MSG_ID_HEARTBEAT, hgar.MAVLINK_MSG_ID_
 """Handled messages that do not make a link a ground station's. Every other handled message
 does (commands, parameter and mission transfers, stream requests, control): such links are kept
 against heartbeat-only newcomers (docs/mavlink.md 2, "Link table")."""
+
+RX_HANDLE_COST = 4
+"""Receive budget units of decoding and handling one frame, beyond the 1 of framing its
+datagram: measured with callgrind, a PARAM_REQUEST_READ answered costs about 4 times the
+instructions of a frame counted by the pre-filter (docs/performance.md 2.1)."""
+_DATAGRAM = 0
+_FRAME = 1
+_RX_COSTS = (1, RX_HANDLE_COST)
+"""Budget cost of a queued item by kind: a datagram to frame, a frame to handle."""
 
 _GCS_SYSIDS = frozenset({245, 255})
 """System ids ground stations use for themselves."""
@@ -145,10 +162,25 @@ class EndpointConfig:
     outbox_max: int = 4096
     """Frames kept for a link that is not pumped (oldest dropped)."""
     rx_buffer_max: int = 65536
+    rx_budget_frames: int = 16
+    """Receive work per tick, all links together (``receive_datagrams``), counted in frames of
+    the cheapest kind: framing and pre-filtering a datagram costs 1, decoding and handling a
+    frame ``RX_HANDLE_COST`` more (docs/mavlink.md 2, "Load"). 16 is 16 frames counted without
+    a decode, or 3 handled ones (16,000 or 3,200 per vehicle second, many times a ground
+    station's traffic), about a third of a 1 ms tick on an idle machine: the tick's own work
+    keeps its time."""
+    rx_queue_datagrams: int = 512
+    rx_queue_bytes: int = 262_144
+    """Datagrams, and their bytes, waiting for the budget per link: a ground station's burst
+    (hundreds of parameter requests at once) waits, a flood beyond either bound is dropped on
+    its own link and counted. 512 is what the transport reads per socket at once; 256 KiB per
+    link keeps the whole table's queues under 10 MB."""
 
     def __post_init__(self) -> None:
         if not (1 <= self.sysid <= 255 and 1 <= self.compid <= 255):
             raise ValueError("sysid and compid must be 1..255")
+        if min(self.rx_budget_frames, self.rx_queue_datagrams, self.rx_queue_bytes) < 1:
+            raise ValueError("rx_budget_frames, rx_queue_datagrams and rx_queue_bytes must be >= 1")
         if self.signing is not None and self.epoch_unix_us is None:
             raise ValueError("signing needs epoch_unix_us (signing timestamps are UNIX-based)")
 
@@ -186,6 +218,17 @@ class EndpointStats:
     """COMMAND_LONG / COMMAND_INT handed to the firmware (the endpoint's own requests aside)."""
     command_repeats: int = 0
     """Copies answered from memory, never executed: resends and network duplicates."""
+    not_decoded: dict[RxClass, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
+    """CRC-valid frames counted by the header pre-filter and never decoded, by class."""
+
+    def rx_line(self, budget: BudgetCounters) -> str:
+        """``rx not decoded: no handler 3, ...; rx budget deferred 2, dropped (queue full) 0``,
+        for the exit summary."""
+        parts = ", ".join(f"{SKIP_REASONS[k]} {n}" for k, n in self.not_decoded.items())
+        return (
+            f"rx not decoded: {parts}; rx budget deferred {budget.deferred}, "
+            f"dropped (queue full) {budget.dropped}"
+        )
 
 
 class _Outbox:
@@ -295,6 +338,9 @@ class MavlinkEndpoint:
         if cfg.signing is not None:
             self.signing = SigningGuard(cfg.signing, cfg.epoch_unix_us or 0, cfg.unix_clock_us)
         self._signing_announced: set[Verdict] = set()
+        self._rx_queue: FairQueue[tuple[int, bytes]] = FairQueue(
+            cfg.rx_budget_frames, cfg.rx_queue_datagrams, cfg.rx_queue_bytes
+        )
         facade.params.subscribe("SR_", self._on_rate_param)
         self._handlers: dict[int, Callable[[_Link, Any, int], None]] = {
             hgar.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -325,6 +371,7 @@ class MavlinkEndpoint:
             hgar.MAVLINK_MSG_ID_LOG_REQUEST_END: self._on_log_request_end,
             hgar.MAVLINK_MSG_ID_LOG_ERASE: self._on_log_erase,
         }
+        self._filter = HeaderFilter(cfg.sysid, self._handlers)
         self._metadata_messages: dict[int, Callable[[int], Any]] = {
             hgar.MAVLINK_MSG_ID_COMPONENT_METADATA: self._metadata.component_metadata,
             hgar.MAVLINK_MSG_ID_COMPONENT_INFORMATION: self._metadata.component_information,
@@ -363,6 +410,7 @@ class MavlinkEndpoint:
         no events, no streams."""
         lk = self._links.pop(link, None)
         self._parked.pop(link, None)
+        self._rx_queue.forget(link)
         self._ftp.forget(link)
         self._logs.forget(link)
         self._dedupe.forget_link(link)
@@ -413,15 +461,80 @@ class MavlinkEndpoint:
     # ------------------------------------------------------------------- receive
 
     def receive(self, data: bytes, t_us: int, link: Hashable = DEFAULT_LINK) -> list[bytes]:
-        """Feed bytes that arrived on ``link`` at ``t_us``; replies wait for the next ``pump``.
+        """Feed bytes that arrived on ``link`` at ``t_us`` and handle them now, outside the
+        per-tick budget (what ``receive_datagrams`` left queued on the link first); replies wait
+        for the next ``pump``.
 
-        Returns the frames it accepted (CRC-valid and decoded, signature checked when signing is
-        on), which is exactly what a telemetry log of the traffic may hold. Never raises:
-        undecodable bytes are skipped and counted in ``stats``.
+        Returns the frames it accepted (CRC-valid, signature checked when signing is on, then
+        decoded or counted by the pre-filter), which is exactly what a telemetry log of the
+        traffic may hold. Never raises: undecodable bytes are skipped and counted in ``stats``.
         """
+        lk = self._link(link, t_us)
+        self._clock(lk, t_us)
+        accepted: list[bytes] = []
+        for kind, item in [*self._rx_queue.take_all(link), (_DATAGRAM, data)]:
+            if kind == _FRAME:
+                if self._handle(lk, item, t_us):
+                    accepted.append(item)
+                continue
+            for frame in self._admitted(lk, item, t_us, accepted):
+                if self._handle(lk, frame, t_us):
+                    accepted.append(frame)
+        return accepted
+
+    def receive_datagrams(
+        self, datagrams: Iterable[tuple[Hashable, bytes]], t_us: int
+    ) -> list[bytes]:
+        """Queue the (link, bytes) datagrams that arrived for the tick at ``t_us`` and serve
+        what the tick's budget allows (``EndpointConfig.rx_budget_frames``, round robin between
+        links): the rest waits in its link's queue for the next calls; call with no datagrams
+        while ``rx_backlog`` to serve it. Returns the frames accepted by this call (those
+        counted by the pre-filter and those handled), for the log; never raises."""
+        queue = self._rx_queue
+        for key, data in datagrams:
+            self._link(key, t_us)
+            queue.push(key, (_DATAGRAM, data), t_us, len(data))
+        accepted: list[bytes] = []
+        links = self._links
+        for key, (kind, item) in queue.serve(t_us, _rx_cost):
+            lk = links.get(key)
+            if lk is None:
+                continue
+            if kind == _FRAME:
+                self._clock(lk, t_us)
+                if self._handle(lk, item, t_us):
+                    accepted.append(item)
+            else:
+                queue.release(key, len(item))
+                frames = self._admitted(lk, item, t_us, accepted)
+                queue.push_front(key, [(_FRAME, f) for f in frames], t_us)
+        return accepted
+
+    def _admitted(self, lk: _Link, data: bytes, t_us: int, accepted: list[bytes]) -> list[bytes]:
+        """Frame ``data`` on ``lk`` and judge each frame (``_admit``): the frames to handle, in
+        order; those counted by the pre-filter are appended to ``accepted``."""
+        out = []
+        for frame in self._frames(lk, data, t_us):
+            kind = self._admit(frame, t_us)
+            if kind is RxClass.HANDLE:
+                out.append(frame)
+            elif kind is not None:
+                accepted.append(frame)
+        return out
+
+    @property
+    def rx_backlog(self) -> int:
+        """Received datagrams and frames waiting for a tick's budget (``receive_datagrams``)."""
+        return len(self._rx_queue)
+
+    @property
+    def rx_budget(self) -> BudgetCounters:
+        """What the per-tick receive budget served, deferred and dropped."""
+        return self._rx_queue.counters
+
+    def _frames(self, lk: _Link, data: bytes, t_us: int) -> list[bytes]:
+        """The CRC-valid frames completed by ``data`` on ``lk`` (partial ones kept)."""
         try:
-            lk = self._link(link, t_us)
-            self._clock(lk, t_us)
             rx = lk.rx
             rx += data
             overflow = len(rx) - self.config.rx_buffer_max
@@ -434,23 +547,30 @@ class MavlinkEndpoint:
         except Exception as exc:
             self._fault("receive", exc, t_us)
             return []
-        return [frame for frame in frames if self._dispatch(lk, frame, t_us)]
+        return frames
 
-    def _dispatch(self, link: _Link, frame: bytes, t_us: int) -> bool:
-        """Decode and handle one frame; False when decoding refused it."""
+    def _admit(self, frame: bytes, t_us: int) -> RxClass | None:
+        """Judge one CRC-valid frame before any decode: None when signing refuses it, else its
+        pre-filter class; a frame not to handle is counted here (accepted, never decoded)."""
         stats = self.stats
         if self.signing is not None:
             verdict = self.signing.check(frame, t_us)
             if not verdict.accepted:
                 stats.frames_rejected += 1
                 self._announce_signing_drop(verdict, frame, t_us)
-                return False
-        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
-        if msg_id not in self._handlers:
-            # CRC-valid (the framer checked it with the message's CRC extra) and nothing to do:
-            # not decoded, a third of a flood's cost (docs/mavlink.md 2, "Load").
+                return None
+        kind = self._filter.classify(frame)
+        if kind is not RxClass.HANDLE:
+            # CRC-valid (the framer checked it with the message's CRC extra) and nothing the
+            # vehicle would do with it: not decoded (docs/mavlink.md 2, "Load").
             stats.frames_in += 1
-            return True
+            stats.not_decoded[kind] += 1
+        return kind
+
+    def _handle(self, link: _Link, frame: bytes, t_us: int) -> bool:
+        """Decode and handle one admitted frame; False when decoding refused it."""
+        stats = self.stats
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16) if frame[0] == STX_V2 else frame[5]
         try:
             msg = link.mav.decode(bytearray(frame))
         except Exception:
@@ -608,7 +728,7 @@ class MavlinkEndpoint:
             self._poll(t_us)
         by_key = self._links
         ftp, logs = self._ftp.active, self._logs.active
-        built: dict[int, tuple[Any, ...]] = {}
+        built: _Built = {}
         out: list[tuple[Hashable, list[bytes]]] = []
         for key in links:
             lk = by_key.get(key)
@@ -632,7 +752,7 @@ class MavlinkEndpoint:
         """``pump`` every link; links with nothing to send are left out."""
         return dict(self.pump_links(t_us, list(self._links)))
 
-    def _pump_link(self, lk: _Link, t_us: int, built: dict[int, tuple[Any, ...]]) -> list[bytes]:
+    def _pump_link(self, lk: _Link, t_us: int, built: _Built) -> list[bytes]:
         """One link's frames at ``t_us`` (the tick's events already polled); ``built`` caches
         the stream messages built in this tick, shared by the links pumped with it."""
         self._clock(lk, t_us)
@@ -674,20 +794,33 @@ class MavlinkEndpoint:
         due: list[int],
         snap: TelemetrySnapshot,
         t_us: int,
-        built: dict[int, tuple[Any, ...]],
+        built: _Built,
     ) -> None:
         ident = self._ident
         send = link.send
         table = streams.MESSAGES
+        signed = link.signed
         for i in due:
             try:
                 msgs = built.get(i)
                 if msgs is None:
                     # Built from the snapshot and t_us only, so every link due in this tick
-                    # sends the same message objects; pack() stamps each link's header.
-                    msgs = built[i] = tuple(table[i].build(ident, snap, t_us, 0) or ())
-                for m in msgs:
-                    send(m)
+                    # sends the same messages: packed by pymavlink on the first unsigned link,
+                    # then that frame restamped with each further link's sequence number (a
+                    # signed link packs its own: its signature covers the frame).
+                    msgs = built[i] = tuple(
+                        [m, None] for m in table[i].build(ident, snap, t_us, 0) or ()
+                    )
+                for entry in msgs:
+                    frame = entry[1]
+                    if frame is None or signed:
+                        send(entry[0])
+                        if not signed:
+                            last = link.outbox.frames[-1]
+                            if last[0] == STX_V2 and not last[2] & IFLAG_SIGNED:
+                                entry[1] = last
+                    else:
+                        self._send_restamped(link, frame)
             except Exception as exc:
                 self.stats.encode_errors += 1
                 self._fault(f"{table[i].name} stream", exc, t_us)
@@ -698,6 +831,17 @@ class MavlinkEndpoint:
                 for m in streams.extended_sys_state(ident, snap, t_us, 0):
                     send(m)
             link.last_landed = landed
+
+    @staticmethod
+    def _send_restamped(link: _Link, frame: bytes) -> None:
+        """Queue ``frame`` on ``link`` with the link's next sequence number, as ``mav.send``
+        would have packed it."""
+        mav = link.mav
+        out = with_sequence(frame, mav.seq)
+        link.outbox.write(out)
+        mav.seq = (mav.seq + 1) % 256
+        mav.total_packets_sent += 1
+        mav.total_bytes_sent += len(out)
 
     def _poll(self, t_us: int) -> None:
         """Once per distinct pump time: firmware events to every link, long-command progress."""
@@ -1140,6 +1284,10 @@ class MavlinkEndpoint:
             self._submit(cmds.manual_control(msg))
 
 
+def _rx_cost(item: tuple[int, bytes]) -> int:
+    return _RX_COSTS[item[0]]
+
+
 def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:
     """The command frame's bytes and whether its sender was seen numbering its command frames
     (two with different sequence numbers): only then is a byte-identical copy a network
@@ -1155,4 +1303,7 @@ def _frame_key(link: _Link, msg: Any) -> tuple[bytes, bool]:
 
 
 _Answer = tuple[CommandResult, tuple[Any, ...]]
+_Built = dict[int, tuple[list[Any], ...]]
+"""Stream messages built in one tick, by message id: [message, its unsigned packed frame or
+None until a link has packed it]."""
 _ACCEPTED = CommandResult(Result.ACCEPTED)
