@@ -1,10 +1,12 @@
 """The viewer: a viser server, a source of vehicle state (live links or a replayed log), a loop.
 
-Role: docs/viewer.md 1. ``Viewer.frame()`` is one render tick: it takes the source's fleet under
-its lock, creates a ``VehicleView`` for every new sysid, moves each vehicle's nodes, points every
-browser's camera at the chosen vehicle when "follow" is on, and refreshes the panel (status and
-texts at ``PANEL_PERIOD_S``, plots at ``PLOT_PERIOD_S``). ``Viewer.run`` calls it at ``rate_hz``
-until stopped and counts frames and CPU for the exit summary.
+Role: docs/viewer.md 1 and 8. ``Viewer.frame()`` is one render tick: under the source's lock it
+creates a ``VehicleView`` for every new sysid and plans, into an ``Outbox``, what each vehicle's
+nodes and the panel must show (status and texts at ``PANEL_PERIOD_S`` or at once when a stepwise
+field such as the mode changed, plots at ``PLOT_PERIOD_S``); after the lock it sends the plan in
+one viser atomic block (none when nothing changed) and, when "follow" is on, moves every
+browser's camera that is more than ``FOLLOW_DEADBAND_M`` off the chosen vehicle. ``Viewer.run``
+calls it at ``rate_hz`` until stopped and counts frames and CPU for the exit summary.
 
 Sources: ``LiveSource`` (``hgar_view.link``, wall clock) and ``ReplaySource`` (below: a
 ``replay.Replay`` driven by the replay controls; its clock is log time). Only this module and
@@ -20,7 +22,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from hgar_view import geometry as g
-from hgar_view.panel import Panel, ReplayControls
+from hgar_view.outbox import Outbox
+from hgar_view.panel import Panel, ReplayControls, status_key
 from hgar_view.replay import Replay
 from hgar_view.scene import VehicleView, add_world
 from hgar_view.telemetry import Fleet
@@ -28,14 +31,23 @@ from hgar_view.telemetry import Fleet
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8080
 DEFAULT_RATE_HZ = 25.0
-PANEL_PERIOD_S = 0.2
+PANEL_PERIOD_S = 0.5
+"""The status table is rewritten twice a second for its continuous values (altitude, speeds,
+battery, vehicle time), and in the frame where a stepwise one changes (``status_key``)."""
 PLOT_PERIOD_S = 0.5
 """Plots redraw twice a second: each redraw sends the whole 30 s window of nine series, the
 largest message the page gets, and a 30 s window moves 1.7 % of its width in 0.5 s."""
+REPLAY_TIME_PERIOD_S = 0.2
+"""The replay's slider and log time move five times a second while it plays."""
 CAMERA_OFFSET_M = (0.6, -0.9, 0.5)
 """Initial camera position relative to the point it looks at, just above the CG (scene axes:
 east, north, up): from the south-east, above."""
 CAMERA_LOOK_UP_M = 0.05
+FOLLOW_DEADBAND_M = 0.01
+"""The following camera re-centres when the vehicle is more than this off its look-at point:
+a vehicle standing still with a wandering position estimate (about 1 cm at 10 Hz) leaves the
+camera, and its websocket messages, at rest; one moving faster than 0.25 m/s is re-centred at
+every frame."""
 
 
 class Source(Protocol):
@@ -99,6 +111,8 @@ class ReplaySource:
 class Stats:
     frames: int = 0
     vehicle_updates: int = 0
+    writes: int = 0
+    """Node and widget property writes sent (each one websocket message)."""
     wall_s: float = 0.0
     cpu_s: float = 0.0
 
@@ -133,11 +147,14 @@ class Viewer:
         self.server.initial_camera.position = (ox, oy, look_z + oz)
         self.server.initial_camera.look_at = (0.0, 0.0, look_z)
         self.server.on_client_connect(self._on_connect)
-        self.panel = Panel(self.server.gui, title)
+        self.outbox = Outbox()
+        self.panel = Panel(self.server.gui, title, self.outbox)
+        self._status_key: tuple[Any, ...] | None = None
         self.views: dict[int, VehicleView] = {}
         self.stats = Stats()
         self._panel_due = 0.0
         self._plot_due = 0.0
+        self._replay_due = 0.0
         self._last_frame_s: float | None = None
         self._stop = threading.Event()
         if isinstance(source, ReplaySource):
@@ -190,13 +207,14 @@ class Viewer:
         source.advance(dt)
         panel_due = wall_s >= self._panel_due
         plot_due = wall_s >= self._plot_due
-        with source.lock, self.server.atomic():
+        look = None
+        with source.lock:
             fleet = source.fleet
             now = source.now_s()
             sysids = fleet.sysids()
             for sysid in sysids:
                 if sysid not in self.views:
-                    self.views[sysid] = VehicleView(self.server.scene, sysid)
+                    self.views[sysid] = VehicleView(self.server.scene, sysid, self.outbox)
             for sysid in [s for s in self.views if s not in fleet.tracks]:
                 self.views.pop(sysid).remove()  # a replay seek back before it appeared
             for sysid in sysids:
@@ -205,19 +223,32 @@ class Viewer:
                 self.stats.vehicle_updates += 1
             if panel_due:
                 self._panel_due = wall_s + PANEL_PERIOD_S
-                self.panel.set_vehicles(sysids)
+            self.panel.set_vehicles(sysids)
             track = self._chosen_track()
             if track is not None:
-                if panel_due:
-                    self.panel.show_status(track, track.alive(now))
+                alive = track.alive(now)
+                key = status_key(track, alive)
+                if panel_due or key != self._status_key:
+                    self._status_key = key
+                    self.panel.show_status(track, alive)
                 if plot_due:
                     self._plot_due = wall_s + PLOT_PERIOD_S
                     self.panel.show_plots(track)
                 if self.panel.follow.value and track.has_position:
-                    self._follow(g.ned_to_scene(track.pos_ned_m))
+                    look = g.ned_to_scene(track.pos_ned_m)
             replay = self.panel.replay
-            if replay is not None and isinstance(source, ReplaySource) and panel_due:
+            if (
+                replay is not None
+                and isinstance(source, ReplaySource)
+                and wall_s >= self._replay_due
+            ):
+                self._replay_due = wall_s + REPLAY_TIME_PERIOD_S
                 replay.show_time(now, source.replay.duration_s, source.playing)
+        if self.outbox:
+            with self.server.atomic():
+                self.stats.writes += self.outbox.apply()
+        if look is not None:
+            self._follow(look)
         self.stats.frames += 1
 
     def _on_connect(self, client: Any) -> None:
@@ -238,7 +269,8 @@ class Viewer:
         return self.source.fleet.tracks.get(chosen) if chosen is not None else None
 
     def _follow(self, target: tuple[float, float, float]) -> None:
-        """Keep each browser's camera at its own offset from the vehicle, looking at it.
+        """Keep each browser's camera at its own offset from the vehicle, looking at it, once
+        the vehicle is more than ``FOLLOW_DEADBAND_M`` off the point it looks at.
 
         viser moves look_at with the position, so translating the camera by (look - look_at)
         keeps the offset and orbit a person chose and re-centres it on the vehicle."""
@@ -246,14 +278,15 @@ class Viewer:
         for client in self.server.get_clients().values():
             cam = client.camera
             old = cam.look_at
-            if math.dist(old, look) < 1e-3:
+            if math.dist(old, look) <= FOLLOW_DEADBAND_M:
                 continue
             pos = cam.position
-            cam.position = (
-                pos[0] + look[0] - old[0],
-                pos[1] + look[1] - old[1],
-                pos[2] + look[2] - old[2],
-            )
+            with client.atomic():  # position and the look-at it drags: one wake-up of viser
+                cam.position = (
+                    pos[0] + look[0] - old[0],
+                    pos[1] + look[1] - old[1],
+                    pos[2] + look[2] - old[2],
+                )
 
 
 def describe(source: Any) -> str:

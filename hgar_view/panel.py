@@ -2,9 +2,10 @@
 
 Role: docs/viewer.md 6. ``status_markdown`` and ``texts_markdown`` format one ``VehicleTrack``
 (pure functions: the tests read what a person reads); ``Panel`` owns the viser GUI handles and
-writes them only when their content changed. Plots (uPlot) show the last ``PLOT_WINDOW_S`` of
-vehicle time: altitude and its setpoint [m], the four rotor speeds [rad/s], the four arm angles
-[deg]. Units on screen: m, m/s, V, A, %, kg, deg, rad/s, s of vehicle time.
+plans writes into the frame's ``Outbox`` only when their content changed. Plots (uPlot) show
+the last ``PLOT_WINDOW_S`` of vehicle time: altitude and its setpoint [m], the four rotor speeds
+[rad/s], the four arm angles [deg]. Units on screen: m, m/s, V, A, %, kg, deg, rad/s, s of
+vehicle time.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from hgar_view.dialect import enum_label
+from hgar_view.outbox import Outbox
 from hgar_view.telemetry import VehicleTrack
 
 PLOT_WINDOW_S = 30.0
@@ -76,6 +78,26 @@ def status_rows(track: VehicleTrack, alive: bool) -> list[tuple[str, str]]:
         ("rotor speeds", " ".join(_num(w, ".0f") for w in track.rotor_rad_s) + " rad/s"),
         ("vehicle time", _num(track.t_boot_s, ".3f", "s")),
     ]
+
+
+def status_key(track: VehicleTrack, alive: bool) -> tuple[Any, ...]:
+    """What the panel shows that changes in steps (mode, armed, configuration, transform phase,
+    landed state, locks, gripper, payload source, liveness, the last status text): when it
+    changes, the panel is rewritten in the same frame, not at the next ``PANEL_PERIOD_S``."""
+    return (
+        track.sysid,
+        alive,
+        track.mode,
+        track.armed,
+        track.hgar_seen,
+        track.configuration,
+        track.transform_phase,
+        track.landed_state,
+        track.arm_lock_bits,
+        track.gripper_closed,
+        track.payload_source,
+        track.texts[-1] if track.texts else None,
+    )
 
 
 def status_markdown(track: VehicleTrack, alive: bool) -> str:
@@ -158,8 +180,9 @@ def _series(
 class Panel:
     """The viser GUI of the viewer (one instance per server)."""
 
-    def __init__(self, gui: Any, title: str) -> None:
+    def __init__(self, gui: Any, title: str, outbox: Outbox) -> None:
         self.gui = gui
+        self.outbox = outbox
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         self.title = gui.add_markdown(f"**{title}**")
         self.vehicle = gui.add_dropdown("vehicle", ("-",), initial_value="-")
@@ -210,7 +233,7 @@ class Panel:
     def _write(self, key: str, handle: Any, attr: str, value: Any) -> None:
         if self._last.get(key) is not value and self._last.get(key) != value:
             self._last[key] = value
-            setattr(handle, attr, value)
+            self.outbox.put(handle, attr, value)
 
     def show_status(self, track: VehicleTrack, alive: bool) -> None:
         self._write("status", self.status, "content", status_markdown(track, alive))
@@ -228,11 +251,11 @@ class Panel:
             self._last["setpoint_shown"] = shown
             series = _series(ALTITUDE_LABELS, ALTITUDE_COLOURS, (False, True))
             series[2]["show"] = shown  # hidden: out of the y range too
-            self.plots["altitude"].series = series
+            self.outbox.put(self.plots["altitude"], "series", series)
         t, alt, setpoint = data["altitude"]
         data["altitude"] = (t, alt, fill_gaps(setpoint))
         for name, arrays in data.items():
-            self.plots[name].data = arrays
+            self.outbox.put(self.plots[name], "data", arrays)
 
 
 class ReplayControls:

@@ -13,11 +13,13 @@ Role: docs/viewer.md 2. ``VehicleView`` builds the viser scene nodes of one vehi
   item, with a drop line; not drawn while the vehicle is within ``TARGET_AT_M`` of it, holding
   there), mission items (points and their path), home (a ring and "H").
 
-Only what changed is sent: each handle property is compared with the last value written (viser
-sends a message per assignment), and a vehicle whose reported state is the same as at the last
-frame, with its rotors stopped (nothing turns), is not recomputed at all -- most vehicles of a
-fleet stand still most of the time. Poses go out at every frame; trail, mission and home at
-``PATH_PERIOD_S``. Colours are plain RGB tuples.
+Only what can be seen to change is sent (``hgar_view.outbox``): a pose when the CG moved more
+than ``POSITION_EPS_M`` or a body, arm or blade turned more than ``ANGLE_EPS_RAD`` since it was
+last sent, every other property when its value changed; the writes are planned into the frame's
+``Outbox``. A vehicle whose reported state is the same as at the last frame, with its rotors
+stopped (nothing turns), is not recomputed at all -- most vehicles of a fleet stand still most of
+the time. Trail, mission and home are looked at every ``PATH_PERIOD_S``. Colours are plain RGB
+tuples.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from hgar_view import geometry as g
+from hgar_view.outbox import Cached, Outbox
 from hgar_view.telemetry import VehicleTrack
 
 PATH_PERIOD_S = 0.5
@@ -43,6 +46,12 @@ TARGET_COLOUR = (220, 30, 30)
 MISSION_COLOUR = (40, 90, 230)
 HOME_COLOUR = (20, 160, 60)
 GRID_SIZE_M = 40.0
+POSITION_EPS_M = 0.001
+"""A vehicle's pose is resent when its CG moved more than this (in any scene axis) since the pose
+last sent: under a pixel at the default camera distance (1.2 m, 50 deg over 800 px: 1.4 mm)."""
+ANGLE_EPS_RAD = 0.002
+"""A body, arm or blade orientation is resent when it turned more than this since it was last
+sent: a rotor hub 0.33 m from the centre moves 0.7 mm."""
 TARGET_AT_M = 0.3
 """Closer to its target than this (about the vehicle's half span), the target is not drawn."""
 
@@ -61,21 +70,11 @@ def _round(v: tuple[float, ...], digits: int = 4) -> tuple[float, ...]:
     return tuple(round(x, digits) if math.isfinite(x) else 0.0 for x in v)
 
 
-class _Cached:
-    """A handle whose properties are written only when their value changes."""
-
-    __slots__ = ("_last", "handle")
-
-    def __init__(self, handle: Any) -> None:
-        self.handle = handle
-        self._last: dict[str, Any] = {}
-
-    def set(self, name: str, value: Any) -> bool:
-        if self._last.get(name) == value:
-            return False
-        self._last[name] = value
-        setattr(self.handle, name, value)
-        return True
+def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
+    """Non-finite components as 0 (viser refuses them; the track keeps NaN for "not known")."""
+    return (
+        v if all(math.isfinite(x) for x in v) else tuple(x if math.isfinite(x) else 0.0 for x in v)
+    )
 
 
 def add_world(scene: Any) -> None:
@@ -103,33 +102,34 @@ def add_world(scene: Any) -> None:
 class VehicleView:
     """The scene nodes of one vehicle (see the module docstring)."""
 
-    def __init__(self, scene: Any, sysid: int) -> None:
+    def __init__(self, scene: Any, sysid: int, outbox: Outbox) -> None:
         self.sysid = sysid
         self.updates = 0
         root = f"/vehicles/{sysid}"
         paths = f"/paths/{sysid}"
         add = scene
-        self.body = _Cached(add.add_frame(root, show_axes=False))
+        self.body = Cached(add.add_frame(root, show_axes=False), outbox)
         add.add_box(
             f"{root}/body",
             dimensions=(2.0 * g.PIVOT_RADIUS_M, 2.0 * g.PIVOT_RADIUS_M, g.BODY_HEIGHT_M),
             color=BODY_COLOUR,
         )
         add.add_frame(f"{root}/axes", axes_length=0.12, axes_radius=0.004, origin_radius=0.0)
-        self.arms: list[_Cached] = []
-        self.blades: list[_Cached] = []
-        self.disks: list[_Cached] = []
+        self.arms: list[Cached] = []
+        self.blades: list[Cached] = []
+        self.disks: list[Cached] = []
         self.blade_phase = [0.0, 0.0, 0.0, 0.0]
         for i in range(4):
             arm = f"{root}/arm{i + 1}"
             self.arms.append(
-                _Cached(
+                Cached(
                     add.add_frame(
                         arm,
                         show_axes=False,
                         position=g.arm_pivot_frd_m(i),
                         wxyz=g.arm_orientation(i, 0.0),
-                    )
+                    ),
+                    outbox,
                 )
             )
             t = g.TUBE_SECTION_M
@@ -148,7 +148,7 @@ class VehicleView:
             )
             hub = (g.ARM_TUBE_M, 0.0, -g.PROP_LIFT_M)
             self.disks.append(
-                _Cached(
+                Cached(
                     add.add_cylinder(
                         f"{arm}/disk",
                         radius=g.PROP_RADIUS_M,
@@ -158,11 +158,12 @@ class VehicleView:
                         opacity=g.rotor_opacity(0.0),
                         cast_shadow=False,
                         receive_shadow=False,
-                    )
+                    ),
+                    outbox,
                 )
             )
             blade = add.add_frame(f"{arm}/blade", show_axes=False, position=hub)
-            self.blades.append(_Cached(blade))
+            self.blades.append(Cached(blade, outbox))
             add.add_box(
                 f"{arm}/blade/bar",
                 dimensions=(2.0 * g.PROP_RADIUS_M, 0.025, 0.004),
@@ -185,34 +186,38 @@ class VehicleView:
                     position=wheel.centre_frd_m,
                     color=WHEEL_COLOUR,
                 )
-        self._add_manipulator(add, root)
-        self.label = _Cached(
+        self._add_manipulator(add, root, outbox)
+        self.label = Cached(
             add.add_label(
                 f"{root}/label",
                 f"sysid {sysid}",
                 position=(0.0, 0.0, -0.25),
                 anchor="bottom-center",
-            )
+            ),
+            outbox,
         )
         colour = TRAIL_COLOURS[(sysid - 1) % len(TRAIL_COLOURS)]
         self._trail_colour = colour
-        self.trail = _Cached(
+        self.trail = Cached(
             add.add_line_segments(
                 f"{paths}/trail", points=np.zeros((1, 2, 3), np.float32), colors=colour
-            )
+            ),
+            outbox,
         )
-        self.target = _Cached(
-            add.add_icosphere(f"{paths}/target", radius=0.06, color=TARGET_COLOUR, visible=False)
+        self.target = Cached(
+            add.add_icosphere(f"{paths}/target", radius=0.06, color=TARGET_COLOUR, visible=False),
+            outbox,
         )
-        self.target_drop = _Cached(
+        self.target_drop = Cached(
             add.add_line_segments(
                 f"{paths}/target_drop",
                 points=np.zeros((1, 2, 3), np.float32),
                 colors=TARGET_COLOUR,
                 visible=False,
-            )
+            ),
+            outbox,
         )
-        self.mission_points = _Cached(
+        self.mission_points = Cached(
             add.add_point_cloud(
                 f"{paths}/mission_points",
                 points=np.zeros((1, 3), np.float32),
@@ -220,17 +225,19 @@ class VehicleView:
                 point_size=0.12,
                 point_shape="circle",
                 visible=False,
-            )
+            ),
+            outbox,
         )
-        self.mission_path = _Cached(
+        self.mission_path = Cached(
             add.add_line_segments(
                 f"{paths}/mission_path",
                 points=np.zeros((1, 2, 3), np.float32),
                 colors=MISSION_COLOUR,
                 visible=False,
-            )
+            ),
+            outbox,
         )
-        self.home = _Cached(add.add_frame(f"{paths}/home", show_axes=False, visible=False))
+        self.home = Cached(add.add_frame(f"{paths}/home", show_axes=False, visible=False), outbox)
         add.add_cylinder(
             f"{paths}/home/pad", radius=0.3, height=0.004, color=HOME_COLOUR, opacity=0.5
         )
@@ -242,7 +249,7 @@ class VehicleView:
         self._target_last: tuple[float, ...] | None = None
         self._state_key: tuple[Any, ...] | None = None
 
-    def _add_manipulator(self, add: Any, root: str) -> None:
+    def _add_manipulator(self, add: Any, root: str, outbox: Outbox) -> None:
         bx, _, bz = g.MANIPULATOR_BASE_FRD_M
         gx, _, gz = g.GRIPPER_FRD_M
         length = math.hypot(gx - bx, gz - bz)
@@ -259,24 +266,26 @@ class VehicleView:
             self.jaws.append(
                 (
                     side,
-                    _Cached(
+                    Cached(
                         add.add_box(
                             f"{root}/gripper_{name}",
                             dimensions=(0.05, 0.008, 0.03),
                             position=(gx + 0.02, side * 0.5 * g.JAW_GAP_OPEN_M, gz),
                             color=MANIPULATOR_COLOUR,
-                        )
+                        ),
+                        outbox,
                     ),
                 )
             )
-        self.payload = _Cached(
+        self.payload = Cached(
             add.add_box(
                 f"{root}/payload",
                 dimensions=(1.0, 1.0, 1.0),
                 position=(gx + 0.02, 0.0, gz),
                 color=PAYLOAD_COLOUR,
                 visible=False,
-            )
+            ),
+            outbox,
         )
 
     # ------------------------------------------------------------------ per frame
@@ -307,16 +316,16 @@ class VehicleView:
 
     def _update_body(self, track: VehicleTrack, dt_s: float, alive: bool) -> None:
         """Pose, arms, rotors, gripper, payload and label from the track."""
-        self.body.set("position", _round(g.ned_to_scene(track.pos_ned_m)))
-        self.body.set("wxyz", _round(g.body_to_scene(track.q_body_ned), 5))
+        self.body.set_near("position", _finite(g.ned_to_scene(track.pos_ned_m)), POSITION_EPS_M)
+        self.body.set_rotation("wxyz", g.body_to_scene(track.q_body_ned), ANGLE_EPS_RAD)
         for i in range(4):
             beta = track.arm_angle_rad[i]
             beta = beta if math.isfinite(beta) else 0.0
-            self.arms[i].set("wxyz", _round(g.arm_orientation(i, beta), 5))
+            self.arms[i].set_rotation("wxyz", g.arm_orientation(i, beta), ANGLE_EPS_RAD)
             omega = track.rotor_rad_s[i]
             step = g.blade_phase_step(omega, g.ROTOR_SPINS[i], dt_s)
             self.blade_phase[i] = (self.blade_phase[i] + step) % (2.0 * math.pi) if step else 0.0
-            self.blades[i].set("wxyz", _round(g.q_axis("z", self.blade_phase[i]), 4))
+            self.blades[i].set_rotation("wxyz", g.q_axis("z", self.blade_phase[i]), ANGLE_EPS_RAD)
             level = round(omega / 10.0) * 10.0 if math.isfinite(omega) else 0.0
             self.disks[i].set("color", g.rotor_colour(level))
             self.disks[i].set("opacity", round(g.rotor_opacity(level), 3))
@@ -339,7 +348,7 @@ class VehicleView:
             self._trail_last = last
             pts = np.array([g.ned_to_scene(p) for p in trail], dtype=np.float32)
             seg = np.stack([pts[:-1], pts[1:]], axis=1)
-            self.trail.handle.points = seg
+            self.trail.put("points", seg)
         target = track.target_ned_m()
         if target is not None and _at(track.pos_ned_m, target):
             target = None  # holding where it is: the ball would only hide the vehicle
@@ -351,7 +360,7 @@ class VehicleView:
             if p != self._target_last:
                 self._target_last = p
                 drop = np.array([[p, (p[0], p[1], 0.0)]], dtype=np.float32)
-                self.target_drop.handle.points = drop
+                self.target_drop.put("points", drop)
         items = track.mission_ned_m()
         key = (tuple(items), track.mission_seq)
         if key != self._mission_key:
@@ -361,14 +370,14 @@ class VehicleView:
             self.mission_path.set("visible", len(items) > 1)
             if shown:
                 pts = np.array([g.ned_to_scene(p) for _, p in items], dtype=np.float32)
-                self.mission_points.handle.points = pts
+                self.mission_points.put("points", pts)
                 colours = np.array(
                     [TARGET_COLOUR if s == track.mission_seq else MISSION_COLOUR for s, _ in items],
                     dtype=np.uint8,
                 )
-                self.mission_points.handle.colors = colours
+                self.mission_points.put("colors", colours)
                 if len(items) > 1:
-                    self.mission_path.handle.points = np.stack([pts[:-1], pts[1:]], axis=1)
+                    self.mission_path.put("points", np.stack([pts[:-1], pts[1:]], axis=1))
         home = track.home
         self.home.set("visible", home is not None)
         if home is not None:
