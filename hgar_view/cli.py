@@ -174,8 +174,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         source.close()
         LOG.error("cannot serve on %s:%d: %s", args.host, args.port, exc)
         return EXIT_RUNTIME_ERROR
-    if isinstance(source, LiveSource):
-        source.start()
     stopper = _StopOnSignal(viewer)
     signal.signal(signal.SIGINT, stopper)
     signal.signal(signal.SIGTERM, stopper)

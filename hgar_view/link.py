@@ -1,4 +1,4 @@
-"""The viewer's MAVLink connections: UDP sockets, one receive thread, a GCS heartbeat per peer.
+"""The viewer's MAVLink connections: UDP sockets read by the render loop, a GCS heartbeat per peer.
 
 Role: docs/viewer.md 4. A ``Connection`` is one UDP socket:
 
@@ -16,14 +16,13 @@ size other than the one held (MISSION_REQUEST_LIST -> COUNT -> REQUEST_INT x n -
 ACK), retrying a silent step after ``MISSION_RETRY_S``. The viewer never commands the vehicle.
 
 This module reads the wall clock: it is a ground-side client (like ground_station), not part of
-the vehicle. Its socket and thread end with ``close()``.
+the vehicle. Its sockets end with ``close()``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import selectors
 import socket
 import threading
 import time
@@ -42,6 +41,8 @@ GCS_COMPID = hgar.MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_PERIOD_S = 1.0
 TARGET_RATE_HZ = 10.0
 MISSION_RETRY_S = 1.5
+RECV_BUFFER_BYTES = 1 << 20
+"""Receive buffer asked for each socket (the kernel caps it at net.core.rmem_max)."""
 MISSION_TRIES = 3
 RECV_BYTES = 65535
 _ACTIVE = hgar.MAV_STATE_ACTIVE
@@ -131,6 +132,8 @@ class Connection:
         self.endpoint = endpoint
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
+        with contextlib.suppress(OSError):
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER_BYTES)
         self.peers: dict[tuple[str, int], _Peer] = {}
         try:
             if endpoint.mode == "udpin":
@@ -152,7 +155,15 @@ class Connection:
 
 
 class LiveSource:
-    """Receives from every connection into ``fleet`` (under ``lock``) on one thread."""
+    """Receives from every connection into ``fleet`` (under ``lock``) when ``advance`` is called.
+
+    There is no receive thread: the render loop calls ``advance`` once a frame (25 times a
+    second), which reads every datagram waiting on the sockets, decodes the wanted frames, feeds
+    the fleet under one turn of the lock and sends what is due (heartbeats, requests). A vehicle
+    sends a hundred and more frames a second in 50 or more datagrams; waking for each would cost
+    more than reading them, and a frame shows the state as of its own start either way. The
+    sockets' receive buffers (``RECV_BUFFER_BYTES`` asked) hold seconds of ten vehicles' streams.
+    """
 
     def __init__(
         self,
@@ -165,62 +176,53 @@ class LiveSource:
         self.lock = lock
         self._clock = clock
         self.connections = [Connection(e) for e in endpoints]
-        self._selector = selectors.DefaultSelector()
-        for c in self.connections:
-            self._selector.register(c.sock, selectors.EVENT_READ, c)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="hgar-view-link", daemon=True)
         self.frames_in = 0
         self.frames_skipped = 0
         """Frames left undecoded (not wanted, see ``_wanted``)."""
-
-    def start(self) -> None:
-        self._thread.start()
 
     def now_s(self) -> float:
         return self._clock()
 
     def advance(self, dt_wall_s: float) -> None:
-        """Live state advances by itself (the receive thread)."""
+        """Receive what came since the last call and send what is due (see the class)."""
+        self.receive(self._clock())
+
+    def receive(self, now: float) -> None:
+        for c in self.connections:
+            self._drain(c, now)
+            self._periodic(c, now)
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
-        self._selector.close()
         for c in self.connections:
             c.close()
 
-    # ------------------------------------------------------------------ the thread
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            events = self._selector.select(timeout=0.1)
-            now = self._clock()
-            for key, _ in events:
-                self._drain(key.data, now)
-            for c in self.connections:
-                self._periodic(c, now)
-
     def _drain(self, conn: Connection, now: float) -> None:
+        """Read every datagram waiting on the socket, decode the wanted frames, then apply them
+        all under one turn of the lock."""
+        received: list[tuple[_Peer, list[Any]]] = []
         while True:
             try:
                 data, addr = conn.sock.recvfrom(RECV_BYTES)
             except (BlockingIOError, InterruptedError):
-                return
+                break
             except OSError:
-                return  # ICMP port unreachable from a vehicle not (yet) running
+                break  # ICMP port unreachable from a vehicle not (yet) running
             peer = conn.peers.get(addr)
             if peer is None:
                 if conn.endpoint.mode != "udpin":
                     continue  # udpout talks to its one vehicle only
                 peer = conn.peers[addr] = _Peer(addr)
             try:
-                msgs = peer.mav.parse_buffer(self._wanted(data)) or ()
+                msgs = peer.mav.parse_buffer(self._wanted(data))
             except Exception:  # pymavlink raises on some malformed frames; drop the datagram
                 LOG.debug("undecodable datagram from %s", addr)
                 continue
-            with self.lock:
+            if msgs:
+                received.append((peer, msgs))
+        if not received:
+            return
+        with self.lock:
+            for peer, msgs in received:
                 for msg in msgs:
                     if msg.get_type() == "BAD_DATA":
                         continue

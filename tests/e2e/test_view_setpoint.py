@@ -1,9 +1,9 @@
 """The viewer's target follows the vehicle's live setpoint: an hgar-fc flies a takeoff and two
 gotos while an in-process ``hgar-view`` (its live link, fleet and scene, as ``hgar-view`` runs
-them) watches it over UDP. After each command the viewer's target -- the fleet's target and the
-red ball of the scene -- moves to the commanded point while the vehicle is still on its way there
-(so it is the setpoint, not the position). Waits are in vehicle time; no browser (the page is
-test_view_browser.py's job).
+them) watches it over UDP, each render frame reading the sockets. After each command the viewer's
+target -- the fleet's target and the red ball of the scene -- moves to the commanded point while
+the vehicle is still on its way there (so it is the setpoint, not the position). Waits are in
+vehicle time; no browser (the page is test_view_browser.py's job).
 """
 
 from __future__ import annotations
@@ -37,16 +37,22 @@ def watched(launch) -> Iterator[tuple]:
         [Endpoint("udpout", "127.0.0.1", vehicle.gcs_port)], Fleet(), threading.Lock()
     )
     viewer = Viewer(source, "setpoint test", port=0)
-    source.start()
     try:
         yield vehicle, gcs, viewer
     finally:
         viewer.close()
 
 
+def _rendered(viewer: Viewer, sysid: int) -> bool:
+    """One render frame (it also receives: the viewer reads its sockets once a frame); whether
+    the vehicle has a track."""
+    viewer.frame(time.monotonic())
+    return sysid in viewer.source.fleet.tracks
+
+
 def _shown(viewer: Viewer, sysid: int) -> tuple[tuple | None, tuple | None]:
     """One render frame; the fleet's target (NED) and the scene's target ball (scene axes)."""
-    viewer.frame(time.monotonic())
+    _rendered(viewer, sysid)
     track = viewer.source.fleet.tracks.get(sysid)
     view = viewer.views.get(sysid)
     if track is None or view is None:
@@ -76,7 +82,7 @@ def _follows(viewer: Viewer, gcs, sysid: int, ned: tuple[float, float, float]) -
 def test_viewer_target_follows_takeoff_and_gotos(watched) -> None:
     vehicle, gcs, viewer = watched
     sysid = vehicle.sysid
-    gcs.wait_for(lambda c: sysid in viewer.source.fleet.tracks, FLIGHT_GUARD_S, "a track")
+    gcs.wait_for(lambda c: _rendered(viewer, sysid), FLIGHT_GUARD_S, "a track")
     assert _shown(viewer, sysid)[0] is None  # on the ground, disarmed: no setpoint yet
     gcs.arm()
     gcs.takeoff(2.5)
@@ -89,7 +95,8 @@ def test_viewer_target_follows_takeoff_and_gotos(watched) -> None:
         away = _follows(viewer, gcs, sysid, (north, east, -alt))
         assert away > 1.0, "the target appeared only once the vehicle was there"
     # the altitude plot's setpoint series follows it too (altitude above home = -z)
-    gcs.sleep(0.5)  # LOCAL_POSITION_NED frames after the target changed
+    start = gcs.vehicle_time_s  # LOCAL_POSITION_NED frames after the target changed
+    gcs.wait_for(lambda c: _rendered(viewer, sysid) and c.vehicle_time_s - start >= 0.5, 5.5)
     with viewer.source.lock:
         setpoints = list(viewer.source.fleet.tracks[sysid].plots.alt_setpoint_m)
     assert setpoints[-1] == pytest.approx(3.0, abs=TOLERANCE_M)
