@@ -32,7 +32,7 @@ from typing import Any
 
 from hgar_view.dialect import hgar
 from hgar_view.telemetry import HANDLERS, Fleet, MissionPoint, VehicleTrack
-from hgar_view.wire import frame_ids, frame_size
+from hgar_view.wire import V1_MAGIC, V2_MAGIC, frame_ids, frame_size
 
 LOG = logging.getLogger("hgar-view")
 
@@ -55,7 +55,18 @@ WANTED_IDS: frozenset[int] = frozenset(
 )
 """Message ids the viewer decodes: what the fleet reads, and the mission download's answers."""
 _ATTITUDE = hgar.MAVLINK_MSG_ID_ATTITUDE
+V2_MAGIC_BYTE = bytes([V2_MAGIC])
+V1_MAGIC_BYTE = bytes([V1_MAGIC])
 _ESC_STATUS = hgar.MAVLINK_MSG_ID_ESC_STATUS
+
+
+def _next_magic(data: bytes, i: int) -> int:
+    """Index of the first MAVLink magic byte at or after ``i`` (``len(data)`` when none)."""
+    v2 = data.find(V2_MAGIC_BYTE, i)
+    v1 = data.find(V1_MAGIC_BYTE, i)
+    if v2 < 0:
+        return v1 if v1 >= 0 else len(data)
+    return v2 if v1 < 0 else min(v1, v2)
 
 
 class LinkError(ValueError):
@@ -178,7 +189,10 @@ class LiveSource:
         self.connections = [Connection(e) for e in endpoints]
         self.frames_in = 0
         self.frames_skipped = 0
-        """Frames left undecoded (not wanted, see ``_wanted``)."""
+        """Frames left undecoded (not wanted, see ``_decode``)."""
+        self.frames_bad = 0
+        """Wanted frames that did not decode (bad CRC or length), torn frames and runs of bytes
+        that start none."""
 
     def now_s(self) -> float:
         return self._clock()
@@ -212,11 +226,7 @@ class LiveSource:
                 if conn.endpoint.mode != "udpin":
                     continue  # udpout talks to its one vehicle only
                 peer = conn.peers[addr] = _Peer(addr)
-            try:
-                msgs = peer.mav.parse_buffer(self._wanted(data))
-            except Exception:  # pymavlink raises on some malformed frames; drop the datagram
-                LOG.debug("undecodable datagram from %s", addr)
-                continue
+            msgs = self._decode(peer.mav, data)
             if msgs:
                 received.append((peer, msgs))
         if not received:
@@ -224,26 +234,28 @@ class LiveSource:
         with self.lock:
             for peer, msgs in received:
                 for msg in msgs:
-                    if msg.get_type() == "BAD_DATA":
-                        continue
                     self.frames_in += 1
                     track = self.fleet.feed(msg, now)
                     if track is not None:
                         self._on_vehicle_message(conn, peer, track, msg, now)
 
-    def _wanted(self, data: bytes) -> bytes:
-        """The frames of a datagram worth decoding (``WANTED_IDS``; ATTITUDE only until the
-        vehicle's quaternion came, ESC_STATUS only until its HGAR_STATUS came): the parser is the
-        viewer's largest cost, a header read is nearly free. From the first byte that starts no
-        frame on, the rest goes to the parser whole (it resynchronises, as on any garbage)."""
-        parts = []
+    def _decode(self, mav: Any, data: bytes) -> list[Any]:
+        """The wanted frames of a datagram, decoded (``WANTED_IDS``; ATTITUDE only until the
+        vehicle's quaternion came, ESC_STATUS only until its HGAR_STATUS came). Frames are cut by
+        their headers (``hgar_view.wire``): a header read is nearly free, pymavlink's decoding the
+        viewer's largest cost per frame, so only wanted frames are decoded (and CRC-checked), each
+        by ``mav.decode`` on its own bytes rather than through the byte-wise parser. A byte that
+        starts no frame, a torn frame or a wanted frame that fails to decode (bad CRC or length)
+        is stepped over to the next magic byte, as a parser resynchronises on garbage."""
+        out: list[Any] = []
         i, n = 0, len(data)
         tracks = self.fleet.tracks
         while i < n:
             size = frame_size(data, i)
             if size == 0 or i + size > n:
-                parts.append(data[i:])
-                break
+                self.frames_bad += 1
+                i = _next_magic(data, i + 1)
+                continue
             msg_id, sysid = frame_ids(data, i)
             if msg_id in WANTED_IDS:
                 track = tracks.get(sysid)
@@ -251,13 +263,18 @@ class LiveSource:
                     (msg_id == _ATTITUDE and track.quaternion_seen)
                     or (msg_id == _ESC_STATUS and track.hgar_seen)
                 ):
-                    parts.append(data[i : i + size])
+                    try:
+                        out.append(mav.decode(bytearray(data[i : i + size])))
+                    except Exception:  # pymavlink raises MAVError and others on a bad frame
+                        self.frames_bad += 1
+                        i = _next_magic(data, i + 1)
+                        continue
                 else:
                     self.frames_skipped += 1
             else:
                 self.frames_skipped += 1
             i += size
-        return b"".join(parts)
+        return out
 
     def _periodic(self, conn: Connection, now: float) -> None:
         for peer in conn.peers.values():

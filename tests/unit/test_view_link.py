@@ -42,10 +42,7 @@ LPN = hgar.MAVLink_local_position_ned_message(100, 1.0, 2.0, -3.0, 0, 0, 0)
 
 
 def _decoded(source: LiveSource, data: bytes) -> list[str]:
-    parser = hgar.MAVLink(None)
-    parser.robust_parsing = True
-    msgs = parser.parse_buffer(source._wanted(data)) or ()
-    return [m.get_type() for m in msgs if m.get_type() != "BAD_DATA"]  # as the link drops it
+    return [m.get_type() for m in source._decode(hgar.MAVLink(None), data)]
 
 
 def test_headers_give_size_id_and_sender() -> None:
@@ -70,8 +67,19 @@ def test_only_wanted_frames_are_decoded() -> None:
         for m in hgar.MAVLink(None).parse_buffer(_pack(HB, QUAT)) or ():
             source.fleet.feed(m, 0.0)
         assert _decoded(source, data) == ["HEARTBEAT", "LOCAL_POSITION_NED"]
-        # signed and MAVLink 1 frames are cut by their own lengths; garbage goes to the parser
+        # signed and MAVLink 1 frames are cut by their own lengths; garbage is stepped over
         mixed = _pack(GPS, key=b"k" * 32) + _pack(HB, v1=True) + b"\x01\x02junk" + _pack(LPN)
         assert _decoded(source, mixed) == ["HEARTBEAT", "LOCAL_POSITION_NED"]
+        assert source.frames_bad == 1  # the junk, stepped over to the next frame
+        # a wanted frame with a bad CRC is dropped; the frames after it still decode
+        hb = bytearray(_pack(HB))
+        hb[-1] ^= 0xFF
+        assert _decoded(source, bytes(hb) + _pack(LPN)) == ["LOCAL_POSITION_NED"]
+        assert source.frames_bad == 2
+        # a torn last frame is dropped
+        assert _decoded(source, _pack(LPN) + _pack(LPN)[:-3]) == ["LOCAL_POSITION_NED"]
+        assert source.frames_bad == 3
+        decoded = source._decode(hgar.MAVLink(None), _pack(LPN, sysid=7))
+        assert (decoded[0].get_srcSystem(), decoded[0].x, decoded[0].z) == (7, 1.0, -3.0)
     finally:
         source.close()
