@@ -6,13 +6,19 @@ Figures (printed by ``tools/bench.py``, not asserted; the issue's targets in bra
   the viewer (each frame re-sends every vehicle's pose, arm angles and rotor state that changed:
   the page shows state at this rate), from its exit summary, while 1 or 10 hgar-fc instances run
   at real time and one headless Chromium shows the page.
-* ``view_cpu_share_1v`` [<= 0.05, of one core], ``view_cpu_share_10v``: the viewer process's CPU
-  (all its threads: MAVLink receive, render loop, web server) per wall second, from /proc.
+* ``view_cpu_share_1v`` [<= 0.05, of one core], ``view_cpu_share_10v``: the viewer process's own
+  CPU time (user + system of all its threads: MAVLink receive, render loop, web server; from
+  /proc/<pid>/stat) per wall second while the page is open. Only the viewer process counts: not
+  the browser, not the vehicles, not the machine's load (which still slows every instruction the
+  viewer runs: compare with ``reference_step`` of the same run and ``view_load_avg_*``).
+* ``view_cpu_share_nobrowser_1v``, ``view_cpu_share_nobrowser_10v``: the same with no page open
+  (measured first, in the same run).
+* ``view_load_avg_1v``, ``view_load_avg_10v``: the 1-minute load average at the end of the run.
 * ``view_browser_cpu_share_1v``: the headless browser's CPU (all its processes) per wall second,
   for information: it renders WebGL in software here, which a machine with a GPU does not.
 
-Without Debian's chromium or Playwright the browser figures are absent (the viewer's own figures
-are then measured with no page open) and a line on stderr says why.
+Without Debian's chromium or Playwright the figures with a page open are absent and a line on
+stderr says why.
 """
 
 from __future__ import annotations
@@ -46,6 +52,13 @@ def _cpu_s(pids: list[int]) -> float:
             continue
         total += int(fields[11]) + int(fields[12])
     return total / _TICKS
+
+
+def _cpu_share(pid: int) -> float:
+    """CPU seconds of one process per wall second over ``MEASURE_S``."""
+    c0, t0 = _cpu_s([pid]), time.perf_counter()
+    time.sleep(MEASURE_S)
+    return (_cpu_s([pid]) - c0) / (time.perf_counter() - t0)
 
 
 def _descendants(root: int) -> list[int]:
@@ -86,8 +99,11 @@ def _measure(n_vehicles: int, tag: str) -> dict[str, float]:
             vehicles.append(_start())
         viewer, url = _start_viewer([GCS_LOCAL_PORT_BASE + n for _, n in vehicles])
         try:
+            time.sleep(WARMUP_S)
+            figures[f"view_cpu_share_nobrowser_{tag}"] = _cpu_share(viewer.pid)
             others = [viewer.pid, *(proc.pid for proc, _ in vehicles)]
             figures.update(_with_browser(viewer, url, tag, others))
+            figures[f"view_load_avg_{tag}"] = os.getloadavg()[0]
         finally:
             viewer.send_signal(signal.SIGTERM)
             out, _ = viewer.communicate(timeout=30)
@@ -114,12 +130,8 @@ def _with_browser(
     except ImportError:
         sync_playwright = None
     if sync_playwright is None or not CHROMIUM.exists():
-        print("viewer bench: no chromium/playwright; the viewer runs with no page", file=sys.stderr)
-        time.sleep(WARMUP_S)
-        c0, t0 = _cpu_s([viewer.pid]), time.perf_counter()
-        time.sleep(MEASURE_S)
-        wall = time.perf_counter() - t0
-        return {f"view_cpu_share_{tag}": (_cpu_s([viewer.pid]) - c0) / wall}
+        print("viewer bench: no chromium/playwright; no figures with a page open", file=sys.stderr)
+        return {}
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_FLAGS))
         try:
