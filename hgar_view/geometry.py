@@ -178,6 +178,19 @@ def arm_orientation(i: int, beta_rad: float) -> Quat:
     return q_mul(q_axis("z", arm_heading_rad(i)), q_axis("y", beta_rad))
 
 
+BLADE_HUB_ARM_M: Vec3 = (ARM_TUBE_M, 0.0, -PROP_LIFT_M)
+"""The rotor hub (blade centre) in its arm's frame: at the tube's end, PROP_LIFT_M above it."""
+
+
+def blade_pose_frd(i: int, beta_rad: float, phase_rad: float) -> tuple[Vec3, Quat]:
+    """Centre and orientation of rotor i's blade in FRD: the arm frame (at the pivot, rotated by
+    ``arm_orientation``) carrying the hub ``BLADE_HUB_ARM_M``, then the spin q_z(phase)."""
+    q_arm = arm_orientation(i, beta_rad)
+    px, py, pz = arm_pivot_frd_m(i)
+    hx, hy, hz = q_rotate(q_arm, BLADE_HUB_ARM_M)
+    return (px + hx, py + hy, pz + hz), q_mul(q_arm, q_axis("z", phase_rad))
+
+
 def rotor_hub_frd_m(i: int, beta_rad: float) -> Vec3:
     """Rotor hub of arm i at fold angle beta, FRD from the geometric centre [m].
 

@@ -5,10 +5,11 @@ Role: docs/viewer.md 2. ``VehicleView`` builds the viser scene nodes of one vehi
 
 * ``/vehicles/<sysid>``: the FRD body frame, at ``ned_to_scene(p)`` with ``body_to_scene(q)``;
   under it the body box, the four arm frames (``arm_orientation(i, beta_i)`` at the pivots) each
-  with its tube, motor, propeller disk (colour and opacity by rotor speed) and a blade that turns at
-  ``BLADE_VISUAL_GAIN`` x omega (parked along the arm when stopped), the two driven wheels and the
-  two casters, the manipulator with its gripper jaws (open/closed) and the payload cube (edge from
-  the mass), and a label.
+  with its tube, motor and propeller disk (colour and opacity by rotor speed), the four blades as
+  one batched mesh (``blade_pose_frd``: on the arms, turning at ``BLADE_VISUAL_GAIN`` x omega,
+  parked along the arm when stopped; one message a frame for the four while they spin), the two
+  driven wheels and the two casters, the manipulator with its gripper jaws (open/closed) and the
+  payload cube (edge from the mass), and a label.
 * ``/paths/<sysid>/...``: trail (line through the CG history), target (setpoint or current mission
   item, with a drop line; not drawn while the vehicle is within ``TARGET_AT_M`` of it, holding
   there), mission items (points and their path), home (a ring and "H").
@@ -77,6 +78,16 @@ def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
     )
 
 
+def _box_mesh(dx: float, dy: float, dz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (8, 3) and triangles (12, 3) of a box of these edges centred on the origin."""
+    signs = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    vertices = np.array([(0.5 * dx * x, 0.5 * dy * y, 0.5 * dz * z) for x, y, z in signs])
+    # vertex k = 4 (x > 0) + 2 (y > 0) + (z > 0); two triangles per face, wound outwards
+    quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
+    faces = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], np.uint32)
+    return vertices.astype(np.float32), faces
+
+
 def add_world(scene: Any) -> None:
     """Ground grid (1 m cells, 5 m sections) in the scene's x-y plane (east-north), z up."""
     scene.set_up_direction("+z")
@@ -116,7 +127,6 @@ class VehicleView:
         )
         add.add_frame(f"{root}/axes", axes_length=0.12, axes_radius=0.004, origin_radius=0.0)
         self.arms: list[Cached] = []
-        self.blades: list[Cached] = []
         self.disks: list[Cached] = []
         self.blade_phase = [0.0, 0.0, 0.0, 0.0]
         for i in range(4):
@@ -162,13 +172,25 @@ class VehicleView:
                     outbox,
                 )
             )
-            blade = add.add_frame(f"{arm}/blade", show_axes=False, position=hub)
-            self.blades.append(Cached(blade, outbox))
-            add.add_box(
-                f"{arm}/blade/bar",
-                dimensions=(2.0 * g.PROP_RADIUS_M, 0.025, 0.004),
-                color=BLADE_COLOUR,
-            )
+        vertices, faces = _box_mesh(2.0 * g.PROP_RADIUS_M, 0.025, 0.004)
+        poses = [g.blade_pose_frd(i, 0.0, 0.0) for i in range(4)]
+        self.blades = Cached(
+            add.add_batched_meshes_simple(
+                f"{root}/blades",
+                vertices,
+                faces,
+                batched_wxyzs=np.array([q for _, q in poses], np.float32),
+                batched_positions=np.array([p for p, _ in poses], np.float32),
+                batched_colors=BLADE_COLOUR,
+                lod="off",
+                side="double",
+                cast_shadow=False,
+                receive_shadow=False,
+            ),
+            outbox,
+        )
+        self._blades_sent: tuple[list[float], list[float]] = ([0.0] * 4, [0.0] * 4)
+        """(arm angles, blade phases) [rad] of the blade poses last sent."""
         for wheel in g.WHEELS:
             if wheel.driven:
                 add.add_cylinder(
@@ -318,17 +340,19 @@ class VehicleView:
         """Pose, arms, rotors, gripper, payload and label from the track."""
         self.body.set_near("position", _finite(g.ned_to_scene(track.pos_ned_m)), POSITION_EPS_M)
         self.body.set_rotation("wxyz", g.body_to_scene(track.q_body_ned), ANGLE_EPS_RAD)
+        betas = []
         for i in range(4):
             beta = track.arm_angle_rad[i]
             beta = beta if math.isfinite(beta) else 0.0
+            betas.append(beta)
             self.arms[i].set_rotation("wxyz", g.arm_orientation(i, beta), ANGLE_EPS_RAD)
             omega = track.rotor_rad_s[i]
             step = g.blade_phase_step(omega, g.ROTOR_SPINS[i], dt_s)
             self.blade_phase[i] = (self.blade_phase[i] + step) % (2.0 * math.pi) if step else 0.0
-            self.blades[i].set_rotation("wxyz", g.q_axis("z", self.blade_phase[i]), ANGLE_EPS_RAD)
             level = round(omega / 10.0) * 10.0 if math.isfinite(omega) else 0.0
             self.disks[i].set("color", g.rotor_colour(level))
             self.disks[i].set("opacity", round(g.rotor_opacity(level), 3))
+        self._update_blades(betas)
         gap = g.jaw_gap_m(track.gripper_closed)
         gx, _, gz = g.GRIPPER_FRD_M
         for side, jaw in self.jaws:
@@ -339,6 +363,24 @@ class VehicleView:
             self.payload.set("scale", (edge, edge, edge))
         text = f"sysid {track.sysid}" + ("" if alive else " (lost)")
         self.label.set("text", text)
+
+    def _update_blades(self, betas: list[float]) -> None:
+        """The four blades are one batched mesh (one message for all four): resent when an arm or
+        a blade turned more than ANGLE_EPS_RAD since the poses last sent, the positions only when
+        an arm did."""
+        sent_betas, sent_phases = self._blades_sent
+        arms_moved = any(abs(b - s) > ANGLE_EPS_RAD for b, s in zip(betas, sent_betas, strict=True))
+        spun = any(
+            abs(math.remainder(p - s, 2.0 * math.pi)) > ANGLE_EPS_RAD
+            for p, s in zip(self.blade_phase, sent_phases, strict=True)
+        )
+        if not (arms_moved or spun):
+            return
+        poses = [g.blade_pose_frd(i, betas[i], self.blade_phase[i]) for i in range(4)]
+        self.blades.put("batched_wxyzs", np.array([q for _, q in poses], np.float32))
+        if arms_moved:
+            self.blades.put("batched_positions", np.array([p for p, _ in poses], np.float32))
+        self._blades_sent = (list(betas) if arms_moved else sent_betas, list(self.blade_phase))
 
     def _update_paths(self, track: VehicleTrack) -> None:
         trail = track.trail_ned_m

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
+import numpy as np
 import pytest
 
 from hgar_view import geometry as g
@@ -140,23 +141,47 @@ def test_frames_send_only_what_moved_beyond_a_visible_threshold(viewer: Viewer) 
     assert viewer.stats.writes == writes
     fed(hgar_status(angles=(1.0, 1.0 + 2.0 * ANGLE_EPS_RAD, 1.0, 1.0)), fleet=fleet)
     viewer.frame(0.24)
-    assert viewer.stats.writes == writes + 1
+    assert viewer.stats.writes == writes + 3  # the arm, and the blades' orientations and positions
     arm = viewer.views[1].arms[1].handle
     assert tuple(arm.wxyz) == pytest.approx(g.arm_orientation(1, 1.0 + 2.0 * ANGLE_EPS_RAD))
 
 
+def _angle(q: Sequence[float], r: Sequence[float]) -> float:
+    return 2.0 * math.acos(min(1.0, abs(sum(a * b for a, b in zip(q, r, strict=True)))))
+
+
 def test_spinning_rotors_turn_the_blades_every_frame(viewer: Viewer) -> None:
     fleet = viewer.source.fleet
-    fed(heartbeat(), hgar_status(angles=(0.0,) * 4, omega=(400, 400, 400, 400)), fleet=fleet)
-    fed(position(1000, 0.0), fleet=fleet)
+    omega = (100.0, 80.0, 100.0, 60.0)
+    fed(heartbeat(), hgar_status(angles=(0.0,) * 4, omega=omega), position(1000, 0.0), fleet=fleet)
     viewer.frame(0.0)
-    blade = viewer.views[1].blades[0].handle
-    before = tuple(blade.wxyz)
+    blades = viewer.views[1].blades.handle  # one batched mesh: four blades, one message
+    before = np.array(blades.batched_wxyzs)
+    writes = viewer.stats.writes
     viewer.frame(0.04)  # the same reported state, but the blades turn
-    after = tuple(blade.wxyz)
-    turned = 2.0 * math.acos(min(1.0, abs(sum(a * b for a, b in zip(before, after, strict=True)))))
-    step = abs(g.blade_phase_step(400.0, g.ROTOR_SPINS[0], 0.04))
-    assert turned == pytest.approx(step, abs=1e-6) and turned > ANGLE_EPS_RAD
+    after = np.array(blades.batched_wxyzs)
+    assert viewer.stats.writes == writes + 1  # the four orientations; the positions stay
+    for i in range(4):
+        step = abs(g.blade_phase_step(omega[i], g.ROTOR_SPINS[i], 0.04))
+        assert _angle(before[i], after[i]) == pytest.approx(step, abs=1e-5)
+        assert step > ANGLE_EPS_RAD
+
+
+@pytest.mark.parametrize("beta_deg", [0.0, 40.0, 85.0])
+def test_the_blades_ride_on_the_arms(viewer: Viewer, beta_deg: float) -> None:
+    """Hub at r_p + L1 cos(beta) - lift sin(beta) from the centre, L1 sin(beta) + lift cos(beta)
+    above the pivot plane (the arm frame q_z(psi) q_y(beta), the hub lift above the tube)."""
+    beta = math.radians(beta_deg)
+    fleet = viewer.source.fleet
+    fed(heartbeat(), hgar_status(angles=(0.0,) * 4), position(1000, 0.0), fleet=fleet)
+    viewer.frame(0.0)
+    fed(hgar_status(angles=(beta,) * 4), fleet=fleet)
+    viewer.frame(0.04)
+    lift, arm = g.PROP_LIFT_M, g.ARM_TUBE_M
+    for x, y, z in np.array(viewer.views[1].blades.handle.batched_positions):
+        radial = g.PIVOT_RADIUS_M + arm * math.cos(beta) - lift * math.sin(beta)
+        assert math.hypot(x, y) == pytest.approx(radial, abs=1e-6)
+        assert -z == pytest.approx(arm * math.sin(beta) + lift * math.cos(beta), abs=1e-6)
 
 
 def test_a_new_mode_shows_at_once_and_numbers_at_the_panel_period(viewer: Viewer) -> None:
