@@ -150,6 +150,8 @@ class Viewer:
         self.outbox = Outbox()
         self.panel = Panel(self.server.gui, title, self.outbox)
         self._status_key: tuple[Any, ...] | None = None
+        self._placed: set[int] = set()
+        """Clients whose camera a followed frame has placed (see ``_follow``)."""
         self.views: dict[int, VehicleView] = {}
         self.stats = Stats()
         self._panel_due = 0.0
@@ -258,11 +260,7 @@ class Viewer:
             look = (0.0, 0.0, g.CG_HEIGHT_M)
             if track is not None and track.has_position:
                 look = g.ned_to_scene(track.pos_ned_m)
-        look = (look[0], look[1], look[2] + CAMERA_LOOK_UP_M)
-        ox, oy, oz = CAMERA_OFFSET_M
-        with client.atomic():
-            client.camera.position = (look[0] + ox, look[1] + oy, look[2] + oz)
-            client.camera.look_at = look
+        _place(client, (look[0], look[1], look[2] + CAMERA_LOOK_UP_M))
 
     def _chosen_track(self) -> Any:
         chosen = self.panel.selected()
@@ -275,7 +273,14 @@ class Viewer:
         viser moves look_at with the position, so translating the camera by (look - look_at)
         keeps the offset and orbit a person chose and re-centres it on the vehicle."""
         look = (target[0], target[1], target[2] + CAMERA_LOOK_UP_M)
-        for client in self.server.get_clients().values():
+        for client_id, client in self.server.get_clients().items():
+            if client_id not in self._placed:
+                # Placed again at its first followed frame: the pose sent on connect can be
+                # overtaken in the page by its start-up camera, and a vehicle standing still
+                # within the deadband would never move it back.
+                self._placed.add(client_id)
+                _place(client, look)
+                continue
             cam = client.camera
             old = cam.look_at
             if math.dist(old, look) <= FOLLOW_DEADBAND_M:
@@ -287,6 +292,14 @@ class Viewer:
                     pos[1] + look[1] - old[1],
                     pos[2] + look[2] - old[2],
                 )
+
+
+def _place(client: Any, look: tuple[float, float, float]) -> None:
+    """Put a browser's camera at CAMERA_OFFSET_M from ``look``, looking at it."""
+    ox, oy, oz = CAMERA_OFFSET_M
+    with client.atomic():
+        client.camera.position = (look[0] + ox, look[1] + oy, look[2] + oz)
+        client.camera.look_at = look
 
 
 def describe(source: Any) -> str:

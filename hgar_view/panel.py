@@ -129,7 +129,8 @@ def _window(t: Sequence[float], now: float) -> int:
 
 def plot_data(track: VehicleTrack) -> dict[str, tuple[np.ndarray, ...]]:
     """The three plots' arrays (x = vehicle time [s]); NaN where a value was not reported.
-    float32: half the bytes of every redraw, and 1 ms of vehicle time resolved up to 2 h."""
+    float32 (1 ms of vehicle time resolved up to 2 h); viser's uPlot widget casts what it is given
+    to float64 and sends that."""
     p = track.plots
     now = track.t_boot_s if math.isfinite(track.t_boot_s) else 0.0
     out: dict[str, tuple[np.ndarray, ...]] = {}
