@@ -1,4 +1,4 @@
-"""The viewer's MAVLink connections: UDP sockets, one receive thread, a GCS heartbeat per peer.
+"""The viewer's MAVLink connections: UDP sockets read by the render loop, a GCS heartbeat per peer.
 
 Role: docs/viewer.md 4. A ``Connection`` is one UDP socket:
 
@@ -16,14 +16,13 @@ size other than the one held (MISSION_REQUEST_LIST -> COUNT -> REQUEST_INT x n -
 ACK), retrying a silent step after ``MISSION_RETRY_S``. The viewer never commands the vehicle.
 
 This module reads the wall clock: it is a ground-side client (like ground_station), not part of
-the vehicle. Its socket and thread end with ``close()``.
+the vehicle. Its sockets end with ``close()``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import selectors
 import socket
 import threading
 import time
@@ -33,7 +32,7 @@ from typing import Any
 
 from hgar_view.dialect import hgar
 from hgar_view.telemetry import HANDLERS, Fleet, MissionPoint, VehicleTrack
-from hgar_view.wire import frame_ids, frame_size
+from hgar_view.wire import V1_MAGIC, V2_MAGIC, frame_ids, frame_size
 
 LOG = logging.getLogger("hgar-view")
 
@@ -42,6 +41,8 @@ GCS_COMPID = hgar.MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_PERIOD_S = 1.0
 TARGET_RATE_HZ = 10.0
 MISSION_RETRY_S = 1.5
+RECV_BUFFER_BYTES = 1 << 20
+"""Receive buffer asked for each socket (the kernel caps it at net.core.rmem_max)."""
 MISSION_TRIES = 3
 RECV_BYTES = 65535
 _ACTIVE = hgar.MAV_STATE_ACTIVE
@@ -54,7 +55,18 @@ WANTED_IDS: frozenset[int] = frozenset(
 )
 """Message ids the viewer decodes: what the fleet reads, and the mission download's answers."""
 _ATTITUDE = hgar.MAVLINK_MSG_ID_ATTITUDE
+V2_MAGIC_BYTE = bytes([V2_MAGIC])
+V1_MAGIC_BYTE = bytes([V1_MAGIC])
 _ESC_STATUS = hgar.MAVLINK_MSG_ID_ESC_STATUS
+
+
+def _next_magic(data: bytes, i: int) -> int:
+    """Index of the first MAVLink magic byte at or after ``i`` (``len(data)`` when none)."""
+    v2 = data.find(V2_MAGIC_BYTE, i)
+    v1 = data.find(V1_MAGIC_BYTE, i)
+    if v2 < 0:
+        return v1 if v1 >= 0 else len(data)
+    return v2 if v1 < 0 else min(v1, v2)
 
 
 class LinkError(ValueError):
@@ -131,6 +143,8 @@ class Connection:
         self.endpoint = endpoint
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
+        with contextlib.suppress(OSError):
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER_BYTES)
         self.peers: dict[tuple[str, int], _Peer] = {}
         try:
             if endpoint.mode == "udpin":
@@ -152,7 +166,15 @@ class Connection:
 
 
 class LiveSource:
-    """Receives from every connection into ``fleet`` (under ``lock``) on one thread."""
+    """Receives from every connection into ``fleet`` (under ``lock``) when ``advance`` is called.
+
+    There is no receive thread: the render loop calls ``advance`` once a frame (25 times a
+    second), which reads every datagram waiting on the sockets, decodes the wanted frames, feeds
+    the fleet under one turn of the lock and sends what is due (heartbeats, requests). A vehicle
+    sends a hundred and more frames a second in 50 or more datagrams; waking for each would cost
+    more than reading them, and a frame shows the state as of its own start either way. The
+    sockets' receive buffers (``RECV_BUFFER_BYTES`` asked) hold seconds of ten vehicles' streams.
+    """
 
     def __init__(
         self,
@@ -165,83 +187,75 @@ class LiveSource:
         self.lock = lock
         self._clock = clock
         self.connections = [Connection(e) for e in endpoints]
-        self._selector = selectors.DefaultSelector()
-        for c in self.connections:
-            self._selector.register(c.sock, selectors.EVENT_READ, c)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="hgar-view-link", daemon=True)
         self.frames_in = 0
         self.frames_skipped = 0
-        """Frames left undecoded (not wanted, see ``_wanted``)."""
-
-    def start(self) -> None:
-        self._thread.start()
+        """Frames left undecoded (not wanted, see ``_decode``)."""
+        self.frames_bad = 0
+        """Wanted frames that did not decode (bad CRC or length), torn frames and runs of bytes
+        that start none."""
 
     def now_s(self) -> float:
         return self._clock()
 
     def advance(self, dt_wall_s: float) -> None:
-        """Live state advances by itself (the receive thread)."""
+        """Receive what came since the last call and send what is due (see the class)."""
+        self.receive(self._clock())
+
+    def receive(self, now: float) -> None:
+        for c in self.connections:
+            self._drain(c, now)
+            self._periodic(c, now)
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
-        self._selector.close()
         for c in self.connections:
             c.close()
 
-    # ------------------------------------------------------------------ the thread
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            events = self._selector.select(timeout=0.1)
-            now = self._clock()
-            for key, _ in events:
-                self._drain(key.data, now)
-            for c in self.connections:
-                self._periodic(c, now)
-
     def _drain(self, conn: Connection, now: float) -> None:
+        """Read every datagram waiting on the socket, decode the wanted frames, then apply them
+        all under one turn of the lock."""
+        received: list[tuple[_Peer, list[Any]]] = []
         while True:
             try:
                 data, addr = conn.sock.recvfrom(RECV_BYTES)
             except (BlockingIOError, InterruptedError):
-                return
+                break
             except OSError:
-                return  # ICMP port unreachable from a vehicle not (yet) running
+                break  # ICMP port unreachable from a vehicle not (yet) running
             peer = conn.peers.get(addr)
             if peer is None:
                 if conn.endpoint.mode != "udpin":
                     continue  # udpout talks to its one vehicle only
                 peer = conn.peers[addr] = _Peer(addr)
-            try:
-                msgs = peer.mav.parse_buffer(self._wanted(data)) or ()
-            except Exception:  # pymavlink raises on some malformed frames; drop the datagram
-                LOG.debug("undecodable datagram from %s", addr)
-                continue
-            with self.lock:
+            msgs = self._decode(peer.mav, data)
+            if msgs:
+                received.append((peer, msgs))
+        if not received:
+            return
+        with self.lock:
+            for peer, msgs in received:
                 for msg in msgs:
-                    if msg.get_type() == "BAD_DATA":
-                        continue
                     self.frames_in += 1
                     track = self.fleet.feed(msg, now)
                     if track is not None:
                         self._on_vehicle_message(conn, peer, track, msg, now)
 
-    def _wanted(self, data: bytes) -> bytes:
-        """The frames of a datagram worth decoding (``WANTED_IDS``; ATTITUDE only until the
-        vehicle's quaternion came, ESC_STATUS only until its HGAR_STATUS came): the parser is the
-        viewer's largest cost, a header read is nearly free. From the first byte that starts no
-        frame on, the rest goes to the parser whole (it resynchronises, as on any garbage)."""
-        parts = []
+    def _decode(self, mav: Any, data: bytes) -> list[Any]:
+        """The wanted frames of a datagram, decoded (``WANTED_IDS``; ATTITUDE only until the
+        vehicle's quaternion came, ESC_STATUS only until its HGAR_STATUS came). Frames are cut by
+        their headers (``hgar_view.wire``): a header read is nearly free, pymavlink's decoding the
+        viewer's largest cost per frame, so only wanted frames are decoded (and CRC-checked), each
+        by ``mav.decode`` on its own bytes rather than through the byte-wise parser. A byte that
+        starts no frame, a torn frame or a wanted frame that fails to decode (bad CRC or length)
+        is stepped over to the next magic byte, as a parser resynchronises on garbage."""
+        out: list[Any] = []
         i, n = 0, len(data)
         tracks = self.fleet.tracks
         while i < n:
             size = frame_size(data, i)
             if size == 0 or i + size > n:
-                parts.append(data[i:])
-                break
+                self.frames_bad += 1
+                i = _next_magic(data, i + 1)
+                continue
             msg_id, sysid = frame_ids(data, i)
             if msg_id in WANTED_IDS:
                 track = tracks.get(sysid)
@@ -249,13 +263,18 @@ class LiveSource:
                     (msg_id == _ATTITUDE and track.quaternion_seen)
                     or (msg_id == _ESC_STATUS and track.hgar_seen)
                 ):
-                    parts.append(data[i : i + size])
+                    try:
+                        out.append(mav.decode(bytearray(data[i : i + size])))
+                    except Exception:  # pymavlink raises MAVError and others on a bad frame
+                        self.frames_bad += 1
+                        i = _next_magic(data, i + 1)
+                        continue
                 else:
                     self.frames_skipped += 1
             else:
                 self.frames_skipped += 1
             i += size
-        return b"".join(parts)
+        return out
 
     def _periodic(self, conn: Connection, now: float) -> None:
         for peer in conn.peers.values():
