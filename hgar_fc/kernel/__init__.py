@@ -71,10 +71,12 @@ Python module stays the specification."""
 DIRECTIVES = {"language_level": 3, "annotation_typing": False, "binding": True}
 """Cython directives: Python semantics everywhere (no C types from the annotations); a typed
 kernel sets its own in its header."""
-COMPILE_ARGS = ("-O1",)
+COMPILE_ARGS = ("-O1", "-g0")
 """-O1: the generated code is mostly CPython API calls, so -O2 buys little and compiles slower;
-no -ffast-math and no FMA contraction: the C arithmetic rounds as CPython's does."""
-TYPED_COMPILE_ARGS = ("-O2", "-ffp-contract=off")
+no -ffast-math and no FMA contraction: the C arithmetic rounds as CPython's does. -g0 drops the
+debug information the interpreter's own CFLAGS ask for (``-g``): nobody debugs generated C, and
+writing it is a third of the compile time."""
+TYPED_COMPILE_ARGS = ("-O2", "-ffp-contract=off", "-g0")
 """The typed kernels are C arithmetic, where -O2 pays; still no fast-math and no FMA."""
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 _SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
@@ -166,6 +168,7 @@ def build(jobs: int | None = None) -> Path:
             compiler_directives=DIRECTIVES,
             quiet=True,
             language_level=3,
+            nthreads=jobs or os.cpu_count() or 1,
         )
         dist = Distribution({"ext_modules": modules})
         cmd = dist.get_command_obj("build_ext")
