@@ -54,6 +54,8 @@ FIRMWARE_RATE_HZ = 500
 """The fast loop's rate; the supervisor's task rates divide it."""
 NO_DRAG = (0.0, 0.0, 0.0)
 FULL = frozenset({Configuration.AIR, Configuration.GROUND})
+_DRIVE_SETPOINTS = (Drive, DriveTo)
+"""The setpoints served by the ground driver (whose wheel torque ``wheels_driven`` reports)."""
 
 _TRANSFORM_RESULTS = {
     TransformEventKind.DONE: Result.ACCEPTED,
@@ -289,7 +291,8 @@ class FirmwareCore:
             text = payload.update_grab(t_s, sensors.gripper_force_n)
             if text:
                 self.notify(Severity.INFO, text)
-        self.apply_belief()
+        if payload.version != self._payload_version:  # the common tick: no call at all
+            self.apply_belief()
 
     def apply_belief(self) -> None:
         """A new belief re-derives the mass properties of the controllers, the mixer, the
@@ -346,19 +349,21 @@ class FirmwareCore:
         if est is None:
             return None
         t_s = self.t_us * 1e-6
+        seq = self.sequencer
         driver = self.driver
+        transforming = seq.active
         return _new_status(  # tuple.__new__, as in publish(): the fields in ModeInputs' order
             ModeInputs,
             (
                 t_s,
                 est,
-                self.configuration if not self.sequencer.active else self.sequencer.configuration,
+                seq.configuration if transforming else self.configuration,
                 self.armed,
                 self.flying,
                 self.home_ned_m,
                 self.flight.reference_done(t_s),
                 driver.target if driver.reached else None,
-                self.sequencer.active,
+                transforming,
                 self.payload.grabbing,
                 self.params,
                 self.pilot,
@@ -366,30 +371,42 @@ class FirmwareCore:
         )
 
     def publish(self) -> VehicleStatus:
-        """Build the ``VehicleStatus`` from the facts as they stand, and make it the current one."""
+        """Build the ``VehicleStatus`` from the facts as they stand, and make it the current one.
+
+        Runs at least once per tick (docs/architecture.md 2), so it is written for CPython speed:
+        every part bound to a local once, no property or method call where an attribute holds the
+        answer (the estimator's are asked only while it flies, EKF_EN = 1), and the fields given
+        as two tuple displays: a display of more than 30 items is compiled to a list built item
+        by item, while two shorter ones are built on the stack and joined in one step.
+        """
         seq = self.sequencer
-        mode = self.modes.current
-        mode_id = self.modes.current_id
+        modes = self.modes
+        mode = modes.current
+        mode_id = modes.current_id
+        armed = self.armed
         flying = self.flying
         command = self.command
         setpoint = self.setpoint
-        t_s = self.t_us * 1e-6
+        kind = setpoint.__class__
+        t_us = self.t_us
         driver = self.driver
         executor = self.executor
         supervisor = self.supervisor
+        payload = self.payload
+        ekf = self.ekf_enabled
         # tuple.__new__ directly: the NamedTuple's generated __new__ is one more Python call
         # per tick (the fast loop, docs/architecture.md 2); the field order is VehicleStatus's.
         status = self.status = _new_status(
             VehicleStatus,
-            (
-                self.t_us,
-                self.armed,
+            (  # noqa: RUF005 (two displays, not one of 31 items: see the docstring)
+                t_us,
+                armed,
                 mode_id,
-                mode.name,
-                mode.arming_allowed,
+                modes.current_name,
+                modes.current_arming_allowed,
                 seq.configuration if seq.active else self.configuration,
                 self.arms_locked_full,
-                landed_state(flying, self.armed, mode_id, mode.landing()),
+                landed_state(flying, armed, mode_id, mode.landing()),
                 flying,
                 self.est,
                 self.sensors,
@@ -397,21 +414,23 @@ class FirmwareCore:
                 self.home_ned_m,
                 self.home_yaw_rad,
                 seq.status(),
-                self.payload.state,
+                payload.state,
+            )
+            + (
                 self.gripper_closed,
-                self.payload.grabbing,
+                payload.grabbing,
                 supervisor.health,
                 supervisor.failsafe_reason,
                 executor.active,
                 executor.finished,
                 executor.current_seq,
                 mode.position_target(),
-                self.flight.reference_done(t_s),
+                self.flight.reference_done(t_us * 1e-6),
                 driver.target if driver.reached else None,
-                setpoint.__class__ is Idle,
-                setpoint.__class__ in (Drive, DriveTo) and command.wheel_torque_n_m != (0.0, 0.0),
-                self.estimator.status if self.ekf_enabled else None,
-                self.estimator_ready(),
+                kind is Idle,
+                kind in _DRIVE_SETPOINTS and command.wheel_torque_n_m != (0.0, 0.0),
+                self.estimator.status if ekf else None,
+                self.estimator_ready() if ekf else True,  # on the truth: ready (EKF_EN = 0)
                 setpoint,
             ),
         )

@@ -45,26 +45,22 @@ class PayloadBelief:
     """The believed payload and its mass properties."""
 
     def __init__(self, payload_kg: float = 0.0) -> None:
-        self._state = PayloadState(payload_kg, PayloadSource.COMMANDED, mass_properties(payload_kg))
+        self.state = PayloadState(payload_kg, PayloadSource.COMMANDED, mass_properties(payload_kg))
+        """The belief: payload, source, mass properties (a plain attribute: read at 500 Hz)."""
         self.version = 0
         self.explicit = False
         """Commanded or measured since boot (or since PLD_EST_MODE was set to 2): the estimator
         leaves it alone."""
         self._grab_started_s: float | None = None
+        self.grabbing = False
+        """A grab is weighing the payload (``_grab_started_s`` is set); kept with it, since
+        the fast loop asks twice per tick and a property costs a call each time."""
         self._force_sum_n = 0.0
         self._force_count = 0
 
     @property
-    def state(self) -> PayloadState:
-        return self._state
-
-    @property
     def mass(self) -> MassProperties:
-        return self._state.mass
-
-    @property
-    def grabbing(self) -> bool:
-        return self._grab_started_s is not None
+        return self.state.mass
 
     def set(self, payload_kg: float, source: PayloadSource) -> str | None:
         """Believe ``payload_kg``; returns the reason when it is outside the fitted range.
@@ -74,7 +70,7 @@ class PayloadBelief:
             mp = mass_properties(payload_kg)
         except ValueError as exc:
             return str(exc)
-        self._state = PayloadState(mp.payload_kg, source, mp)
+        self.state = PayloadState(mp.payload_kg, source, mp)
         self.version += 1
         self.explicit = source is not PayloadSource.ESTIMATED
         return None
@@ -82,6 +78,7 @@ class PayloadBelief:
     def start_grab(self, t_s: float) -> None:
         """The gripper was commanded closed: wait GRIP_SETTLE_S, then average GRIP_AVERAGE_S."""
         self._grab_started_s = t_s
+        self.grabbing = True
         self._force_sum_n = 0.0
         self._force_count = 0
 
@@ -100,6 +97,7 @@ class PayloadBelief:
         if elapsed < GRIP_SETTLE_S + GRIP_AVERAGE_S:
             return None
         self._grab_started_s = None
+        self.grabbing = False
         measured = self._force_sum_n / (self._force_count * GRAVITY_M_S2)
         clipped = min(max(measured, PAYLOAD_MIN_KG), PAYLOAD_MAX_KG)
         self.set(clipped, PayloadSource.GRIPPER)

@@ -33,6 +33,9 @@ from hgar_fc.interfaces import ActuatorCommand
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 LOCKS_ON = (True, True, True, True)
 NO_TORQUE = (0.0, 0.0)
+_AIR = Configuration.AIR
+"""Bound once: an enum member read through its class costs a metaclass lookup per tick
+(docs/performance.md 5)."""
 
 FLIGHT_SETPOINTS: dict[type, Callable[[FlightController, Any, float], None]] = {
     HoverAt: FlightController.go_to,
@@ -73,7 +76,7 @@ class SetpointRouter:
         t_s: float,
         dt_s: float,
     ) -> ActuatorCommand:
-        air = configuration is Configuration.AIR
+        air = configuration is _AIR
         take = FLIGHT_SETPOINTS.get(type(sp))
         if take is not None and air:
             flight = self.flight

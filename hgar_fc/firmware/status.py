@@ -76,18 +76,28 @@ class VehicleStatus(NamedTuple):
     telemetry's POSITION_TARGET_*)."""
 
 
+_TAKEOFF_MODE = ModeId.TAKEOFF
+_LANDING, _TAKEOFF, _IN_AIR, _ON_GROUND = (
+    LandedState.LANDING,
+    LandedState.TAKEOFF,
+    LandedState.IN_AIR,
+    LandedState.ON_GROUND,
+)
+"""Enum members bound once: ``landed_state`` runs every tick (docs/performance.md 5)."""
+
+
 def landed_state(flying: bool, armed: bool, mode: ModeId, landing: bool) -> LandedState:
     """MAV_LANDED_STATE: TAKEOFF while the Takeoff mode runs armed, LANDING while the mode brings
     the vehicle down (``Mode.landing``), else IN_AIR or ON_GROUND."""
     if flying:
         if landing:
-            return LandedState.LANDING
-        if mode is ModeId.TAKEOFF:
-            return LandedState.TAKEOFF
-        return LandedState.IN_AIR
-    if armed and mode is ModeId.TAKEOFF:
-        return LandedState.TAKEOFF
-    return LandedState.ON_GROUND
+            return _LANDING
+        if mode is _TAKEOFF_MODE:
+            return _TAKEOFF
+        return _IN_AIR
+    if armed and mode is _TAKEOFF_MODE:
+        return _TAKEOFF
+    return _ON_GROUND
 
 
 def arming_context(s: VehicleStatus) -> ArmingContext:

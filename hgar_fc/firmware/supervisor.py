@@ -81,8 +81,8 @@ class Supervisor:
         self._params = params
         self._pilot = pilot
         self._actions = actions
-        self._tasks = tuple((t.run, 1_000_000 // t.rate_hz) for t in SUPERVISOR_TASKS)
-        self._next_us = [0] * len(SUPERVISOR_TASKS)
+        self._schedule = [[0, 1_000_000 // t.rate_hz, t.run] for t in SUPERVISOR_TASKS]
+        """Per task, in table order: [next due time (us), period (us), run]."""
         self.config = FailsafeConfig(0, 0, 0)
         self.health = Health()
         self.failsafe = FailsafeAction.NONE
@@ -109,16 +109,18 @@ class Supervisor:
     def step(self, status: VehicleStatus) -> bool:
         """Run the tasks due at ``status.t_us``; True when one changed what the status shows."""
         t_us = status.t_us
-        next_us = self._next_us
         changed = False
-        for i, (run, period_us) in enumerate(self._tasks):
-            if t_us >= next_us[i]:
-                next_us[i] = t_us + period_us
-                changed = run(self, status) or changed
+        for task in self._schedule:  # one flat list per task: this runs every tick
+            if t_us >= task[0]:
+                task[0] = t_us + task[1]
+                if task[2](self, status):
+                    changed = True
         return changed
 
     def _landing(self, s: VehicleStatus) -> bool:
         flying = s.flying
+        if flying is self._was_flying:  # no edge (both are bools): the common tick
+            return False
         if flying and not self._was_flying:
             self._lifted_since_arm = True
             self._landed_since_s = None

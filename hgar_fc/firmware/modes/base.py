@@ -44,6 +44,8 @@ from hgar_fc.params import ParamRegistry
 AIR_ONLY = frozenset({Configuration.AIR})
 BOTH = frozenset({Configuration.AIR, Configuration.GROUND})
 _TRANSFORMING = frozenset({Configuration.TO_AIR, Configuration.TO_GROUND})
+_AIR = Configuration.AIR
+"""Bound once for ``hold_setpoint``, which runs every tick (docs/performance.md 5)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,7 +193,7 @@ class Mode:
 
 def hold_setpoint(inp: ModeInputs, target: Target) -> Setpoint:
     """Hold ``target``: hover there in AIR configuration, stay (or drive there) on the ground."""
-    if inp.configuration is Configuration.AIR:
+    if inp.configuration is _AIR:
         if not inp.flying and target.pos_ned_m[2] > -0.05:
             return IDLE
         return HoverAt(

@@ -51,6 +51,10 @@ class ModeManager:
         self._notify = notify
         self.current_id = initial
         self.current = modes[initial]
+        self.current_name = self.current.name
+        self.current_arming_allowed = self.current.arming_allowed
+        """The current mode's class attributes, copied at each switch: the status reads them
+        every tick, and a class attribute read through an instance is not a cheap lookup."""
         self._actions = _Actions(notify, post)
         self.pending_commands: list[tuple[ModeId, Command]] = []
         """Commands the current mode issued this tick, with the mode that issued them."""
@@ -72,6 +76,8 @@ class ModeManager:
             self.current.exit(inp)
         self.current_id = mode_id
         self.current = new
+        self.current_name = new.name
+        self.current_arming_allowed = new.arming_allowed
         if inp is not None:
             new.enter(inp, request)
 
