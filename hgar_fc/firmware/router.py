@@ -35,7 +35,7 @@ LOCKS_ON = (True, True, True, True)
 NO_TORQUE = (0.0, 0.0)
 _AIR = Configuration.AIR
 """Bound once: an enum member read through its class costs a metaclass lookup per tick
-(docs/performance.md 5)."""
+(docs/performance.md 6)."""
 
 FLIGHT_SETPOINTS: dict[type, Callable[[FlightController, Any, float], None]] = {
     HoverAt: FlightController.go_to,

@@ -83,7 +83,7 @@ _LANDING, _TAKEOFF, _IN_AIR, _ON_GROUND = (
     LandedState.IN_AIR,
     LandedState.ON_GROUND,
 )
-"""Enum members bound once: ``landed_state`` runs every tick (docs/performance.md 5)."""
+"""Enum members bound once: ``landed_state`` runs every tick (docs/performance.md 6)."""
 
 
 def landed_state(flying: bool, armed: bool, mode: ModeId, landing: bool) -> LandedState:

@@ -45,7 +45,7 @@ AIR_ONLY = frozenset({Configuration.AIR})
 BOTH = frozenset({Configuration.AIR, Configuration.GROUND})
 _TRANSFORMING = frozenset({Configuration.TO_AIR, Configuration.TO_GROUND})
 _AIR = Configuration.AIR
-"""Bound once for ``hold_setpoint``, which runs every tick (docs/performance.md 5)."""
+"""Bound once for ``hold_setpoint``, which runs every tick (docs/performance.md 6)."""
 
 
 @dataclass(frozen=True, slots=True)
