@@ -1,9 +1,11 @@
 """``module:function`` scenarios for the campaign tests (imported by the Dask workers too).
 
-``gated_hover`` makes the cluster tests independent of machine speed: a run announces that it has
-started (a marker file named after its seed, holding its process id) and, for the seeds the test
-gates, waits until the test opens the gate (creates the gate file) before it finishes. So a test
-can interrupt a campaign, or kill the worker in the middle of a run, at a known point.
+``gated_hover`` makes the cluster tests independent of machine speed and of the order in which
+Dask hands runs to its workers: a run announces that it has started (a marker file named after
+its seed, holding its process id), takes the next start slot (the k-th run to start, whatever its
+seed), and from the slot the test gates on waits until the test opens the gate (creates the gate
+file) before it finishes. So a test can interrupt a campaign, or kill the worker in the middle of
+a run, at a known point.
 """
 
 from __future__ import annotations
@@ -27,19 +29,34 @@ def hover_metrics(sim: Simulation, duration_s: float) -> dict[str, float]:
     return {"north_m": north, "east_m": east, "down_m": down, "pid": os.getpid()}
 
 
+def _start_slot(gate: str) -> int:
+    """The number of runs of this campaign that started before this one (an exclusively created
+    ``<gate>.slot-k`` file per run, so two workers never take the same slot)."""
+    k = 0
+    while True:
+        try:
+            os.close(os.open(f"{gate}.slot-{k}", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        except FileExistsError:
+            k += 1
+        else:
+            return k
+
+
 def gated_hover(
     sim: Simulation,
     duration_s: float,
     marker_dir: str,
     gate: str,
-    gated_from_seed: int,
+    gated_from_start: int,
     seed: int,
 ) -> dict[str, Any]:
-    """``hover_metrics``, announcing the start and, from ``gated_from_seed`` on, waiting for the
-    gate file before returning (``seed`` is the run's, given by the engine)."""
+    """``hover_metrics``, announcing the start and, for the runs that start as the
+    ``gated_from_start``-th or later (counted from 0), waiting for the gate file before returning
+    (``seed`` is the run's, given by the engine)."""
     Path(marker_dir, f"started-{seed}-{os.getpid()}").write_text(str(os.getpid()))
+    slot = _start_slot(gate)
     metrics = hover_metrics(sim, duration_s)
-    if seed >= gated_from_seed:
+    if slot >= gated_from_start:
         waited = 0.0
         while not Path(gate).exists():
             time.sleep(GATE_POLL_S)

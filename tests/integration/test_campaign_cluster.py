@@ -77,7 +77,7 @@ initial.yaw_deg = {{ dist = "normal", mean = 0.0, std = 2.0, low = -6.0, high = 
     )
 
 
-def _gated_spec(tmp_path: Path, name: str, runs: int, gated_from_seed: int) -> Path:
+def _gated_spec(tmp_path: Path, name: str, runs: int, gated_from_start: int) -> Path:
     markers = tmp_path / f"{name}-markers"
     markers.mkdir()
     return _write(
@@ -92,7 +92,7 @@ kind = "tests.integration.campaign_scenarios:gated_hover"
 duration_s = 0.2
 marker_dir = "{markers}"
 gate = "{tmp_path / (name + ".gate")}"
-gated_from_seed = {gated_from_seed}
+gated_from_start = {gated_from_start}
 """,
     )
 
@@ -148,7 +148,7 @@ payload_kg = [0.0, 0.05, 0.2, 0.25]
 
 
 def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> None:
-    path = _gated_spec(tmp_path, "resume", runs=6, gated_from_seed=2)
+    path = _gated_spec(tmp_path, "resume", runs=6, gated_from_start=2)
     results_path = tmp_path / "resume.jsonl"
     address = client.scheduler.address
     proc = subprocess.Popen(
@@ -160,7 +160,7 @@ def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> N
         text=True,
     )
     try:
-        # seeds 0 and 1 finish; every other run waits at the closed gate
+        # the first two runs to start finish (Dask picks which); every later one waits at the gate
         _wait_for(
             lambda: results_path.exists() and len(results_path.read_text().splitlines()) == 2,
             "the first two rows",
@@ -172,7 +172,7 @@ def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> N
     assert proc.returncode == 130, err
     assert "resume" in err
     first = Results.load(results_path)
-    assert sorted(r["seed"] for r in first.rows) == [0, 1]
+    assert len({r["seed"] for r in first.rows}) == 2
     (tmp_path / "resume.gate").touch()
     spec = load_spec(path)
     resumed = run(spec, client)
@@ -181,11 +181,12 @@ def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> N
     lines = results_path.read_text().splitlines()
     assert len(lines) == 6 and len({r["run_id"] for r in resumed.rows}) == 6
     # the rows of the first session were kept, not recomputed
-    assert [resumed.rows[i] for i in (0, 1)] == first.rows
+    by_seed = {r["seed"]: r for r in resumed.rows}
+    assert [by_seed[r["seed"]] for r in first.rows] == first.rows
 
 
 def test_worker_killed_mid_run_has_its_run_retried(client, tmp_path) -> None:
-    path = _gated_spec(tmp_path, "kill", runs=6, gated_from_seed=0)
+    path = _gated_spec(tmp_path, "kill", runs=6, gated_from_start=0)
     markers = tmp_path / "kill-markers"
     killed: list[int] = []
 
