@@ -265,6 +265,16 @@ def texts(msgs: Iterable[Any]) -> list[str]:
     ]
 
 
+def quiet_setup() -> tuple[MavlinkEndpoint, Any, Gcs]:
+    """A fresh endpoint and firmware double, a ground station, every default stream off and no
+    command recorded yet: what a protocol test that looks only at replies starts from."""
+    ep, fw = endpoint()
+    gcs = Gcs()
+    quiet_streams(ep, gcs)
+    fw.commands.clear()
+    return ep, fw, gcs
+
+
 def quiet_streams(ep: MavlinkEndpoint, gcs: Gcs, t_us: int = 0, link: object = "default") -> None:
     """Switch every default stream off on ``link`` so protocol tests see only replies."""
     for m in MESSAGES:

@@ -36,20 +36,18 @@ from hgar_fc.firmware.types import (
     Transform,
 )
 from hgar_fc.mavlink.dialect import hgar
-from tests.unit.mavlink_helpers import ORIGIN, Gcs, endpoint, of_type, quiet_streams, texts
+from tests.unit.mavlink_helpers import (
+    ORIGIN,
+    Gcs,
+    of_type,
+    quiet_setup,
+    texts,
+)
 
 NAN = math.nan
 MAV_RESULT_CANCELLED = 6  # upstream common.xml; newer than pymavlink 2.4.50
 R_E = 6_378_137.0
 C = hgar  # MAV_CMD_* and MAV_FRAME_* constants
-
-
-def _setup():
-    ep, fw = endpoint()
-    gcs = Gcs()
-    quiet_streams(ep, gcs)
-    fw.commands.clear()
-    return ep, fw, gcs
 
 
 def _send(ep, gcs, frame, t_us=1000):
@@ -126,7 +124,7 @@ def _approx_equal(a, b, abs_tol: float = 1e-6) -> bool:
 
 @pytest.mark.parametrize(("label", "command", "params", "expected"), MAPPING)
 def test_command_long_maps_to_the_facade_command(label, command, params, expected):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     replies = _send(ep, gcs, gcs.command_long(command, *params))
     (ack,) = of_type(replies, "COMMAND_ACK")
     assert (ack.command, ack.result) == (command, hgar.MAV_RESULT_ACCEPTED)
@@ -136,7 +134,7 @@ def test_command_long_maps_to_the_facade_command(label, command, params, expecte
 
 
 def test_command_int_reposition_uses_dege7_and_the_frame():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     x, y = round(LAT_100N * 1e7), round(LON_50E * 1e7)
     _send(
         ep,
@@ -150,14 +148,14 @@ def test_command_int_reposition_uses_dege7_and_the_frame():
 
 
 def test_amsl_altitudes_are_taken_above_home_not_above_the_origin():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.snap = dataclasses.replace(fw.snap, home_ned_m=(0.0, 0.0, -2.0))  # home 490 m AMSL
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_TAKEOFF, *([NAN] * 6), 500.0))
     assert fw.commands == [Takeoff(10.0)]
 
 
 def test_command_int_takeoff_relative_frame():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _send(
         ep,
         gcs,
@@ -167,7 +165,7 @@ def test_command_int_takeoff_relative_frame():
 
 
 def test_change_speed_minus_one_is_accepted_without_a_command():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     (ack,) = of_type(
         _send(ep, gcs, gcs.command_long(C.MAV_CMD_DO_CHANGE_SPEED, 1, -1)), "COMMAND_ACK"
     )
@@ -184,7 +182,7 @@ def test_change_speed_minus_one_is_accepted_without_a_command():
     ],
 )
 def test_refusal_result_and_reason(result, wire):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Arm] = CommandResult(result, "Arming denied: arms not locked")
     replies = _send(ep, gcs, gcs.command_long(C.MAV_CMD_COMPONENT_ARM_DISARM, 1))
     (ack,) = of_type(replies, "COMMAND_ACK")
@@ -210,7 +208,7 @@ def test_refusal_result_and_reason(result, wire):
     ],
 )
 def test_unusable_parameters_are_denied_with_a_reason(command, params):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     replies = _send(ep, gcs, gcs.command_long(command, *params))
     (ack,) = of_type(replies, "COMMAND_ACK")
     assert ack.result == hgar.MAV_RESULT_DENIED
@@ -220,7 +218,7 @@ def test_unusable_parameters_are_denied_with_a_reason(command, params):
 
 
 def test_unknown_command_is_unsupported():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     replies = _send(ep, gcs, gcs.command_long(C.MAV_CMD_DO_FLIGHTTERMINATION, 1))
     (ack,) = of_type(replies, "COMMAND_ACK")
     assert ack.result == hgar.MAV_RESULT_UNSUPPORTED
@@ -228,7 +226,7 @@ def test_unknown_command_is_unsupported():
 
 
 def test_resend_is_answered_again_and_executed_once():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Arm] = CommandResult(Result.DENIED, "Arming denied: battery critical")
     first = _send(ep, gcs, gcs.command_long(C.MAV_CMD_COMPONENT_ARM_DISARM, 1), 1_000)
     # MAVSDK resends after 0.5 s with confirmation + 1; QGC resends with the same confirmation.
@@ -245,14 +243,14 @@ def test_resend_is_answered_again_and_executed_once():
 
 
 def test_a_different_command_in_between_ends_the_resend_window():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     for t, p1 in ((1000, 1), (200_000, 0), (400_000, 1)):  # arm, disarm, arm again
         _send(ep, gcs, gcs.command_long(C.MAV_CMD_COMPONENT_ARM_DISARM, p1), t)
     assert fw.commands == [Arm(force=False), Disarm(force=False), Arm(force=False)]
 
 
 def test_resends_are_told_apart_by_sender():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     other = Gcs(sysid=254, compid=190)
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND), 1000)
     _send(ep, other, other.command_long(C.MAV_CMD_NAV_LAND), 2000)
@@ -260,7 +258,7 @@ def test_resends_are_told_apart_by_sender():
 
 
 def test_nan_parameters_compare_equal_for_resends():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     for t in (1000, 400_000):
         _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_TAKEOFF, *([NAN] * 7)), t)
     assert fw.commands == [Takeoff(None)]
@@ -271,7 +269,7 @@ def _progress_acks(msgs):
 
 
 def test_fold_is_in_progress_at_two_hz_then_accepted():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
     first = _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 1), 0)
     assert _progress_acks(first) == [(hgar.MAV_RESULT_IN_PROGRESS, 0)]
@@ -292,7 +290,7 @@ def test_fold_is_in_progress_at_two_hz_then_accepted():
 
 
 def test_resend_during_a_long_command_is_not_executed_again():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 2), 0)
     fw.snap = type(fw.snap)(**{**fw.snap.__dict__, "transform_progress": 30})
@@ -312,7 +310,7 @@ def test_resend_during_a_long_command_is_not_executed_again():
 
 
 def test_cancel_then_cancelled():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 1), 0)
     replies = _send(ep, gcs, gcs.command_cancel(C.MAV_CMD_HGAR_TRANSFORM), 100_000)
@@ -324,13 +322,13 @@ def test_cancel_then_cancelled():
 
 
 def test_cancel_without_a_running_command_is_ignored():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _send(ep, gcs, gcs.command_cancel(C.MAV_CMD_HGAR_TRANSFORM), 1000)
     assert fw.commands == []
 
 
 def test_set_mode_message_is_not_acked():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     custom = (4 << 16) | (3 << 24)  # PX4 AUTO / LOITER
     frame = gcs.pack(
         hgar.MAVLink_set_mode_message(1, hgar.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom)
@@ -357,7 +355,7 @@ IGNORE_POS_ACC_RATE = 0b000111 | _ACC_RATE  # MAVSDK set_velocity_ned
 
 
 def test_offboard_local_position_and_velocity_honour_type_mask():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     local = C.MAV_FRAME_LOCAL_NED
     pos_msg = _target_local(local, IGNORE_VEL_ACC_RATE, pos=(1.0, 2.0, -3.0), yaw=0.5)
     vel_msg = _target_local(local, IGNORE_POS_ACC_RATE, vel=(0.5, 0.0, -0.1), yaw=0.5)
@@ -370,7 +368,7 @@ def test_offboard_local_position_and_velocity_honour_type_mask():
 
 
 def test_offboard_body_velocity_is_rotated_by_yaw():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     yaw = fw.snap.euler_rad[2]
     msg = _target_local(C.MAV_FRAME_BODY_NED, IGNORE_POS_ACC_RATE, vel=(2.0, 0.0, 0.0))
     _send(ep, gcs, gcs.pack(msg))
@@ -380,7 +378,7 @@ def test_offboard_body_velocity_is_rotated_by_yaw():
 
 
 def test_offboard_global_int_relative_altitude():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     lat, lon = round(LAT_100N * 1e7), round(LON_50E * 1e7)
     mask = IGNORE_VEL_ACC_RATE | hgar.POSITION_TARGET_TYPEMASK_YAW_IGNORE
     frame = C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -394,14 +392,14 @@ def test_offboard_global_int_relative_altitude():
 
 
 def test_manual_control_is_normalised():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     msg = hgar.MAVLink_manual_control_message(1, 500, -1000, 750, 32767, 0)
     _send(ep, gcs, gcs.pack(msg))
     assert fw.commands == [ManualControl(x=0.5, y=-1.0, z=0.75, r=0.0)]
 
 
 def test_only_gcs_heartbeats_count_as_gcs():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _send(ep, gcs, gcs.heartbeat(hgar.MAV_TYPE_ONBOARD_CONTROLLER))
     assert fw.commands == []
     _send(ep, gcs, gcs.heartbeat())
@@ -411,7 +409,7 @@ def test_only_gcs_heartbeats_count_as_gcs():
 def test_cancel_also_works_once_the_dialect_decodes_command_cancel():
     # hgar.xml does not declare COMMAND_CANCEL yet; when it does, pymavlink hands the endpoint a
     # decoded message instead of raw bytes. Feed such a message through the handler table.
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 1), 0)
     decoded = types.SimpleNamespace(command=C.MAV_CMD_HGAR_TRANSFORM, target_system=1,

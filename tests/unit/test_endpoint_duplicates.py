@@ -7,17 +7,9 @@ from __future__ import annotations
 from hgar_fc.firmware.types import Arm, Disarm, Land, Takeoff
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import RECENT_COMMAND_FRAMES
-from tests.unit.mavlink_helpers import Gcs, endpoint, of_type, quiet_streams
+from tests.unit.mavlink_helpers import of_type, quiet_setup
 
 C = hgar
-
-
-def _setup():
-    ep, fw = endpoint()
-    gcs = Gcs()
-    quiet_streams(ep, gcs)
-    fw.commands.clear()
-    return ep, fw, gcs
 
 
 def _send(ep, gcs, frame: bytes, t_us: int):
@@ -26,7 +18,7 @@ def _send(ep, gcs, frame: bytes, t_us: int):
 
 
 def test_a_late_copy_of_a_takeoff_after_land_is_answered_and_not_flown_again():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     takeoff = gcs.command_long(C.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, float("nan"), 0, 0, 2.0)
     land = gcs.command_long(C.MAV_CMD_NAV_LAND)
     first = _send(ep, gcs, takeoff, 1000)
@@ -38,7 +30,7 @@ def test_a_late_copy_of_a_takeoff_after_land_is_answered_and_not_flown_again():
 
 
 def test_arm_disarm_arm_still_arms_again_their_frames_differ():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     for t, p1 in ((1000, 1), (2000, 0), (3000, 1)):  # QGC: confirmation 0 every time
         _send(ep, gcs, gcs.command_long(C.MAV_CMD_COMPONENT_ARM_DISARM, p1), t)
     assert fw.commands == [Arm(force=False), Disarm(force=False), Arm(force=False)]
@@ -46,7 +38,7 @@ def test_arm_disarm_arm_still_arms_again_their_frames_differ():
 
 
 def test_the_memory_is_bounded_per_link():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     old = gcs.command_long(C.MAV_CMD_NAV_LAND)
     _send(ep, gcs, old, 1000)
     for i in range(RECENT_COMMAND_FRAMES):  # other commands push it out
@@ -58,7 +50,7 @@ def test_the_memory_is_bounded_per_link():
 def test_a_sender_that_never_numbers_its_frames_is_judged_on_every_command():
     """``msg.pack(mav)`` without ``mav.send`` leaves every frame at sequence 0: ARM, DISARM,
     ARM are then byte-identical ARMs and the third must arm again."""
-    ep, fw, _ = _setup()
+    ep, fw, _ = quiet_setup()
     mav = hgar.MAVLink(None, 254, 190)  # not the set-up's numbering ground station
 
     def frame(p1: float) -> bytes:

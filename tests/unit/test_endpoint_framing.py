@@ -16,17 +16,9 @@ from hgar_fc.firmware.types import Arm, OffboardSetpoint
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig
 from hgar_fc.mavlink.framing import split_frames
-from tests.unit.mavlink_helpers import Gcs, endpoint, exchange, of_type, quiet_streams
+from tests.unit.mavlink_helpers import Gcs, endpoint, exchange, of_type, quiet_setup
 
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
-
-
-def _setup():
-    ep, fw = endpoint()
-    gcs = Gcs()
-    quiet_streams(ep, gcs)
-    fw.commands.clear()
-    return ep, fw, gcs
 
 
 def _acks(msgs):
@@ -34,7 +26,7 @@ def _acks(msgs):
 
 
 def test_garbage_before_a_frame_is_skipped_and_the_frame_handled():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     garbage = bytes(range(0, 200, 3)) + b"\xfd\x05"  # includes a fake start marker
     replies = exchange(ep, gcs, [garbage + gcs.command_long(ARM, 1)], 1000)
     assert [a.command for a in _acks(replies)] == [ARM]
@@ -44,7 +36,7 @@ def test_garbage_before_a_frame_is_skipped_and_the_frame_handled():
 
 
 def test_truncated_frame_then_good_frame_in_one_datagram():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     cut = gcs.command_long(ARM, 0)[:20]
     replies = exchange(ep, gcs, [cut + gcs.command_long(ARM, 1)], 1000)
     assert len(_acks(replies)) == 1
@@ -52,7 +44,7 @@ def test_truncated_frame_then_good_frame_in_one_datagram():
 
 
 def test_truncated_frame_at_datagram_end_does_not_eat_the_next_datagram():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     ep.receive(gcs.command_long(ARM, 0)[:-5], 1000)
     replies = exchange(ep, gcs, [gcs.command_long(ARM, 1)], 2000)
     assert len(_acks(replies)) == 1
@@ -60,7 +52,7 @@ def test_truncated_frame_at_datagram_end_does_not_eat_the_next_datagram():
 
 
 def test_bad_crc_is_dropped_and_the_following_frame_is_not():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     bad = bytearray(gcs.command_long(ARM, 0))
     bad[-3] ^= 0x40  # inside the payload: the CRC no longer matches
     replies = exchange(ep, gcs, [bytes(bad) + gcs.command_long(ARM, 1)], 1000)
@@ -69,7 +61,7 @@ def test_bad_crc_is_dropped_and_the_following_frame_is_not():
 
 
 def test_byte_at_a_time_delivery_still_decodes():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     data = gcs.command_long(ARM, 1) + gcs.command_long(ARM, 1, confirmation=1)
     for i in range(len(data)):
         ep.receive(data[i : i + 1], 1000)
@@ -80,7 +72,7 @@ def test_byte_at_a_time_delivery_still_decodes():
 
 
 def test_frames_for_another_system_are_ignored_and_broadcast_is_answered():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     other = gcs.command_long(ARM, 1, target=(2, 1))
     other_comp = gcs.command_long(ARM, 1, target=(1, 50))
     broadcast = gcs.command_long(ARM, 1, target=(0, 0))
@@ -90,7 +82,7 @@ def test_frames_for_another_system_are_ignored_and_broadcast_is_answered():
 
 
 def test_non_finite_fields_never_raise():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     inf_cmd = gcs.command_long(ARM, math.inf, math.nan)
     target = gcs.pack(
         hgar.MAVLink_set_position_target_local_ned_message(
@@ -112,7 +104,7 @@ def test_every_emitted_frame_is_mavlink2():
 
 
 def test_fake_header_claiming_a_long_frame_does_not_stall_later_frames():
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     ep.receive(b"\xfd\xff\x00\x00\x00\x01\x01\x00\x00\x00", 1000)  # "255-byte frame"
     replies = exchange(ep, gcs, [gcs.command_long(ARM, 1)], 2000)
     assert len(_acks(replies)) == 1
@@ -131,7 +123,7 @@ def test_split_frames_reports_consumed_and_leaves_incomplete_tail():
 @settings(max_examples=150, deadline=None)
 @given(noise=st.binary(max_size=300))
 def test_random_noise_never_raises_and_never_hides_the_next_frame(noise):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     ep.receive(noise, 1000)
     # Whatever the noise left in the buffer (a fake header claiming up to 280 bytes included),
     # every clean frame that follows is decoded in the same tick.

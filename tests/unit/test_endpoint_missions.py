@@ -19,7 +19,12 @@ from hgar_fc.firmware.types import (
     UploadPlan,
 )
 from hgar_fc.mavlink.dialect import hgar
-from tests.unit.mavlink_helpers import ORIGIN, Gcs, endpoint, of_type, quiet_streams, texts
+from tests.unit.mavlink_helpers import (
+    ORIGIN,
+    of_type,
+    quiet_setup,
+    texts,
+)
 
 R_E = 6_378_137.0
 REL = hgar.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -66,14 +71,6 @@ EXPECTED_KINDS = {
     MissionType.FENCE: [MissionItemKind.FENCE_POLYGON_INCLUSION] * 4,
     MissionType.RALLY: [MissionItemKind.RALLY_POINT] * 2,
 }
-
-
-def _setup():
-    ep, fw = endpoint()
-    gcs = Gcs()
-    quiet_streams(ep, gcs)
-    fw.commands.clear()
-    return ep, fw, gcs
 
 
 def _talk(ep, gcs, msg, t_us):
@@ -136,7 +133,7 @@ def _same(got, sent) -> bool:
 
 @pytest.mark.parametrize("mtype", list(MissionType))
 def test_upload_then_download_returns_what_was_uploaded(mtype):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     items = PLANS[mtype]
     requested, ack = _upload(ep, gcs, int(mtype), items)
     assert requested == list(range(len(items)))
@@ -150,7 +147,7 @@ def test_upload_then_download_returns_what_was_uploaded(mtype):
 
 
 def test_uploaded_positions_are_ned_metres():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
     (plan,) = fw.of_type(UploadPlan)
     wp = plan.items[1]
@@ -189,7 +186,7 @@ def _float_upload(ep, gcs, items, t0):
 
 def test_deprecated_mission_request_is_answered_with_float_items():
     """MISSION_REQUEST -> MISSION_ITEM with x, y in float degrees, as PX4 answers (issue 9)."""
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     sent = PLANS[MissionType.MISSION]
     _upload(ep, gcs, 0, sent)
     replies = _talk(ep, gcs, hgar.MAVLink_mission_request_list_message(1, 1, 0), 5_000_000)
@@ -210,7 +207,7 @@ def test_deprecated_mission_request_is_answered_with_float_items():
 def test_float_upload_by_a_client_that_never_spoke_is_requested_in_its_flavour():
     """dronekit answers only MISSION_REQUEST: after one unanswered MISSION_REQUEST_INT the
     vehicle asks again with MISSION_REQUEST, then keeps to it; the plan is the _INT plan."""
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     sent = PLANS[MissionType.MISSION]
     seen, ack = _float_upload(ep, gcs, sent, 1000)
     assert ack.type == hgar.MAV_MISSION_ACCEPTED
@@ -230,7 +227,7 @@ def test_float_upload_by_a_client_that_never_spoke_is_requested_in_its_flavour()
 
 
 def test_a_float_client_that_downloaded_is_asked_with_mission_request_at_once():
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     _talk(ep, gcs, hgar.MAVLink_mission_request_list_message(1, 1, 0), 1000)
     _talk(ep, gcs, hgar.MAVLink_mission_request_message(1, 1, 0, 0), 2000)  # no items: refused
     seen, ack = _float_upload(ep, gcs, PLANS[MissionType.MISSION], 3000)
@@ -239,7 +236,7 @@ def test_a_float_client_that_downloaded_is_asked_with_mission_request_at_once():
 
 
 def test_float_item_with_non_finite_position_is_refused():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _talk(ep, gcs, hgar.MAVLink_mission_request_message(1, 1, 0, 0), 500)  # speaks float
     _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 1, 0), 1000)
     bad = _as_float(PLANS[MissionType.MISSION][1])
@@ -270,7 +267,7 @@ def _silent_after_first_item(ep, gcs, rtt_us, t0=1_000_000, until_us=6_000_000):
     [(10_000, 100_000), (50_000, 150_000), (70_000, 210_000), (200_000, 250_000)],
 )
 def test_missing_item_is_re_requested_after_the_measured_timeout_within_px4_bounds(rtt_us, rto_us):
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     requests, _ = _silent_after_first_item(ep, gcs, rtt_us, until_us=2_000_000)
     assert {seq for _, seq in requests} == {1}
     times = [t for t, _ in requests]
@@ -278,7 +275,7 @@ def test_missing_item_is_re_requested_after_the_measured_timeout_within_px4_boun
 
 
 def test_silent_upload_ends_cancelled_5_s_after_the_last_item_and_keeps_the_old_plan():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     old = PLANS[MissionType.MISSION][:2]
     _upload(ep, gcs, 0, old)
     fw.commands.clear()
@@ -290,7 +287,7 @@ def test_silent_upload_ends_cancelled_5_s_after_the_last_item_and_keeps_the_old_
 
 
 def test_before_any_round_trip_the_first_request_is_repeated_after_250_ms():
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 0), 1000)
     seen = []
     for t in range(2000, 1000 + 600_000, 1000):
@@ -300,7 +297,7 @@ def test_before_any_round_trip_the_first_request_is_repeated_after_250_ms():
 
 
 def test_stray_copies_are_ignored_and_a_resent_last_item_gets_the_final_ack_again():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     items = PLANS[MissionType.RALLY]
     _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 2), 1000)
     first = of_type(_talk(ep, gcs, items[0], 2000), "MISSION_REQUEST_INT")
@@ -328,7 +325,7 @@ def test_stray_copies_are_ignored_and_a_resent_last_item_gets_the_final_ack_agai
     ],
 )  # fmt: skip
 def test_unsupported_item_aborts_with_its_error_and_keeps_the_old_plan(bad, expected):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     _upload(ep, gcs, 0, PLANS[MissionType.MISSION])
     fw.commands.clear()
     _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 0), 2_000_000)
@@ -342,7 +339,7 @@ def test_unsupported_item_aborts_with_its_error_and_keeps_the_old_plan(bad, expe
 
 
 def test_plan_refused_by_the_firmware_is_denied_with_its_reason():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     fw.results[UploadPlan] = CommandResult(Result.DENIED, "Plan refused: armed in mission")
     _, ack = _upload(ep, gcs, 0, PLANS[MissionType.MISSION][:1])
     assert ack.type == hgar.MAV_MISSION_DENIED
@@ -350,7 +347,7 @@ def test_plan_refused_by_the_firmware_is_denied_with_its_reason():
 
 
 def test_count_zero_and_clear_all_clear_plans():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     replies = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 0, 1), 1000)
     assert of_type(replies, "MISSION_ACK")[0].type == hgar.MAV_MISSION_ACCEPTED
     replies = _talk(ep, gcs, hgar.MAVLink_mission_clear_all_message(1, 1, 255), 2000)
@@ -365,7 +362,7 @@ def test_count_zero_and_clear_all_clear_plans():
 
 
 def test_errors_for_bad_requests():
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     bad_type = _talk(ep, gcs, hgar.MAVLink_mission_count_message(1, 1, 2, 7), 1000)
     assert of_type(bad_type, "MISSION_ACK")[0].type == hgar.MAV_MISSION_UNSUPPORTED
     too_far = _talk(ep, gcs, hgar.MAVLink_mission_request_int_message(1, 1, 3, 0), 2000)
@@ -373,7 +370,7 @@ def test_errors_for_bad_requests():
 
 
 def test_set_current_and_mission_events():
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     replies = _talk(ep, gcs, hgar.MAVLink_mission_set_current_message(1, 1, 2), 1000)
     assert fw.commands == [SetMissionCurrent(2)]
     assert len(of_type(replies, "MISSION_CURRENT")) == 1

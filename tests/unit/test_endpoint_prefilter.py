@@ -13,7 +13,7 @@ from hgar_fc.firmware.types import GcsHeartbeat
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.prefilter import HeaderFilter, RxClass, field_offsets
 from hgar_fc.mavlink.tlog import TlogWriter
-from tests.unit.mavlink_helpers import Gcs, endpoint, of_type, quiet_streams
+from tests.unit.mavlink_helpers import Gcs, of_type, quiet_setup
 
 C = hgar
 
@@ -30,14 +30,6 @@ def decodes(monkeypatch):
 
     monkeypatch.setattr(hgar.MAVLink, "decode", counting)
     return calls
-
-
-def _setup():
-    ep, fw = endpoint()
-    gcs = Gcs()
-    quiet_streams(ep, gcs)
-    fw.commands.clear()
-    return ep, fw, gcs
 
 
 def _frame_v2(msg_id: int, payload: bytes, crc_extra: int, sysid=255, compid=190, seq=0) -> bytes:
@@ -69,7 +61,7 @@ def test_target_offsets_match_the_wire_layout_of_the_spec():
 
 
 def test_a_command_for_another_system_is_dropped_without_decode(decodes):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     frame = _frame_v2(
         C.MAVLINK_MSG_ID_COMMAND_LONG,
         _command_long_payload(2, 1, C.MAV_CMD_COMPONENT_ARM_DISARM),
@@ -87,7 +79,7 @@ def test_a_command_for_another_system_is_dropped_without_decode(decodes):
 
 @pytest.mark.parametrize("target", [1, 0])
 def test_a_command_for_us_or_broadcast_is_decoded_and_answered(decodes, target):
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     frame = _frame_v2(
         C.MAVLINK_MSG_ID_COMMAND_LONG,
         _command_long_payload(target, 0, C.MAV_CMD_REQUEST_MESSAGE),
@@ -102,7 +94,7 @@ def test_a_command_for_us_or_broadcast_is_decoded_and_answered(decodes, target):
 
 
 def test_a_trimmed_payload_reads_a_missing_target_as_broadcast(decodes):
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     payload = _command_long_payload(0, 0, C.MAV_CMD_REQUEST_MESSAGE)
     assert len(payload) <= 30  # the target bytes were trimmed away
     frame = _frame_v2(C.MAVLINK_MSG_ID_COMMAND_LONG, payload, COMMAND_LONG_CRC_EXTRA)
@@ -113,7 +105,7 @@ def test_a_trimmed_payload_reads_a_missing_target_as_broadcast(decodes):
 
 
 def test_heartbeats_of_other_vehicles_are_counted_and_a_gcs_heartbeat_is_handled(decodes):
-    ep, fw, gcs = _setup()
+    ep, fw, gcs = quiet_setup()
     other = Gcs(sysid=42, compid=191).heartbeat(C.MAV_TYPE_ONBOARD_CONTROLLER)
     decodes.clear()
     ep.receive(other, 1000)
@@ -125,7 +117,7 @@ def test_heartbeats_of_other_vehicles_are_counted_and_a_gcs_heartbeat_is_handled
 
 
 def test_a_message_without_handler_is_counted_not_decoded(decodes):
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     frame = gcs.pack(C.MAVLink_attitude_message(1, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0))
     decodes.clear()
     assert ep.receive(frame, 1000) == [frame]
@@ -144,7 +136,7 @@ def test_mavlink1_frames_are_classified_from_their_own_header():
 
 
 def test_a_bad_crc_frame_never_reaches_the_log_whatever_its_header_says(tmp_path):
-    ep, _fw, gcs = _setup()
+    ep, _fw, gcs = quiet_setup()
     good = _frame_v2(
         C.MAVLINK_MSG_ID_COMMAND_LONG,
         _command_long_payload(2, 1, C.MAV_CMD_COMPONENT_ARM_DISARM),
