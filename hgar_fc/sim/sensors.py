@@ -73,6 +73,23 @@ GPS_NO_FIX = 0
 GPS_NO_FIX_ACCURACY_M = 9999.0
 """Reported eph/epv without a fix: "unknown" (MAVLink's UINT16_MAX cm is about 655 m)."""
 
+
+def no_fix_sample(t_fix_us: int) -> GpsSample:
+    """What a failed receiver reports (SIM_GPS_FAIL): no fix, no satellites, unknown accuracy,
+    zeros elsewhere; ``t_fix_us`` is the time of the fix it would have made."""
+    return GpsSample(
+        lat_deg=0.0,
+        lon_deg=0.0,
+        alt_amsl_m=0.0,
+        vel_ned_m_s=(0.0, 0.0, 0.0),
+        fix_type=GPS_NO_FIX,
+        satellites=0,
+        eph_m=GPS_NO_FIX_ACCURACY_M,
+        epv_m=GPS_NO_FIX_ACCURACY_M,
+        t_fix_us=t_fix_us,
+    )
+
+
 _NOISE_DRAWS = 18
 """Per sample: accelerometer 3, gyroscope 3, GPS position 3, GPS velocity 3, barometer 1,
 magnetometer 3, wheel odometry 2 (the GPS draws are used only when a fix is delivered)."""
@@ -264,17 +281,7 @@ class Sensors:
             )
         fix = self._gps_fix(state, t_us, n)
         if cfg.gps_fail:
-            gps = GpsSample(
-                lat_deg=0.0,
-                lon_deg=0.0,
-                alt_amsl_m=0.0,
-                vel_ned_m_s=(0.0, 0.0, 0.0),
-                fix_type=GPS_NO_FIX,
-                satellites=0,
-                eph_m=GPS_NO_FIX_ACCURACY_M,
-                epv_m=GPS_NO_FIX_ACCURACY_M,
-                t_fix_us=fix.t_fix_us,
-            )
+            gps = no_fix_sample(fix.t_fix_us)
         else:
             gps = fix
         ideal = None

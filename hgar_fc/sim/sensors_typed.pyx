@@ -25,7 +25,6 @@ import sys
 from hgar_fc.interfaces import (
     ArmSample,
     BaroSample,
-    GpsSample,
     IdealState,
     ImuSample,
     MagSample,
@@ -42,8 +41,6 @@ cdef double ISA_EXP = _spec.ISA_EXPONENT
 cdef double KELVIN = _spec._KELVIN_OFFSET
 cdef double STEP = _spec.ENCODER_STEP_RAD
 cdef int DRAWS = _spec._NOISE_DRAWS
-cdef int GPS_NO_FIX = _spec.GPS_NO_FIX
-cdef double NO_FIX_M = _spec.GPS_NO_FIX_ACCURACY_M
 
 
 def _names(cls) -> tuple:
@@ -196,17 +193,7 @@ cdef class SensorKernel:
             )
         fix = self._gps_fix(state, t_us, n)
         if self.gps_fail:
-            gps = GpsSample(
-                lat_deg=0.0,
-                lon_deg=0.0,
-                alt_amsl_m=0.0,
-                vel_ned_m_s=(0.0, 0.0, 0.0),
-                fix_type=GPS_NO_FIX,
-                satellites=0,
-                eph_m=NO_FIX_M,
-                epv_m=NO_FIX_M,
-                t_fix_us=fix.t_fix_us,
-            )
+            gps = _spec.no_fix_sample(fix.t_fix_us)  # the spec's own, one copy
         else:
             gps = fix
         ideal = None
