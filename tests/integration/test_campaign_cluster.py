@@ -35,6 +35,12 @@ ROOT = Path(__file__).resolve().parents[2]
 WAIT_S = 120.0
 RESTART_WAIT_S = 600.0
 """Hang guards (not speed assumptions): a worker process start imports numpy, scipy and Dask."""
+_CLI_WITH_SIGINT = (
+    "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "sys.argv[0] = 'hgar-campaign'; runpy.run_module('hgar_fc.campaign.cli', run_name='__main__')"
+)
+"""``python -m hgar_fc.campaign.cli`` with SIGINT's Python handler installed whatever the
+disposition the test process inherited."""
 VOLATILE = ("wall_s", "worker", "pid")
 """Columns that legitimately differ between executions of the same run."""
 
@@ -151,8 +157,10 @@ def test_interrupted_campaign_resumes_with_every_run_once(client, tmp_path) -> N
     path = _gated_spec(tmp_path, "resume", runs=6, gated_from_start=2)
     results_path = tmp_path / "resume.jsonl"
     address = client.scheduler.address
+    # Ctrl-C as a terminal delivers it: a shell that starts this suite in the background hands
+    # every child SIGINT ignored (POSIX, job control off), so the CLI starts with it restored
     proc = subprocess.Popen(
-        [sys.executable, "-m", "hgar_fc.campaign.cli", "run", str(path), "--scheduler", address],
+        [sys.executable, "-c", _CLI_WITH_SIGINT, "run", str(path), "--scheduler", address],
         cwd=ROOT,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         stdout=subprocess.PIPE,
