@@ -18,7 +18,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import os
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -30,6 +29,7 @@ from hgar_fc.airframe import hover_rotor_speeds
 from hgar_fc.frames import level_quat
 from hgar_fc.interfaces import ActuatorCommand
 from hgar_fc.sim import Plant, PlantConfig, PlantState
+from tests.unit.typed_kernel_helpers import bits, load_or_skip
 
 MODULE = "hgar_fc.sim.plant_typed"
 OMEGA_MAX = af.HGAR.rotor.omega_max_rad_s
@@ -39,28 +39,14 @@ HOVER = hover_rotor_speeds(0.0)
 
 @pytest.fixture(scope="module")
 def typed():
-    module = kernel.load_typed(MODULE)
-    if module is None:
-        if os.environ.get(kernel.ENV, "").strip().lower() == "compiled":
-            pytest.fail("HGAR_FC_KERNEL=compiled but the typed plant kernel is not built")
-        pytest.skip("the kernel cache is not built (python -m hgar_fc.kernel build)")
-    return module
-
-
-def _bits(value: object) -> object:
-    """A value whose equality is bit equality for floats (NaN equal to NaN, -0.0 not 0.0)."""
-    if isinstance(value, float):
-        return ("float", value.hex())
-    if isinstance(value, tuple):
-        return tuple(_bits(v) for v in value)
-    return value
+    return load_or_skip(MODULE, "plant")
 
 
 def assert_same_state(spec: PlantState, typed_state: PlantState) -> None:
     assert type(typed_state) is PlantState
     for field in dataclasses.fields(PlantState):
         a, b = getattr(spec, field.name), getattr(typed_state, field.name)
-        assert _bits(a) == _bits(b), f"{field.name}: {a!r} (spec) vs {b!r} (typed)"
+        assert bits(a) == bits(b), f"{field.name}: {a!r} (spec) vs {b!r} (typed)"
 
 
 def _both(typed, plant: Plant, state: PlantState, cmd, dt_s=1e-3, wind=(0.0, 0.0, 0.0), n=1):

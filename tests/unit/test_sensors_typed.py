@@ -17,7 +17,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import os
 
 import numpy as np
 import pytest
@@ -28,6 +27,7 @@ from hgar_fc import kernel
 from hgar_fc.airframe import hover_rotor_speeds
 from hgar_fc.interfaces import ActuatorCommand, SensorFrame
 from hgar_fc.sim import Plant, PlantConfig, PlantState, Sensors
+from tests.unit.typed_kernel_helpers import bits, load_or_skip
 
 MODULE = "hgar_fc.sim.sensors_typed"
 ORIGIN = (47.397742, 8.545594, 488.0)
@@ -35,24 +35,7 @@ ORIGIN = (47.397742, 8.545594, 488.0)
 
 @pytest.fixture(scope="module")
 def typed():
-    module = kernel.load_typed(MODULE)
-    if module is None:
-        if os.environ.get(kernel.ENV, "").strip().lower() == "compiled":
-            pytest.fail("HGAR_FC_KERNEL=compiled but the typed sensor kernel is not built")
-        pytest.skip("the kernel cache is not built (python -m hgar_fc.kernel build)")
-    return module
-
-
-def _bits(value: object) -> object:
-    """A value whose equality is bit equality for floats, field by field for dataclasses."""
-    if isinstance(value, float):
-        return ("float", value.hex())
-    if isinstance(value, tuple | list):
-        return tuple(_bits(v) for v in value)
-    if dataclasses.is_dataclass(value):
-        fields = dataclasses.fields(value)
-        return (type(value).__name__, *((f.name, _bits(getattr(value, f.name))) for f in fields))
-    return value
+    return load_or_skip(MODULE, "sensor")
 
 
 class Pair:
@@ -71,7 +54,7 @@ class Pair:
         a = Sensors.sample(self.spec, state, t_us)
         b = self.kernel.sample(state, t_us)
         assert type(b) is SensorFrame
-        assert _bits(a) == _bits(b), f"t_us = {t_us}:\n{a}\n{b}"
+        assert bits(a) == bits(b), f"t_us = {t_us}:\n{a}\n{b}"
         return a
 
 
@@ -148,7 +131,7 @@ def test_a_copy_samples_from_its_own_generator_and_receiver() -> None:
     for i, state in enumerate(states):
         a = sensors.sample(state, 1000 * i)
         b = copied.sample(state, 1000 * i)
-        assert _bits(a) == _bits(b)
+        assert bits(a) == bits(b)
 
 
 finite = st.floats(-50.0, 50.0, allow_nan=False)
