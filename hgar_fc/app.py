@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import time
 from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
@@ -230,11 +231,22 @@ class RunSummary:
     commands_executed: int = 0
     command_repeats: int = 0
     """Command copies answered without executing them (resends, network duplicates)."""
+    work_overruns: int = 0
+    """Of the overruns, those the loop's own CPU time explains (``SchedulerStats``); the rest
+    are the host's."""
+    tick_cpu_p50_ms: float = 0.0
+    """The loop thread's CPU time per paced tick, median [ms]."""
+    tick_cpu_p99_ms: float = 0.0
+    tick_cpu_max_ms: float = 0.0
 
     def line(self) -> str:
+        """The exit summary (``parse_summary`` reads it back; keep the two together)."""
         jitter = (
             f"jitter p50/p99/max {self.jitter_p50_ms:.3f}/{self.jitter_p99_ms:.3f}/"
-            f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns}"
+            f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns} (own work "
+            f"{self.work_overruns}, host {self.overruns - self.work_overruns}), cpu per tick "
+            f"p50/p99/max {self.tick_cpu_p50_ms:.3f}/{self.tick_cpu_p99_ms:.3f}/"
+            f"{self.tick_cpu_max_ms:.3f} ms"
             if self.paced_ticks
             else "lockstep (no pacing jitter)"
         )
@@ -252,6 +264,119 @@ class RunSummary:
                 else ", faults contained: " + ", ".join(f"{k} {n}" for k, n in self.faults.items())
             )
         )
+
+
+_NUMBER = r"[0-9]+(?:\.[0-9]*)?"
+_SUMMARY_HEAD = re.compile(
+    rf"sim (?P<sim>{_NUMBER}) s in (?P<wall>{_NUMBER}) s wall \(x(?P<rtf>{_NUMBER}), cpu "
+    rf"(?P<cpu>{_NUMBER})%\), (?:lockstep \(no pacing jitter\)|jitter p50/p99/max "
+    rf"(?P<p50>{_NUMBER})/(?P<p99>{_NUMBER})/(?P<max>{_NUMBER}) ms, overruns (?P<overruns>\d+)"
+    rf"(?: \(own work (?P<work>\d+), host \d+\), cpu per tick p50/p99/max "
+    rf"(?P<cpu50>{_NUMBER})/(?P<cpu99>{_NUMBER})/(?P<cpumax>{_NUMBER}) ms)?), frames in "
+    r"(?P<fin>\d+) out (?P<fout>\d+), commands executed (?P<cmds>\d+) \(repeats answered "
+    r"(?P<reps>\d+)\)(?P<rest>[^\n]*)"
+)
+_SUMMARY_DROPS = re.compile(r", kernel drops (\d+)")
+_SUMMARY_RX = re.compile(
+    r"rx not decoded: (?P<parts>[^;]*); rx budget deferred (?P<deferred>\d+), dropped "
+    r"\(queue full\) (?P<dropped>\d+)"
+)
+
+
+@dataclass(frozen=True)
+class SummaryFigures:
+    """The figures of an exit summary (``RunSummary.line()``) read back from a command's
+    output: the one parser the benchmarks use, and the one a user's script can use. Figures a
+    line does not carry are None (lockstep runs have no jitter; older lines no work overruns)."""
+
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float
+    cpu_share: float
+    """1.0 = one core."""
+    frames_in: int
+    frames_out: int
+    commands_executed: int
+    command_repeats: int
+    jitter_p50_ms: float | None = None
+    jitter_p99_ms: float | None = None
+    jitter_max_ms: float | None = None
+    overruns: int | None = None
+    work_overruns: int | None = None
+    tick_cpu_p50_ms: float | None = None
+    tick_cpu_p99_ms: float | None = None
+    tick_cpu_max_ms: float | None = None
+    kernel_drops: int | None = None
+    rx_not_decoded: dict[str, int] | None = None
+    """Frames counted without a decode, per reason."""
+    rx_deferred: int | None = None
+    rx_dropped: int | None = None
+
+    @property
+    def ticks(self) -> int:
+        """Ticks run (the base rate times the simulated time, to the printed millisecond)."""
+        return round(self.sim_time_s * BASE_RATE_HZ)
+
+    @property
+    def overrun_share(self) -> float | None:
+        """Overruns per tick (None for a lockstep run)."""
+        if self.overruns is None:
+            return None
+        return self.overruns / self.ticks if self.ticks else 0.0
+
+    @property
+    def work_overrun_share(self) -> float | None:
+        if self.work_overruns is None:
+            return None
+        return self.work_overruns / self.ticks if self.ticks else 0.0
+
+
+def parse_summary(text: str) -> SummaryFigures:
+    """The figures of the last exit summary in ``text`` (a command's whole output may be
+    given); ValueError when there is none."""
+    matches = list(_SUMMARY_HEAD.finditer(text))
+    if not matches:
+        raise ValueError(f"no hgar-fc exit summary in {text[-500:]!r}")
+    m = matches[-1]
+
+    def num(name: str) -> float | None:
+        return None if m[name] is None else float(m[name])
+
+    def count(name: str) -> int | None:
+        return None if m[name] is None else int(m[name])
+
+    rest = m["rest"]
+    drops = _SUMMARY_DROPS.search(rest)
+    rx = _SUMMARY_RX.search(rest)
+    not_decoded = None
+    if rx is not None:
+        not_decoded = {}
+        for part in rx["parts"].split(", "):
+            reason, _, n = part.rpartition(" ")
+            if reason and n.isdigit():
+                not_decoded[reason] = int(n)
+    return SummaryFigures(
+        sim_time_s=float(m["sim"]),
+        wall_time_s=float(m["wall"]),
+        real_time_factor=float(m["rtf"]),
+        cpu_share=float(m["cpu"]) / 100.0,
+        frames_in=int(m["fin"]),
+        frames_out=int(m["fout"]),
+        commands_executed=int(m["cmds"]),
+        command_repeats=int(m["reps"]),
+        jitter_p50_ms=num("p50"),
+        jitter_p99_ms=num("p99"),
+        jitter_max_ms=num("max"),
+        overruns=count("overruns"),
+        work_overruns=count("work"),
+        tick_cpu_p50_ms=num("cpu50"),
+        tick_cpu_p99_ms=num("cpu99"),
+        tick_cpu_max_ms=num("cpumax"),
+        kernel_drops=None if drops is None else int(drops[1]),
+        rx_not_decoded=not_decoded,
+        rx_deferred=None if rx is None else int(rx["deferred"]),
+        rx_dropped=None if rx is None else int(rx["dropped"]),
+    )
 
 
 def run_configured(
@@ -619,6 +744,10 @@ class Emulator:
             jitter_max_ms=s.jitter_max_ms,
             paced_ticks=s.paced_ticks,
             overruns=s.overruns,
+            work_overruns=s.work_overruns,
+            tick_cpu_p50_ms=s.tick_cpu_p50_ms,
+            tick_cpu_p99_ms=s.tick_cpu_p99_ms,
+            tick_cpu_max_ms=s.tick_cpu_max_ms,
             slips=s.slips,
             frames_in=self.endpoint.stats.frames_in,
             frames_out=self.endpoint.stats.frames_out,

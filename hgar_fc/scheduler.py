@@ -23,9 +23,26 @@ tested in simulated wall time; how fast the real clock lets it run is a benchmar
 (tools/bench.py), not a test's.
 
 Statistics (``stats()``): tick-start jitter (actual minus ideal wall time) p50/p99/max, overruns
-(ticks that started more than one wall period late), slips (the runner fell more than
-``max_lag_s`` behind and re-anchored its timeline instead of racing to catch up), per-task cost
-median/p99/max, wall and simulated time, real-time factor, CPU share (process time / wall time).
+(ticks that started more than one wall period late), of them the *work overruns* (below), slips
+(the runner fell more than ``max_lag_s`` behind and re-anchored its timeline instead of racing to
+catch up), the loop's CPU time per tick p50/p99/max, per-task cost median/p99/max, wall and
+simulated time, real-time factor, CPU share (process time / wall time).
+
+Whose overrun (docs/performance.md 5). A paced tick can start late because the loop's own work
+(its tasks, the I/O runs and the waits' system calls) took longer than the period, or because the
+host did not run the loop when it was due: a late wake-up, a wait for a core behind other
+processes, a stall of the virtual machine. The runner reads the thread's CPU time at every tick
+start, ``c_k`` = the CPU time the loop used since the previous tick start, and keeps the lateness
+the loop would have on a host that ran it whenever it was runnable and woke it exactly on time::
+
+    own_k = max(0, own_(k-1) + c_k - period)
+
+(a tick starts at its ideal time, or when the previous tick's CPU time is spent if that is
+later). A *work overrun* is an overrun for which ``own_k`` alone exceeds the period: the vehicle
+would have been late on any host. Since a thread cannot use more CPU time than wall time passes,
+``own_k`` never exceeds the measured lateness, so the work overruns are a subset of the overruns;
+the others are the host's. The thread CPU clock is a system call (about 1 us), read once per
+paced tick only: lockstep does not read it.
 Percentiles come from log-bucketed histograms (1.6 % resolution), so memory stays bounded on
 runs of any length. Every tick's lateness is recorded; a task's cost is sampled, one run in
 ``COST_SAMPLE_EVERY`` (every run of a task that runs fewer times per hyperperiod), because two
@@ -65,16 +82,23 @@ class WallClock(Protocol):
 
     def sleep(self, seconds: float) -> None: ...
 
-    def cpu_s(self) -> float: ...
+    def cpu_s(self) -> float:
+        """CPU time of the process [s] (the CPU share)."""
+        ...
+
+    def thread_cpu_ns(self) -> int:
+        """CPU time of the calling thread, the loop's [ns] (the work overruns)."""
+        ...
 
 
 class SystemClock:
-    """The real wall clock: ``time.perf_counter_ns``, ``time.sleep``, ``time.process_time``
-    (the builtins themselves: no Python-level call in the hot loop)."""
+    """The real wall clock: ``time.perf_counter_ns``, ``time.sleep``, ``time.process_time``,
+    ``time.thread_time_ns`` (the builtins themselves: no Python-level call in the hot loop)."""
 
     now_ns = staticmethod(time.perf_counter_ns)
     sleep = staticmethod(time.sleep)
     cpu_s = staticmethod(time.process_time)
+    thread_cpu_ns = staticmethod(time.thread_time_ns)
 
 
 SYSTEM_CLOCK = SystemClock()
@@ -141,11 +165,23 @@ class SchedulerStats:
     jitter_max_ms: float
     overruns: int
     """Paced ticks that started more than one wall period late."""
+    work_overruns: int
+    """Of the overruns, those the loop's own CPU time explains (module docstring): late on any
+    host. ``overruns - work_overruns`` (``host_overruns``) are the host's."""
+    tick_cpu_p50_ms: float
+    """CPU time of the loop thread per paced tick (its tasks, I/O runs and waits), median [ms]."""
+    tick_cpu_p99_ms: float
+    tick_cpu_max_ms: float
     slips: int
     """Times the paced runner re-anchored its timeline after falling behind by max_lag_s."""
     io_wakeups: int
     """Times the I/O readiness callable reported data between ticks."""
     tasks: tuple[TaskStats, ...]
+
+    @property
+    def host_overruns(self) -> int:
+        """Overruns the loop's own work does not explain: the host ran or woke it late."""
+        return self.overruns - self.work_overruns
 
     def summary(self) -> str:
         """One line for logs: times, factor, CPU, jitter, overruns and per-task cost."""
@@ -156,7 +192,10 @@ class SchedulerStats:
         if self.paced_ticks:
             parts.append(
                 f"jitter p50/p99/max {self.jitter_p50_ms:.3f}/{self.jitter_p99_ms:.3f}/"
-                f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns}, slips {self.slips}"
+                f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns} (own work "
+                f"{self.work_overruns}, host {self.host_overruns}), slips {self.slips}, cpu per "
+                f"tick p50/p99/max {self.tick_cpu_p50_ms:.3f}/{self.tick_cpu_p99_ms:.3f}/"
+                f"{self.tick_cpu_max_ms:.3f} ms"
             )
         if self.io_wakeups:
             parts.append(f"io wakeups {self.io_wakeups}")
@@ -360,6 +399,8 @@ class Scheduler:
         self._jitter = _Histogram()
         self._stats_ticks = 0
         self._overruns = 0
+        self._work_overruns = 0
+        self._tick_cpu = _Histogram()
         self._slips = 0
         self._io_wakeups = 0
         self._wall_ns = 0
@@ -420,13 +461,17 @@ class Scheduler:
         period_ns = self._period_us * _NS_PER_US / speedup
         max_lag_ns = self._max_lag_ns
         clock = self._now_ns
+        thread_cpu_ns = self._clock.thread_cpu_ns
         sleep = self._clock.sleep
         io_runs = self._io_runs
         run_tick = self._run_tick
         self._begin()
         n = 0
         k = 0
+        # The lateness the loop's own CPU time alone would give the tick (module docstring).
+        own_late_ns = 0.0
         anchor_ns = clock()
+        cpu_ns = thread_cpu_ns()
         try:
             while n < limit and not self._stop_requested and not (until is not None and until()):
                 ideal_ns = anchor_ns + int(k * period_ns)
@@ -449,13 +494,22 @@ class Scheduler:
                         break
                 if self._stop_requested:
                     break
+                previous_cpu_ns, cpu_ns = cpu_ns, thread_cpu_ns()
+                used_ns = cpu_ns - previous_cpu_ns
+                self._tick_cpu.add(used_ns)
+                own_late_ns += used_ns - period_ns
+                if own_late_ns < 0.0:
+                    own_late_ns = 0.0
                 late_ns = now_ns - ideal_ns
                 self._jitter.add(late_ns)
                 if late_ns > period_ns:
                     self._overruns += 1
+                    if own_late_ns > period_ns:
+                        self._work_overruns += 1
                     if late_ns > max_lag_ns:
                         self._slips += 1
                         anchor_ns = now_ns - int(k * period_ns)
+                        own_late_ns = 0.0
                 run_tick()
                 n += 1
                 k += 1
@@ -493,6 +547,10 @@ class Scheduler:
             jitter_p99_ms=jitter.quantile(0.99) / 1e6,
             jitter_max_ms=jitter.max_value / 1e6,
             overruns=self._overruns,
+            work_overruns=self._work_overruns,
+            tick_cpu_p50_ms=self._tick_cpu.quantile(0.5) / 1e6,
+            tick_cpu_p99_ms=self._tick_cpu.quantile(0.99) / 1e6,
+            tick_cpu_max_ms=self._tick_cpu.max_value / 1e6,
             slips=self._slips,
             io_wakeups=self._io_wakeups,
             tasks=tasks,

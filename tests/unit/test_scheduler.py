@@ -18,7 +18,8 @@ from hgar_fc.scheduler import BASE_RATE_HZ, COST_SAMPLE_EVERY, Scheduler, Task, 
 
 
 class FakeClock:
-    """Simulated wall time: ``sleep`` advances it; ``work`` is a task spending CPU time."""
+    """Simulated wall time: ``sleep`` advances it; ``work`` is a task spending CPU time;
+    ``stall`` is the host not running the loop (wall time passes, CPU time does not)."""
 
     def __init__(self) -> None:
         self.t_ns = 1_000_000_000
@@ -35,9 +36,15 @@ class FakeClock:
     def cpu_s(self) -> float:
         return self.cpu
 
+    def thread_cpu_ns(self) -> int:
+        return round(self.cpu * 1e9)
+
     def work(self, seconds: float) -> None:
         self.t_ns += round(seconds * 1e9)
         self.cpu += seconds
+
+    def stall(self, seconds: float) -> None:
+        self.t_ns += round(seconds * 1e9)
 
 
 def _counter_tasks(rates: dict[str, int]) -> tuple[list[Task], dict[str, list[int]]]:
@@ -270,6 +277,9 @@ def test_overruns_are_counted_for_a_slow_task() -> None:
     sched.run_paced(1.0, ticks=10)
     stats = sched.stats()
     assert stats.overruns == 9, "every tick after the first starts > 1 period late"
+    assert stats.work_overruns == 9 and stats.host_overruns == 0, "the task's own CPU time"
+    assert stats.tick_cpu_p50_ms == pytest.approx(3.0, rel=0.02)
+    assert "overruns 9 (own work 9, host 0)" in stats.summary()
     assert stats.slips == 0
     assert stats.jitter_max_ms == pytest.approx(18.0, rel=0.02), "tick 9 starts 9 x 2 ms late"
     assert stats.tasks[0].median_us == pytest.approx(3000.0, rel=0.02)
@@ -286,7 +296,85 @@ def test_paced_runner_catches_up_a_short_stall() -> None:
     assert stats.slips == 0
     # The stall ends at 22 ms: ticks 3..20 start more than a period late, tick 21 is on time.
     assert stats.overruns == 18, "the ticks after the stall run back to back until on time"
+    assert stats.work_overruns == 18, "the stall was the task's own work"
     assert stats.wall_time_s == pytest.approx(0.059, abs=1e-9), "and the run ends on time"
+
+
+def test_a_host_stall_makes_host_overruns_not_work_overruns() -> None:
+    """The same 20 ms, but the host not running the loop (no CPU time): late ticks, none of them
+    the vehicle's."""
+    clock = FakeClock()
+    stall = Task("stall", 1000, lambda t: clock.stall(0.02) if t == 2_000 else clock.work(1e-4))
+    sched = Scheduler([stall], clock=clock)
+    sched.run_paced(1.0, ticks=60)
+    stats = sched.stats()
+    # Tick 3 starts 19 ms late; each tick of 0.1 ms catches up 0.9 ms: 20 ticks > 1 ms late.
+    assert stats.overruns == 20 and stats.slips == 0
+    assert stats.work_overruns == 0 and stats.host_overruns == 20
+    assert stats.tick_cpu_max_ms == pytest.approx(0.1, rel=0.02)
+    assert "overruns 20 (own work 0, host 20)" in stats.summary()
+
+
+def test_own_work_after_a_host_stall_is_told_apart() -> None:
+    """A host stall of 5 ms, then ticks whose own work is 1.5 ms each: the catch-up ticks after
+    the stall are the host's only while the loop's own cost would have kept them on time."""
+    clock = FakeClock()
+
+    def task(t_us: int) -> None:
+        if t_us == 10_000:
+            clock.stall(0.005)
+        elif 20_000 <= t_us < 30_000:
+            clock.work(0.0015)
+
+    sched = Scheduler([Task("t", 1000, task)], clock=clock)
+    sched.run_paced(1.0, ticks=60)
+    stats = sched.stats()
+    # Stall in tick 10: ticks 11..13 start 4, 3, 2 ms late (tick 14 exactly 1 ms: on time).
+    # Work from tick 20: tick k starts 0.5 * (k - 20) ms late up to tick 30 (5 ms), then ticks
+    # 31..33 4, 3, 2 ms: ticks 23..33 are overruns of the vehicle's own work.
+    assert stats.overruns == 3 + 11
+    assert stats.work_overruns == 11 and stats.host_overruns == 3
+
+
+def test_a_late_wake_up_is_the_hosts_and_cpu_in_the_wait_is_the_loops() -> None:
+    """A wait that returns 1.5 ms after its deadline (the host woke the loop late) makes host
+    overruns; I/O runs that burn 2 ms of CPU in the wait make work overruns."""
+    clock = FakeClock()
+    calls = [0]
+
+    def late_wait(timeout_s: float) -> bool:
+        calls[0] += 1
+        clock.stall(timeout_s + (1.5e-3 if calls[0] % 10 == 0 else 0.0))
+        return False
+
+    sched = Scheduler([Task("noop", 1000, lambda t: None)], clock=clock)
+    sched.run_paced(1.0, wait=late_wait, ticks=100)
+    first = sched.stats()
+    assert first.overruns == 10 and first.work_overruns == 0
+
+    def busy_io(t_us: int) -> None:
+        clock.work(2e-3)
+
+    def ready_every_tenth(timeout_s: float) -> bool:
+        calls[0] += 1
+        if timeout_s > 0 and calls[0] % 10 == 0:
+            return True
+        clock.stall(timeout_s)
+        return False
+
+    sched = Scheduler([Task("io", 1000, busy_io, runs_on_io=True)], clock=clock)
+    sched.run_paced(1.0, wait=ready_every_tenth, ticks=100)
+    second = sched.stats()
+    assert second.overruns > 0 and second.work_overruns == second.overruns
+
+
+def test_a_speedup_beyond_the_loops_cost_is_all_work_overruns() -> None:
+    """At x20 the period is 50 us; a tick costing 100 us of CPU is late by its own cost."""
+    clock = FakeClock()
+    sched = Scheduler([Task("t", 1000, lambda t: clock.work(1e-4))], clock=clock)
+    sched.run_paced(20.0, ticks=200)
+    stats = sched.stats()
+    assert stats.overruns > 150 and stats.work_overruns == stats.overruns
 
 
 def test_paced_runner_reanchors_after_a_long_stall() -> None:
@@ -297,6 +385,7 @@ def test_paced_runner_reanchors_after_a_long_stall() -> None:
     stats = sched.stats()
     assert stats.slips == 1
     assert stats.overruns == 1, "after re-anchoring the ticks are on time again"
+    assert stats.work_overruns == 1
     # Re-anchored at 82 ms for tick 3: tick 19 starts 16 ms later.
     assert stats.wall_time_s == pytest.approx(0.082 + 0.016, abs=1e-9)
 

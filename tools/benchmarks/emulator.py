@@ -9,7 +9,10 @@ Figures (printed by ``tools/bench.py``, not asserted; the issue's targets in bra
   time, measured on a raw socket (no client threads in the path) over ``ACK_COMMANDS`` harmless
   MAV_CMD_REQUEST_MESSAGE(PROTOCOL_VERSION) commands at irregular intervals.
 * ``tick_jitter_p99_ms`` [<= 1], ``cpu_share_realtime`` [<= 0.10, of one core]: the same real-time
-  run's scheduler statistics (tick-start lateness, process CPU / wall), from its exit summary.
+  run's scheduler statistics (tick-start lateness, process CPU / wall), from its exit summary;
+  ``realtime_tick_cpu_p50_ms`` (the loop's CPU time per tick, median), ``realtime_overrun_frac``
+  and ``realtime_work_overrun_frac`` (overruns per tick, all and those of the vehicle's own work,
+  docs/performance.md 5) from the same summary.
 
 The emulator runs in its own process, as users run it, so the figures include the transport,
 the endpoint and the streams; they depend on the machine and on its other load.
@@ -17,7 +20,6 @@ the endpoint and the streams; they depend on the machine and on its other load.
 
 from __future__ import annotations
 
-import re
 import signal
 import socket
 import statistics
@@ -26,6 +28,7 @@ import sys
 import time
 from pathlib import Path
 
+from hgar_fc.app import SummaryFigures, parse_summary
 from hgar_fc.cli import RUNNING_LINE
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
@@ -40,10 +43,11 @@ ACK_GAP_S = (0.004, 0.009, 0.013, 0.021)
 ACK_TIMEOUT_S = 1.0
 GCS_SYSID = 255
 GCS_COMPID = hgar.MAV_COMP_ID_MISSIONPLANNER
-_SUMMARY = re.compile(
-    r"\(x(?P<rtf>[0-9.]+), cpu (?P<cpu>[0-9.]+)%\)"
-    r"(?:, jitter p50/p99/max (?P<p50>[0-9.]+)/(?P<p99>[0-9.]+)/(?P<max>[0-9.]+) ms)?"
-)
+
+
+def nan_if_none(value: float | None) -> float:
+    """A figure a summary did not carry, as bench.py prints it (nan)."""
+    return float("nan") if value is None else value
 
 
 def _free_instance() -> int:
@@ -76,14 +80,14 @@ def _start(*args: str) -> tuple[subprocess.Popen[str], int]:
     raise RuntimeError(f"hgar-fc did not start: {proc.communicate()[1]}")
 
 
-def _summary(proc: subprocess.Popen[str], stop: bool) -> re.Match[str]:
+def _summary(proc: subprocess.Popen[str], stop: bool) -> SummaryFigures:
     if stop:
         proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
-    match = _SUMMARY.search(out)
-    if match is None:
-        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}")
-    return match
+    try:
+        return parse_summary(out)
+    except ValueError:
+        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}") from None
 
 
 def bench_lockstep_rtf() -> dict[str, float]:
@@ -93,10 +97,10 @@ def bench_lockstep_rtf() -> dict[str, float]:
     proc, n = _start("--lockstep", "--duration", str(LOCKSTEP_SIM_S))
     client = connect(f"udpout:127.0.0.1:{GCS_LOCAL_PORT_BASE + n}")
     try:
-        match = _summary(proc, stop=False)
+        got = _summary(proc, stop=False)
     finally:
         client.close()
-    return {"lockstep_rtf": float(match["rtf"])}
+    return {"lockstep_rtf": got.real_time_factor}
 
 
 def _ack_latencies_ms(gcs_port: int) -> list[float]:
@@ -159,13 +163,16 @@ def bench_realtime() -> dict[str, float]:
         time.sleep(0.5)
         latencies = sorted(_ack_latencies_ms(GCS_LOCAL_PORT_BASE + n))
     finally:
-        match = _summary(proc, stop=True)
+        got = _summary(proc, stop=True)
     p99_index = min(len(latencies) - 1, round(0.99 * (len(latencies) - 1)))
     return {
         "ack_latency_p50_ms": statistics.median(latencies),
         "ack_latency_p99_ms": latencies[p99_index],
-        "tick_jitter_p99_ms": float(match["p99"]),
-        "cpu_share_realtime": float(match["cpu"]) / 100.0,
+        "tick_jitter_p99_ms": nan_if_none(got.jitter_p99_ms),
+        "cpu_share_realtime": got.cpu_share,
+        "realtime_tick_cpu_p50_ms": nan_if_none(got.tick_cpu_p50_ms),
+        "realtime_overrun_frac": nan_if_none(got.overrun_share),
+        "realtime_work_overrun_frac": nan_if_none(got.work_overrun_share),
     }
 
 

@@ -7,6 +7,11 @@ target in brackets):
 
 * ``load_overrun_frac_ref`` / ``load_overrun_frac_flood`` [< 0.01 on an idle machine]: overruns
   (ticks that started more than one period late) / ticks, from each run's exit summary;
+* ``load_work_overrun_frac_ref`` / ``load_work_overrun_frac_flood``: of those, the ones the
+  vehicle's own CPU time explains (late on any host; the rest are the host's: late wake-ups,
+  waits for a core, stalls; docs/performance.md 5), per tick;
+* ``load_tick_cpu_p50_ms_ref`` / ``load_tick_cpu_p99_ms_flood``: the loop's CPU time per tick,
+  median without the flood and p99 with it;
 * ``load_cpu_share_ref`` / ``load_cpu_share_flood``: process CPU / wall (1.0 = one core);
 * ``load_link_rate_min_hz`` / ``load_link_rate_max_hz``: the slowest and fastest of the five
   links' ATTITUDE rate during the flood, in vehicle time (received samples / span of their
@@ -38,15 +43,15 @@ from __future__ import annotations
 import itertools
 import multiprocessing
 import os
-import re
 import selectors
 import signal
 import socket
 import time
 
+from hgar_fc.app import parse_summary
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
-from tools.benchmarks.emulator import _free_instance, _start
+from tools.benchmarks.emulator import _free_instance, _start, nan_if_none
 
 hgar = register_hgar_dialect()
 
@@ -65,15 +70,6 @@ FLOOD_RATE = 10_000
 FLOOD_S = 10.0
 SETTLE_S = 2.0
 """Wall seconds the links run before a phase is measured."""
-_SUMMARY = re.compile(
-    r"sim (?P<sim>[0-9.]+) s in [0-9.]+ s wall \(x[0-9.]+, cpu (?P<cpu>[0-9.]+)%\).*"
-    r"overruns (?P<overruns>\d+)"
-)
-_DROPS = re.compile(r"kernel drops (\d+)")
-_RX = re.compile(
-    r"rx not decoded: no handler (\d+), for another system (\d+), heartbeat not from a GCS (\d+); "
-    r"rx budget deferred (\d+), dropped \(queue full\) (\d+)"
-)
 COMMAND_GAP_S = 0.1
 """During the flood a command every 100 ms, on the five links in turn."""
 ACK_TIMEOUT_S = 1.0
@@ -221,19 +217,20 @@ class _Links:
 def _summary(proc) -> dict[str, float]:
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
-    m = _SUMMARY.search(out)
-    if m is None:
-        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}")
-    drops = _DROPS.search(out)
-    rx = _RX.search(out)
-    ticks = float(m["sim"]) * 1000.0
+    try:
+        got = parse_summary(out)
+    except ValueError:
+        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}") from None
     return {
-        "overrun_frac": int(m["overruns"]) / ticks if ticks else float("nan"),
-        "cpu": float(m["cpu"]) / 100.0,
-        "drops": int(drops[1]) if drops else -1,
-        "not_decoded": sum(int(rx[i]) for i in (1, 2, 3)) if rx else -1,
-        "deferred": int(rx[4]) if rx else -1,
-        "dropped": int(rx[5]) if rx else -1,
+        "overrun_frac": nan_if_none(got.overrun_share),
+        "work_overrun_frac": nan_if_none(got.work_overrun_share),
+        "tick_cpu_p50_ms": nan_if_none(got.tick_cpu_p50_ms),
+        "tick_cpu_p99_ms": nan_if_none(got.tick_cpu_p99_ms),
+        "cpu": got.cpu_share,
+        "drops": -1 if got.kernel_drops is None else got.kernel_drops,
+        "not_decoded": -1 if got.rx_not_decoded is None else sum(got.rx_not_decoded.values()),
+        "deferred": -1 if got.rx_deferred is None else got.rx_deferred,
+        "dropped": -1 if got.rx_dropped is None else got.rx_dropped,
     }
 
 
@@ -312,6 +309,10 @@ def bench_load() -> dict[str, float]:
         "load_loadavg_1min": run["loadavg"],
         "load_overrun_frac_ref": ref["overrun_frac"],
         "load_overrun_frac_flood": run["overrun_frac"],
+        "load_work_overrun_frac_ref": ref["work_overrun_frac"],
+        "load_work_overrun_frac_flood": run["work_overrun_frac"],
+        "load_tick_cpu_p50_ms_ref": ref["tick_cpu_p50_ms"],
+        "load_tick_cpu_p99_ms_flood": run["tick_cpu_p99_ms"],
         "load_cpu_share_ref": ref["cpu"],
         "load_cpu_share_flood": run["cpu"],
         "load_link_rate_min_hz": run["rate_min"],

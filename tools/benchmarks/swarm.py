@@ -20,21 +20,17 @@ quick look (the issue's figure is for 60 s).
 from __future__ import annotations
 
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
+from hgar_fc.app import parse_summary
 from hgar_fc.mavlink.transport import PortPlan
 
 SWARM_RUN_S = float(os.environ.get("HGAR_BENCH_SWARM_S", "60"))
 MAX_OVERRUN_SHARE = 0.01
 FIRST_INSTANCE = 0
 COUNT_LIMIT = 255
-_LINE = re.compile(
-    r"sim (?P<sim>[0-9.]+) s in (?P<wall>[0-9.]+) s wall \(x(?P<rtf>[0-9.]+), cpu "
-    r"(?P<cpu>[0-9.]+)%\), jitter p50/p99/max [0-9./]+ ms, overruns (?P<overruns>\d+)"
-)
 
 
 CAPACITY_COUNT = 10
@@ -76,13 +72,12 @@ def _run(count: int, run_s: float, *extra: str) -> str:
 def trial(count: int, run_s: float = SWARM_RUN_S) -> tuple[bool, float, float]:
     """(passed, overrun share, cpu share per vehicle) of one real-time run of ``count``."""
     out = _run(count, run_s)
-    match = _LINE.search(out)
-    if match is None:
-        raise RuntimeError(f"no summary from hgar-fc --count {count}: {out[-2000:]}")
-    ticks = float(match["sim"]) * 1000.0
-    share = int(match["overruns"]) / ticks if ticks else 1.0
-    cpu = float(match["cpu"]) / 100.0 / count
-    return share < MAX_OVERRUN_SHARE, share, cpu
+    try:
+        got = parse_summary(out)
+    except ValueError:
+        raise RuntimeError(f"no summary from hgar-fc --count {count}: {out[-2000:]}") from None
+    share = 1.0 if got.overrun_share is None or not got.ticks else got.overrun_share
+    return share < MAX_OVERRUN_SHARE, share, got.cpu_share / count
 
 
 def bench_swarm() -> dict[str, float]:
@@ -115,10 +110,11 @@ def bench_swarm() -> dict[str, float]:
 def bench_swarm_capacity() -> dict[str, float]:
     """Vehicle seconds per wall second of a lockstep swarm of CAPACITY_COUNT."""
     out = _run(CAPACITY_COUNT, CAPACITY_RUN_S, "--lockstep")
-    match = re.search(r"\(x(?P<rtf>[0-9.]+), cpu", out)
-    if match is None:
-        raise RuntimeError(f"no summary from the lockstep swarm: {out[-2000:]}")
-    return {"swarm_capacity_vehicles": CAPACITY_COUNT * float(match["rtf"])}
+    try:
+        got = parse_summary(out)
+    except ValueError:
+        raise RuntimeError(f"no summary from the lockstep swarm: {out[-2000:]}") from None
+    return {"swarm_capacity_vehicles": CAPACITY_COUNT * got.real_time_factor}
 
 
 BENCHMARKS = {"swarm": bench_swarm, "swarm_capacity": bench_swarm_capacity}
