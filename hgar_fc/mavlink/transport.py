@@ -48,8 +48,8 @@ address and a hint. Only this module and the scheduler read the wall clock.
 from __future__ import annotations
 
 import ipaddress
+import math
 import select
-import selectors
 import socket
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -320,21 +320,13 @@ class UdpTransport:
         except BaseException:
             self.close()
             raise
-        big_fd = any(
-            s.fileno() >= _FD_SETSIZE for s in [self._wake_r, *(ep.sock for ep in self._endpoints)]
-        )
-        # select() has microsecond timeouts; epoll and poll round up to whole milliseconds,
-        # which would stretch every sub-millisecond wait of a fast paced run.
-        selector_cls = selectors.DefaultSelector if big_fd else selectors.SelectSelector
-        self._selector = selector_cls()
-        for ep in self._endpoints:
-            self._selector.register(ep.sock, selectors.EVENT_READ, ep)
-        self._selector.register(self._wake_r, selectors.EVENT_READ, None)
+        self._wake_fd = self._wake_r.fileno()
+        self._ep_of_fd = {ep.sock.fileno(): ep for ep in self._endpoints}
+        self._wait_ready = readiness_wait([self._wake_fd, *self._ep_of_fd])
         # The zero-timeout readiness poll of every receive: epoll where there is one (a third of
         # select()'s cost, and its millisecond rounding does not matter at timeout 0), over the
         # endpoint sockets only (``wait`` drains the wake-up pipe).
         self._poller: select.epoll | None = None
-        self._ep_of_fd = {ep.sock.fileno(): ep for ep in self._endpoints}
         if hasattr(select, "epoll"):
             self._poller = select.epoll()
             for fd in self._ep_of_fd:
@@ -400,8 +392,9 @@ class UdpTransport:
         if self._poller is not None:
             ep_of_fd = self._ep_of_fd
             ready = [ep_of_fd[fd] for fd, _ in self._poller.poll(0)]
-        else:  # the wake-up pipe's key has no endpoint: ``wait`` drains it
-            ready = [key.data for key, _ in self._selector.select(0.0) if key.data is not None]
+        else:  # the wake-up pipe has no endpoint: ``wait`` drains it
+            ep_of_fd = self._ep_of_fd
+            ready = [ep_of_fd[fd] for fd in self._wait_ready(0.0) if fd in ep_of_fd]
         for ep in ready:
             recvfrom_into = ep.sock.recvfrom_into
             peers = ep.peers
@@ -515,9 +508,12 @@ class UdpTransport:
             if timeout_s > 0.0:
                 time.sleep(timeout_s)
             return False
+        ready = self._wait_ready(timeout_s if timeout_s > 0.0 else 0.0)
+        if not ready:
+            return False
         data = False
-        for key, _ in self._selector.select(timeout_s if timeout_s > 0.0 else 0.0):
-            if key.data is None:
+        for fd in ready:
+            if fd == self._wake_fd:
                 self._drain_wakeups()
             else:
                 data = True
@@ -590,9 +586,6 @@ class UdpTransport:
             return
         self._final_drops = self.kernel_drops()  # the sockets' counters vanish with them
         self._closed = True
-        selector = getattr(self, "_selector", None)
-        if selector is not None:
-            selector.close()
         poller = getattr(self, "_poller", None)
         if poller is not None:
             poller.close()
@@ -614,27 +607,64 @@ class ReadinessGroup:
     ``wait(timeout_s)`` blocks until a socket of any member is readable, or a member's ``wake()``
     or a signal on its ``wakeup_fd`` ends it, and returns the indices of the members with data
     (each such transport's next ``receive_due`` then polls); an empty list after the timeout or a
-    wake-up. One select() for the whole group, with microsecond timeouts.
+    wake-up. One system call for the whole group (``readiness_wait``).
     """
 
     def __init__(self, transports: Sequence[UdpTransport]) -> None:
         self._members = tuple(transports)
-        self._selector = selectors.SelectSelector()
+        self._member_of: dict[int, int] = {}
+        """File descriptor -> member index; -1 - index for a member's wake-up pipe."""
         for i, t in enumerate(self._members):
             for ep in t._endpoints:
-                self._selector.register(ep.sock, selectors.EVENT_READ, i)
-            self._selector.register(t._wake_r, selectors.EVENT_READ, -1 - i)
+                self._member_of[ep.sock.fileno()] = i
+            self._member_of[t._wake_fd] = -1 - i
+        self._wait_ready = readiness_wait(list(self._member_of))
 
     def wait(self, timeout_s: float) -> list[int]:
+        fds = self._wait_ready(timeout_s if timeout_s > 0.0 else 0.0)
+        if not fds:
+            return []
+        member_of = self._member_of
         ready: set[int] = set()
-        for key, _ in self._selector.select(max(timeout_s, 0.0)):
-            if key.data < 0:
-                self._members[-1 - key.data]._drain_wakeups()
+        for fd in fds:
+            i = member_of[fd]
+            if i < 0:
+                self._members[-1 - i]._drain_wakeups()
             else:
-                ready.add(key.data)
+                ready.add(i)
         for i in ready:
             self._members[i]._seen_ready = True
         return sorted(ready)
 
     def close(self) -> None:
-        self._selector.close()
+        """Nothing to release (the members own their sockets); kept for symmetry."""
+
+
+def readiness_wait(fds: Sequence[int]) -> Callable[[float], list[int]]:
+    """``wait(timeout_s)``: block up to ``timeout_s`` [s] until one of ``fds`` is readable; the
+    readable ones (empty on timeout).
+
+    select(2) itself, not the ``selectors`` module, whose Python layer (keys, events, maps per
+    call) cost more than the system call in every paced tick (docs/performance.md 5): select()
+    takes a timeval, so a sub-millisecond wait reaches the kernel whole, where poll and epoll
+    round it up to a whole millisecond. File descriptors beyond select()'s FD_SETSIZE fall back
+    to poll(), rounding up.
+    """
+    fd_list = list(fds)
+    if all(fd < _FD_SETSIZE for fd in fd_list):
+        sel = select.select
+        empty: list[int] = []
+
+        def wait(timeout_s: float) -> list[int]:
+            return sel(fd_list, empty, empty, timeout_s)[0]
+
+        return wait
+    poller = select.poll()
+    for fd in fd_list:
+        poller.register(fd, select.POLLIN)
+    poll = poller.poll
+
+    def wait_poll(timeout_s: float) -> list[int]:
+        return [fd for fd, _ in poll(math.ceil(timeout_s * 1000.0))]
+
+    return wait_poll

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-import selectors
+import os
+import resource
+import select
 import socket
 import time
 from collections.abc import Iterator
@@ -17,6 +19,7 @@ from hgar_fc.mavlink.transport import (
     TransportError,
     UdpTransport,
     parse_address,
+    readiness_wait,
 )
 from hgar_fc.scheduler import Scheduler, Task
 
@@ -172,24 +175,47 @@ def test_learned_links_are_capped_least_recently_heard_first() -> None:
             p.close()
 
 
-def test_wait_hands_a_sub_millisecond_timeout_to_select() -> None:
+def test_wait_hands_a_sub_millisecond_timeout_to_select(monkeypatch: pytest.MonkeyPatch) -> None:
     """The paced runner waits fractions of a millisecond: the timeout reaches the kernel whole,
     through select(2) (a timeval, microseconds), not epoll/poll (whole milliseconds, rounded
     up). How soon a wake-up really comes is a wall-clock figure: ``transport_wait_us`` in
     tools/bench.py."""
+    asked: list[float] = []
+    real_select = select.select
+
+    def spy(r: list, w: list, x: list, timeout: float) -> tuple:
+        asked.append(timeout)
+        return real_select(r, w, x, timeout)
+
+    monkeypatch.setattr(select, "select", spy)
     with UdpTransport([EndpointSpec("gcs", ANY_LOOPBACK)]) as t:
-        assert isinstance(t._selector, selectors.SelectSelector)
-        asked: list[float | None] = []
-        select = t._selector.select
-
-        def spy(timeout: float | None = None) -> list:
-            asked.append(timeout)
-            return select(timeout)
-
-        t._selector.select = spy  # type: ignore[method-assign]
         assert t.wait(0.0002) is False
         assert t.wait(0.0) is False and t.wait(-1.0) is False
-        assert asked == [0.0002, 0.0, 0.0]
+    assert asked == [0.0002, 0.0, 0.0]
+
+
+def test_readiness_beyond_fd_setsize_falls_back_to_poll_rounding_up() -> None:
+    """select() cannot take a descriptor >= FD_SETSIZE (1024): a process with that many files
+    open (a large swarm) waits with poll(), whose whole milliseconds are rounded up, never
+    down to a busy zero-timeout spin."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if hard != resource.RLIM_INFINITY and hard <= 1500:
+        pytest.skip(f"the file limit ({hard}) does not reach descriptor 1500")
+    if soft != resource.RLIM_INFINITY and soft <= 1500:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (1501, hard))
+    a, b = socket.socketpair()
+    high = os.dup2(a.fileno(), 1500)
+    try:
+        wait = readiness_wait([high])
+        t0 = time.monotonic()
+        assert wait(0.0002) == []
+        assert time.monotonic() - t0 >= 0.0009, "0.2 ms rounded up to 1 ms, not to 0"
+        b.send(b"x")
+        assert wait(1.0) == [high]
+    finally:
+        os.close(high)
+        a.close()
+        b.close()
 
 
 def test_wait_reports_data(client: socket.socket) -> None:
