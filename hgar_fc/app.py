@@ -85,6 +85,7 @@ from hgar_fc.vehicle import (
     apply_sensor_profile,
     build_registry,
 )
+from hgar_fc.wakeup import tune_current_thread
 
 TLOG = "tlog"
 SPEEDUP_MIN = 0.001
@@ -386,12 +387,14 @@ def run_configured(
     until: Callable[[], bool] | None = None,
 ) -> int:
     """Run ``scheduler`` as ``cfg`` says: lockstep or paced at ``cfg.speedup`` (waiting on
-    ``wait``), until ``cfg.duration_s`` of simulated time, a stop or ``until()``; returns ticks."""
+    ``wait``), until ``cfg.duration_s`` of simulated time, a stop or ``until()``; returns ticks.
+    A paced run first asks the OS to wake this thread on time (``hgar_fc.wakeup``)."""
     ticks = None if cfg.duration_s is None else round(cfg.duration_s * BASE_RATE_HZ)
     if ticks is not None:
         ticks = max(0, ticks - scheduler.tick_count)
     if cfg.lockstep:
         return scheduler.run_lockstep(ticks=ticks, until=until)
+    LOG.debug("%s", tune_current_thread().line())
     return scheduler.run_paced(cfg.speedup, wait=wait, ticks=ticks, until=until)
 
 
