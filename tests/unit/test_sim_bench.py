@@ -34,3 +34,18 @@ def test_json_is_one_object_on_the_last_line(monkeypatch, capsys) -> None:
     assert "x_us" in table and "1.500" in table
     with pytest.raises(SystemExit):
         bench.main(["--only", "nope"])
+
+
+def test_host_shares_split_wall_time_into_run_wait_and_steal() -> None:
+    from tools.benchmarks.timing import HostSample, host_sample, host_shares
+
+    a = HostSample(wall_ns=0, run_ns=100, wait_ns=50, steal_ticks=10, total_ticks=1000)
+    b = HostSample(wall_ns=4000, run_ns=1100, wait_ns=1050, steal_ticks=12, total_ticks=1200)
+    assert host_shares(a, b) == {"run_frac": 0.25, "run_delay_frac": 0.25, "steal_frac": 0.01}
+    assert all(v != v for v in host_shares(None, b).values()), "nan without a sample"
+    import os
+    import sys
+
+    if sys.platform.startswith("linux"):
+        mine = host_sample(os.getpid())
+        assert mine is not None and mine.run_ns > 0 and mine.total_ticks > 0

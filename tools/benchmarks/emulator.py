@@ -12,7 +12,10 @@ Figures (printed by ``tools/bench.py``, not asserted; the issue's targets in bra
   run's scheduler statistics (tick-start lateness, process CPU / wall), from its exit summary;
   ``realtime_tick_cpu_p50_ms`` (the loop's CPU time per tick, median), ``realtime_overrun_frac``
   and ``realtime_work_overrun_frac`` (overruns per tick, all and those of the vehicle's own work,
-  docs/performance.md 5) from the same summary.
+  docs/performance.md 5) from the same summary; ``realtime_run_delay_frac``, the share of the
+  run's wall time the vehicle's loop thread was ready to run but waited for a core
+  (/proc/PID/schedstat), and ``realtime_steal_frac``, the share of the machine's CPU time the
+  hypervisor took (/proc/stat): the host's parts of a late tick.
 
 The emulator runs in its own process, as users run it, so the figures include the transport,
 the endpoint and the streams; they depend on the machine and on its other load.
@@ -32,6 +35,7 @@ from hgar_fc.app import SummaryFigures, parse_summary
 from hgar_fc.cli import RUNNING_LINE
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
+from tools.benchmarks.timing import host_sample, host_shares
 
 hgar = register_hgar_dialect()
 
@@ -161,7 +165,9 @@ def bench_realtime() -> dict[str, float]:
     proc, n = _start()
     try:
         time.sleep(0.5)
+        before = host_sample(proc.pid)
         latencies = sorted(_ack_latencies_ms(GCS_LOCAL_PORT_BASE + n))
+        host = host_shares(before, host_sample(proc.pid))
     finally:
         got = _summary(proc, stop=True)
     p99_index = min(len(latencies) - 1, round(0.99 * (len(latencies) - 1)))
@@ -173,6 +179,8 @@ def bench_realtime() -> dict[str, float]:
         "realtime_tick_cpu_p50_ms": nan_if_none(got.tick_cpu_p50_ms),
         "realtime_overrun_frac": nan_if_none(got.overrun_share),
         "realtime_work_overrun_frac": nan_if_none(got.work_overrun_share),
+        "realtime_run_delay_frac": host["run_delay_frac"],
+        "realtime_steal_frac": host["steal_frac"],
     }
 
 

@@ -10,6 +10,9 @@ target in brackets):
 * ``load_work_overrun_frac_ref`` / ``load_work_overrun_frac_flood``: of those, the ones the
   vehicle's own CPU time explains (late on any host; the rest are the host's: late wake-ups,
   waits for a core, stalls; docs/performance.md 5), per tick;
+* ``load_run_delay_frac_ref`` / ``load_run_delay_frac_flood``: the share of the measured
+  10 s the vehicle's loop thread was ready but waited for a core (/proc/PID/schedstat), and
+  ``load_steal_frac_flood`` the hypervisor's share of the machine's CPU time (/proc/stat);
 * ``load_tick_cpu_p50_ms_ref`` / ``load_tick_cpu_p99_ms_flood``: the loop's CPU time per tick,
   median without the flood and p99 with it;
 * ``load_cpu_share_ref`` / ``load_cpu_share_flood``: process CPU / wall (1.0 = one core);
@@ -52,6 +55,7 @@ from hgar_fc.app import parse_summary
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
 from tools.benchmarks.emulator import _free_instance, _start, nan_if_none
+from tools.benchmarks.timing import host_sample, host_shares
 
 hgar = register_hgar_dialect()
 
@@ -250,7 +254,9 @@ def _run(flood: bool) -> dict[str, float]:
             child = ctx.Process(target=_flood, args=(port, FLOOD_RATE, FLOOD_S))
             child.start()
         links.recording = True
+        before = host_sample(proc.pid)
         links.spin(FLOOD_S)
+        figures.update(host_shares(before, host_sample(proc.pid)))
         links.recording = False
         if child is not None:
             child.join()
@@ -311,6 +317,9 @@ def bench_load() -> dict[str, float]:
         "load_overrun_frac_flood": run["overrun_frac"],
         "load_work_overrun_frac_ref": ref["work_overrun_frac"],
         "load_work_overrun_frac_flood": run["work_overrun_frac"],
+        "load_run_delay_frac_ref": ref["run_delay_frac"],
+        "load_run_delay_frac_flood": run["run_delay_frac"],
+        "load_steal_frac_flood": run["steal_frac"],
         "load_tick_cpu_p50_ms_ref": ref["tick_cpu_p50_ms"],
         "load_tick_cpu_p99_ms_flood": run["tick_cpu_p99_ms"],
         "load_cpu_share_ref": ref["cpu"],
