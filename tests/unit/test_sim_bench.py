@@ -49,3 +49,17 @@ def test_host_shares_split_wall_time_into_run_wait_and_steal() -> None:
     if sys.platform.startswith("linux"):
         mine = host_sample(os.getpid())
         assert mine is not None and mine.run_ns > 0 and mine.total_ticks > 0
+
+
+@pytest.mark.parametrize("limit_pass", [0, 1, 2, 3, 37, 50, 254, 255])
+def test_the_swarm_search_finds_the_largest_passing_count_once_per_count(limit_pass: int) -> None:
+    from tools.benchmarks.swarm import largest_passing
+
+    asked: list[int] = []
+
+    def passes(n: int) -> bool:
+        asked.append(n)
+        return n <= limit_pass
+
+    assert largest_passing(passes, limit=255) == limit_pass
+    assert len(asked) == len(set(asked)), "no count is tried twice"

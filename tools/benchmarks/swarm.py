@@ -8,6 +8,10 @@ Figures (printed by ``tools/bench.py``, not asserted; issue 16's target in brack
   no slip. Found by doubling N from 1 until a run fails, then bisecting between the last pass
   and the first failure.
 * ``swarm_cpu_share_per_vehicle``: process CPU / wall / N of the largest passing run.
+* ``swarm_work_realtime_max``: the largest N whose run has fewer than ``MAX_OVERRUN_SHARE`` of
+  its ticks late by the swarm's own work (work overruns, docs/performance.md 5.1): what the
+  vehicles' cost allows, whatever else the machine runs (the host's overruns left out); the
+  same trials, continued where needed.
 * ``swarm_capacity_vehicles``: ``CAPACITY_COUNT`` x the lockstep real-time factor of
   ``hgar-fc --count CAPACITY_COUNT --lockstep``: vehicle seconds per wall second, the number of
   vehicles the CPU could keep at real time if nothing else ran. Unlike ``swarm_realtime_max``
@@ -22,6 +26,8 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from hgar_fc.app import parse_summary
@@ -69,41 +75,69 @@ def _run(count: int, run_s: float, *extra: str) -> str:
     return out.stdout + out.stderr
 
 
-def trial(count: int, run_s: float = SWARM_RUN_S) -> tuple[bool, float, float]:
-    """(passed, overrun share, cpu share per vehicle) of one real-time run of ``count``."""
+@dataclass(frozen=True)
+class Trial:
+    """One real-time run of ``hgar-fc --count N``, from its exit summary."""
+
+    overrun_share: float
+    """Overruns per tick (1.0 when the summary has none to give)."""
+    work_overrun_share: float
+    """Overruns of the swarm's own work per tick (docs/performance.md 5.1)."""
+    cpu_per_vehicle: float
+    """Process CPU / wall / N."""
+
+
+def trial(count: int, run_s: float = SWARM_RUN_S) -> Trial:
+    """One real-time run of ``count`` vehicles for ``run_s`` simulated seconds."""
     out = _run(count, run_s)
     try:
         got = parse_summary(out)
     except ValueError:
         raise RuntimeError(f"no summary from hgar-fc --count {count}: {out[-2000:]}") from None
     share = 1.0 if got.overrun_share is None or not got.ticks else got.overrun_share
-    return share < MAX_OVERRUN_SHARE, share, got.cpu_share / count
+    work = 1.0 if got.work_overrun_share is None or not got.ticks else got.work_overrun_share
+    return Trial(share, work, got.cpu_share / count)
+
+
+def largest_passing(passes: Callable[[int], bool], limit: int = COUNT_LIMIT) -> int:
+    """The largest N in 1..limit for which ``passes(N)`` holds, assuming that a swarm failing
+    at N fails beyond it: double from 1 until a failure, then bisect (0 if 1 fails)."""
+    passed, failed = 0, 0
+    n = 1
+    while n <= limit:
+        if not passes(n):
+            failed = n
+            break
+        passed = n
+        n *= 2
+    if failed == 0:
+        if passed == limit:
+            return passed
+        failed = limit + 1
+    while failed - passed > 1:
+        mid = (passed + failed) // 2
+        if passes(mid):
+            passed = mid
+        else:
+            failed = mid
+    return passed
 
 
 def bench_swarm() -> dict[str, float]:
-    """The largest real-time swarm: double, then bisect."""
-    passed, failed = 0, 0
-    cpu_of: dict[int, float] = {}
-    n = 1
-    while n <= COUNT_LIMIT:
-        ok, _, cpu = trial(n)
-        if not ok:
-            failed = n
-            break
-        passed, cpu_of[n] = n, cpu
-        n *= 2
-    if failed == 0:
-        failed = COUNT_LIMIT + 1
-    while failed - passed > 1:
-        mid = (passed + failed) // 2
-        ok, _, cpu = trial(mid)
-        if ok:
-            passed, cpu_of[mid] = mid, cpu
-        else:
-            failed = mid
+    """The largest real-time swarm, and the largest its own work allows (each trial run once)."""
+    trials: dict[int, Trial] = {}
+
+    def run(n: int) -> Trial:
+        if n not in trials:
+            trials[n] = trial(n)
+        return trials[n]
+
+    best = largest_passing(lambda n: run(n).overrun_share < MAX_OVERRUN_SHARE)
+    own = largest_passing(lambda n: run(n).work_overrun_share < MAX_OVERRUN_SHARE)
     return {
-        "swarm_realtime_max": float(passed),
-        "swarm_cpu_share_per_vehicle": cpu_of.get(passed, float("nan")),
+        "swarm_realtime_max": float(best),
+        "swarm_cpu_share_per_vehicle": trials[best].cpu_per_vehicle if best else float("nan"),
+        "swarm_work_realtime_max": float(own),
     }
 
 
