@@ -239,6 +239,8 @@ class RunSummary:
     """The loop thread's CPU time per paced tick, median [ms]."""
     tick_cpu_p99_ms: float = 0.0
     tick_cpu_max_ms: float = 0.0
+    io_wakeups: int = 0
+    """Times a paced wait ended early for received data (``SchedulerStats.io_wakeups``)."""
 
     def line(self) -> str:
         """The exit summary (``parse_summary`` reads it back; keep the two together)."""
@@ -247,7 +249,7 @@ class RunSummary:
             f"{self.jitter_max_ms:.3f} ms, overruns {self.overruns} (own work "
             f"{self.work_overruns}, host {self.overruns - self.work_overruns}), cpu per tick "
             f"p50/p99/max {self.tick_cpu_p50_ms:.3f}/{self.tick_cpu_p99_ms:.3f}/"
-            f"{self.tick_cpu_max_ms:.3f} ms"
+            f"{self.tick_cpu_max_ms:.3f} ms, io wakeups {self.io_wakeups}"
             if self.paced_ticks
             else "lockstep (no pacing jitter)"
         )
@@ -273,7 +275,8 @@ _SUMMARY_HEAD = re.compile(
     rf"(?P<cpu>{_NUMBER})%\), (?:lockstep \(no pacing jitter\)|jitter p50/p99/max "
     rf"(?P<p50>{_NUMBER})/(?P<p99>{_NUMBER})/(?P<max>{_NUMBER}) ms, overruns (?P<overruns>\d+)"
     rf"(?: \(own work (?P<work>\d+), host \d+\), cpu per tick p50/p99/max "
-    rf"(?P<cpu50>{_NUMBER})/(?P<cpu99>{_NUMBER})/(?P<cpumax>{_NUMBER}) ms)?), frames in "
+    rf"(?P<cpu50>{_NUMBER})/(?P<cpu99>{_NUMBER})/(?P<cpumax>{_NUMBER}) ms)?"
+    r"(?:, io wakeups (?P<wakeups>\d+))?), frames in "
     r"(?P<fin>\d+) out (?P<fout>\d+), commands executed (?P<cmds>\d+) \(repeats answered "
     r"(?P<reps>\d+)\)(?P<rest>[^\n]*)"
 )
@@ -307,6 +310,7 @@ class SummaryFigures:
     tick_cpu_p50_ms: float | None = None
     tick_cpu_p99_ms: float | None = None
     tick_cpu_max_ms: float | None = None
+    io_wakeups: int | None = None
     kernel_drops: int | None = None
     rx_not_decoded: dict[str, int] | None = None
     """Frames counted without a decode, per reason."""
@@ -373,6 +377,7 @@ def parse_summary(text: str) -> SummaryFigures:
         tick_cpu_p50_ms=num("cpu50"),
         tick_cpu_p99_ms=num("cpu99"),
         tick_cpu_max_ms=num("cpumax"),
+        io_wakeups=count("wakeups"),
         kernel_drops=None if drops is None else int(drops[1]),
         rx_not_decoded=not_decoded,
         rx_deferred=None if rx is None else int(rx["deferred"]),
@@ -751,6 +756,7 @@ class Emulator:
             tick_cpu_p50_ms=s.tick_cpu_p50_ms,
             tick_cpu_p99_ms=s.tick_cpu_p99_ms,
             tick_cpu_max_ms=s.tick_cpu_max_ms,
+            io_wakeups=s.io_wakeups,
             slips=s.slips,
             frames_in=self.endpoint.stats.frames_in,
             frames_out=self.endpoint.stats.frames_out,

@@ -15,7 +15,12 @@ Runners:
   * paced: tick k starts at wall time ``start + k * period / speedup`` (speedup 1.0 = real time).
     Between ticks the runner sleeps by waiting on an I/O readiness callable (for example
     ``UdpTransport.wait``); when it reports data, the tasks flagged ``runs_on_io`` run at once, at
-    the time of the coming tick, so a command is handled within the tick it arrives in.
+    the time of the coming tick, so a command is handled within the tick it arrives in. After
+    that first early run the rest of the gap is slept (when at most ``IO_BATCH_MAX_NS``) and the
+    readiness callable polled once more at the deadline, whose I/O run has the same time: what
+    arrives later in the gap reaches the same tick in vehicle time as at once, and a flood of
+    datagrams costs two wake-ups per tick, not one per datagram (only its ACKs' wall latency
+    grows, by less than a period).
   * ``stop()`` only sets a flag, so it is safe to call from a signal handler.
 
 The wall clock is injected (``WallClock``; ``SYSTEM_CLOCK`` by default), so the pacing logic is
@@ -63,6 +68,11 @@ BASE_RATE_HZ = 1000
 
 DEFAULT_MAX_LAG_S = 0.1
 """Paced runs further behind than this re-anchor rather than run a burst of catch-up ticks."""
+
+IO_BATCH_MAX_NS = 1_000_000
+"""A paced gap's I/O after its first early run is left to the deadline's poll only when at
+most this much wall time [ns] remains (a plain sleep, which ``stop()`` does not end: slow
+``--speedup`` runs keep waking on every datagram)."""
 
 COST_SAMPLE_EVERY = 7
 """A task's cost is timed on one run in this many. Prime, so that the sampled runs do not alias
@@ -477,18 +487,28 @@ class Scheduler:
                 ideal_ns = anchor_ns + int(k * period_ns)
                 now_ns = clock()
                 # Wait at least once per gap, even when late, so I/O is never left for a tick.
+                io_ran = False
                 while True:
                     remaining_ns = ideal_ns - now_ns
-                    if wait is not None:
-                        if wait(remaining_ns / _NS_PER_S if remaining_ns > 0 else 0.0):
-                            self._io_wakeups += 1
-                            if io_runs:
-                                self._run_io(io_runs)
-                            elif remaining_ns > 0:
-                                # Nobody drains the data early: sleep rather than spin on it.
-                                sleep(remaining_ns / _NS_PER_S)
-                    elif remaining_ns > 0:
+                    if wait is None:
+                        if remaining_ns > 0:
+                            sleep(remaining_ns / _NS_PER_S)
+                    elif io_ran and 0 < remaining_ns <= IO_BATCH_MAX_NS:
+                        # Data after this gap's I/O run waits for the poll at the deadline:
+                        # the same tick, the same vehicle time, two wake-ups a tick under a
+                        # flood instead of one per datagram (module docstring).
                         sleep(remaining_ns / _NS_PER_S)
+                        io_ran = False
+                        now_ns = clock()
+                        continue
+                    elif wait(remaining_ns / _NS_PER_S if remaining_ns > 0 else 0.0):
+                        self._io_wakeups += 1
+                        if io_runs:
+                            self._run_io(io_runs)
+                            io_ran = True
+                        elif remaining_ns > 0:
+                            # Nobody drains the data early: sleep rather than spin on it.
+                            sleep(remaining_ns / _NS_PER_S)
                     now_ns = clock()
                     if now_ns >= ideal_ns or self._stop_requested:
                         break

@@ -32,6 +32,7 @@ def _paced(**overrides: object) -> RunSummary:
         tick_cpu_p50_ms=0.082,
         tick_cpu_p99_ms=0.31,
         tick_cpu_max_ms=5.5,
+        io_wakeups=99,
     )
     fields.update(overrides)
     return RunSummary(**fields)  # type: ignore[arg-type]
@@ -53,6 +54,7 @@ def test_a_paced_summary_reads_back_figure_for_figure() -> None:
         3,
         1,
     )
+    assert got.io_wakeups == 99
     assert got.kernel_drops == 12 and got.rx_not_decoded is None
     assert got.ticks == 12345
     assert got.overrun_share == pytest.approx(321 / 12345)
@@ -88,6 +90,6 @@ def test_the_last_summary_of_several_is_read_and_a_missing_one_is_an_error() -> 
 def test_a_summary_without_the_work_split_still_gives_the_overruns() -> None:
     """Lines of earlier versions ("overruns N," with nothing after): scripts keep working."""
     line = _paced().line().replace(" (own work 7, host 314), cpu per tick p50/p99/max", "")
-    line = line.replace(" 0.082/0.310/5.500 ms", "")
+    line = line.replace(" 0.082/0.310/5.500 ms, io wakeups 99", "")
     got = parse_summary(line)
     assert got.overruns == 321 and got.work_overruns is None and got.tick_cpu_p50_ms is None

@@ -565,3 +565,74 @@ def test_sim_and_wall_s_are_the_times_stats_gives_mid_run_and_after() -> None:
     end = sched.stats()
     assert sched.sim_and_wall_s() == (end.sim_time_s, end.wall_time_s) == (0.35, end.wall_time_s)
     assert end.wall_time_s == pytest.approx(0.3492, abs=1e-9), "349 periods, then the last tick"
+
+
+class FakeNet:
+    """Datagrams that arrive at given simulated wall times; ``wait`` as a transport's: True at
+    once when one is there, else sleeps until the next one or the timeout."""
+
+    def __init__(self, clock: FakeClock, arrivals_ns: list[int]) -> None:
+        self.clock = clock
+        self.pending = sorted(arrivals_ns)
+        self.waits = 0
+
+    def wait(self, timeout_s: float) -> bool:
+        self.waits += 1
+        now = self.clock.t_ns
+        if self.pending and self.pending[0] <= now:
+            return True
+        deadline = now + round(timeout_s * 1e9)
+        if self.pending and self.pending[0] <= deadline:
+            self.clock.t_ns = self.pending[0]
+            return True
+        self.clock.t_ns = deadline
+        return False
+
+    def take(self) -> list[int]:
+        now = self.clock.t_ns
+        got = [a for a in self.pending if a <= now]
+        self.pending = self.pending[len(got) :]
+        return got
+
+
+def test_a_flood_costs_two_wake_ups_per_tick_and_reaches_the_same_tick() -> None:
+    """Ten datagrams in every 1 ms gap: the first is handled at once, the others at the
+    deadline's poll, all before the tick they arrived for (the time of the coming tick), so the
+    vehicle sees them when it would have seen them one by one."""
+    clock = FakeClock()
+    start = clock.t_ns
+    arrivals = [start + 50_000 + 1_000_000 * k + 90_000 * i for k in range(50) for i in range(10)]
+    net = FakeNet(clock, arrivals)
+    handled: list[tuple[int, int]] = []
+    io_runs = [0]
+
+    def io(t_us: int) -> None:
+        io_runs[0] += 1
+        handled.extend((t_us, a) for a in net.take())
+
+    sched = Scheduler([Task("io", 1000, io, runs_on_io=True)], clock=clock)
+    sched.run_paced(1.0, wait=net.wait, ticks=50)
+    assert len(handled) == 49 * 10, "every datagram of the 49 gaps"
+    for t_us, arrival in handled:
+        gap = (arrival - start) // 1_000_000  # arrived after tick `gap` started
+        assert t_us == (gap + 1) * 1000, "handled with the time of the tick it arrived for"
+    stats = sched.stats()
+    assert stats.io_wakeups <= 2 * 49, "at most the first datagram and the deadline's poll"
+    assert io_runs[0] <= 50 + 2 * 49
+    assert net.waits <= 2 * 50
+
+
+def test_a_lone_command_is_still_handled_at_once() -> None:
+    """The batching never delays the first datagram of a gap: it is handled when it arrives."""
+    clock = FakeClock()
+    start = clock.t_ns
+    net = FakeNet(clock, [start + 10_300_000])
+    seen_at: list[int] = []
+
+    def io(t_us: int) -> None:
+        if net.take():
+            seen_at.append(clock.t_ns - start)
+
+    sched = Scheduler([Task("io", 1000, io, runs_on_io=True)], clock=clock)
+    sched.run_paced(1.0, wait=net.wait, ticks=20)
+    assert seen_at == [10_300_000]

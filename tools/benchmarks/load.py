@@ -14,7 +14,9 @@ target in brackets):
   10 s the vehicle's loop thread was ready but waited for a core (/proc/PID/schedstat), and
   ``load_steal_frac_flood`` the hypervisor's share of the machine's CPU time (/proc/stat);
 * ``load_tick_cpu_p50_ms_ref`` / ``load_tick_cpu_p99_ms_flood``: the loop's CPU time per tick,
-  median without the flood and p99 with it;
+  median without the flood and p99 with it; ``load_io_wakeups_per_tick_flood``: the times per
+  tick the paced wait ended early for data during the flood (at most one early run per tick
+  gap, the rest at the deadline's poll: docs/performance.md 5.1);
 * ``load_cpu_share_ref`` / ``load_cpu_share_flood``: process CPU / wall (1.0 = one core);
 * ``load_link_rate_min_hz`` / ``load_link_rate_max_hz``: the slowest and fastest of the five
   links' ATTITUDE rate during the flood, in vehicle time (received samples / span of their
@@ -230,6 +232,9 @@ def _summary(proc) -> dict[str, float]:
         "work_overrun_frac": nan_if_none(got.work_overrun_share),
         "tick_cpu_p50_ms": nan_if_none(got.tick_cpu_p50_ms),
         "tick_cpu_p99_ms": nan_if_none(got.tick_cpu_p99_ms),
+        "io_wakeups_per_tick": (
+            float("nan") if got.io_wakeups is None or not got.ticks else got.io_wakeups / got.ticks
+        ),
         "cpu": got.cpu_share,
         "drops": -1 if got.kernel_drops is None else got.kernel_drops,
         "not_decoded": -1 if got.rx_not_decoded is None else sum(got.rx_not_decoded.values()),
@@ -322,6 +327,7 @@ def bench_load() -> dict[str, float]:
         "load_steal_frac_flood": run["steal_frac"],
         "load_tick_cpu_p50_ms_ref": ref["tick_cpu_p50_ms"],
         "load_tick_cpu_p99_ms_flood": run["tick_cpu_p99_ms"],
+        "load_io_wakeups_per_tick_flood": run["io_wakeups_per_tick"],
         "load_cpu_share_ref": ref["cpu"],
         "load_cpu_share_flood": run["cpu"],
         "load_link_rate_min_hz": run["rate_min"],
