@@ -22,8 +22,11 @@ hgar = register_hgar_dialect()
 pytestmark = pytest.mark.e2e
 
 STRANGERS = 300
-FLOOD_S = 6.0
-"""Wall seconds of flood: a guard's length, not a bound (every figure is in vehicle time)."""
+FLOOD_VEHICLE_MS = 3000
+"""Vehicle time the flood lasts, judged by the ATTITUDE stamps (a real-time vehicle on a loaded
+machine runs slower than the wall clock, so a wall-time flood would be shorter in vehicle time)."""
+FLOOD_GUARD_S = 120.0
+"""Wall seconds after which the flood stops whatever the vehicle time: a hang guard only."""
 ATTITUDE_US = 20_000
 GCS_SYSID = 255
 
@@ -115,13 +118,22 @@ def test_an_idle_ground_station_keeps_its_link_streams_and_override_through_a_fl
     stop, served = threading.Event(), set()
     flood = threading.Thread(target=_flood, args=(v.gcs_port, stop, served))
     flood.start()
-    end = time.monotonic() + FLOOD_S
+    flood_guard = time.monotonic() + FLOOD_GUARD_S
     try:
-        gcs.spin(lambda: time.monotonic() > end)
+        gcs.spin(
+            lambda: (
+                (
+                    len(gcs.attitude_ms) > start
+                    and gcs.attitude_ms[-1] - gcs.attitude_ms[start] >= FLOOD_VEHICLE_MS
+                )
+                or time.monotonic() > flood_guard
+            )
+        )
     finally:
         stop.set()
         flood.join()
     gcs.command(hgar.MAV_CMD_GET_MESSAGE_INTERVAL, hgar.MAVLINK_MSG_ID_ATTITUDE)
+    guard = time.monotonic() + 60.0
     gcs.spin(lambda: gcs.intervals or time.monotonic() > guard)
     v.stop()
 
@@ -129,7 +141,7 @@ def test_an_idle_ground_station_keeps_its_link_streams_and_override_through_a_fl
     during = gcs.attitude_ms[start:]
     gaps = [b - a for a, b in itertools.pairwise(during)]
     span_ms = during[-1] - during[0]
-    assert span_ms > 2000  # seconds of flood in vehicle time
+    assert span_ms >= FLOOD_VEHICLE_MS  # seconds of flood in vehicle time
     assert len(during) - 1 == span_ms // (ATTITUDE_US // 1000)  # every 20 ms sample arrived
     assert set(gaps) == {ATTITUDE_US // 1000}
     assert gcs.intervals == [(hgar.MAVLINK_MSG_ID_ATTITUDE, ATTITUDE_US)]  # override kept
