@@ -57,6 +57,7 @@ class Estimate(NamedTuple):
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
+_new_estimate = tuple.__new__
 
 
 def estimate_from(sensors: SensorFrame, wheel_radius_m: float, track_m: float) -> Estimate:
@@ -82,15 +83,21 @@ def estimate_from(sensors: SensorFrame, wheel_radius_m: float, track_m: float) -
             sensors.ground_contact,
             False,
         )
-    return Estimate(
-        t_s=sensors.t_us * 1e-6,
-        pos_ned_m=ideal.pos_ned_m,
-        vel_ned_m_s=ideal.vel_ned_m_s,
-        euler_rad=ideal.euler_rad,
-        quat_wxyz=ideal.quat_wxyz,
-        omega_frd_rad_s=ideal.omega_frd_rad_s,
-        ground_speed_m_s=v,
-        ground_yaw_rate_rad_s=r,
-        on_ground=sensors.ground_contact,
-        valid=True,
+    # tuple.__new__ with the fields in Estimate's order: this runs in every 500 Hz update, where
+    # the generated __new__ called with keywords costs ~2 us more (docs/performance.md 6).
+    return _new_estimate(
+        Estimate,
+        (
+            sensors.t_us * 1e-6,
+            ideal.pos_ned_m,
+            ideal.vel_ned_m_s,
+            ideal.euler_rad,
+            ideal.quat_wxyz,
+            ideal.omega_frd_rad_s,
+            v,
+            r,
+            sensors.ground_contact,
+            True,
+            _ZERO3,  # wind: none on the ground-truth source
+        ),
     )

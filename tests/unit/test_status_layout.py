@@ -1,7 +1,8 @@
-"""The fast loop builds ``VehicleStatus`` and ``ModeInputs`` positionally with ``tuple.__new__``
-(no arity check, docs/architecture.md 2): every field must still land where its name says. Each
-status of a short flight has one value per field, and every field whose annotation is a plain
-class (bool, int, float, str, an enum) holds a value of that class."""
+"""The fast loop builds ``VehicleStatus``, ``ModeInputs`` and ``Estimate`` positionally with
+``tuple.__new__`` (no arity check, docs/architecture.md 2): every field must still land where its
+name says. Each status of a short flight (and its estimate) has one value per field, and every
+field whose annotation is a plain class (bool, int, float, str, an enum) holds a value of that
+class."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import typing
 import pytest
 
 from hgar_fc import Simulation
+from hgar_fc.firmware.estimate import Estimate
 from hgar_fc.firmware.modes.base import ModeInputs
 from hgar_fc.firmware.status import VehicleStatus
 
@@ -48,6 +50,7 @@ def test_every_published_status_and_mode_input_has_its_fields_in_place(sensors) 
     sim.run_for(2.0)
     for status in [*seen[:: max(1, len(seen) // 50)], seen[-1]]:
         _check(status, VehicleStatus)
+        _check(status.estimate, Estimate)
     inputs = core.mode_inputs()
     assert inputs is not None
     _check(inputs, ModeInputs)
