@@ -191,11 +191,41 @@ class Mode:
         return None
 
 
-def hold_setpoint(inp: ModeInputs, target: Target) -> Setpoint:
-    """Hold ``target``: hover there in AIR configuration, stay (or drive there) on the ground."""
+class HoverMemo:
+    """The ``HoverAt`` of the point a mode holds, built again only when the target or the speed
+    limit is another object.
+
+    A mode holding a point asks for an equal setpoint 500 times a second, and a frozen dataclass
+    costs ~2 us to build (docs/performance.md 6). Identity, not equality, decides: the setpoint
+    given back is then exactly the one a fresh build would give (no -0.0 for 0.0, no NaN trouble).
+    """
+
+    __slots__ = ("_setpoint", "_speed_m_s", "_target")
+
+    def __init__(self) -> None:
+        self._target: Target | None = None
+        self._speed_m_s: float | None = None
+        self._setpoint: HoverAt | None = None
+
+    def hover_at(self, target: Target, speed_m_s: float) -> HoverAt:
+        setpoint = self._setpoint
+        if setpoint is None or target is not self._target or speed_m_s is not self._speed_m_s:
+            self._target, self._speed_m_s = target, speed_m_s
+            setpoint = self._setpoint = HoverAt(
+                target.pos_ned_m, target.yaw_rad, speed_m_s, target.min_duration_s
+            )
+        return setpoint
+
+
+def hold_setpoint(inp: ModeInputs, target: Target, memo: HoverMemo | None = None) -> Setpoint:
+    """Hold ``target``: hover there in AIR configuration, stay (or drive there) on the ground.
+
+    A mode that holds the same ``Target`` object tick after tick passes its ``memo``."""
     if inp.configuration is _AIR:
         if not inp.flying and target.pos_ned_m[2] > -0.05:
             return IDLE
+        if memo is not None:
+            return memo.hover_at(target, inp.horizontal_speed_limit())
         return HoverAt(
             target.pos_ned_m, target.yaw_rad, inp.horizontal_speed_limit(), target.min_duration_s
         )

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from hgar_fc.firmware.modes.base import (
     HoldRequest,
+    HoverMemo,
     Mode,
     ModeActions,
     ModeInputs,
@@ -31,6 +32,7 @@ class HoldMode(Mode):
     def __init__(self) -> None:
         self.target: Target | None = None
         self.attitude: AttitudeTo | None = None
+        self._hover = HoverMemo()
 
     def enter(self, inp: ModeInputs, request: ModeRequest | None) -> None:
         req = request if isinstance(request, HoldRequest) else HoldRequest()
@@ -53,7 +55,7 @@ class HoldMode(Mode):
             return self.attitude
         if self.target is None:
             self.target = inp.here()
-        return hold_setpoint(inp, self.target)
+        return hold_setpoint(inp, self.target, self._hover)
 
     def position_target(self) -> Vec3 | None:
         return None if self.target is None else self.target.pos_ned_m

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from hgar_fc.firmware.modes.base import (
+    HoverMemo,
     Mode,
     ModeActions,
     ModeInputs,
@@ -43,6 +44,7 @@ class PositionMode(Mode):
 
     def __init__(self) -> None:
         self.hold: Target | None = None
+        self._hover = HoverMemo()
 
     def enter(self, inp: ModeInputs, request: ModeRequest | None) -> None:
         self.hold = inp.here()
@@ -58,7 +60,7 @@ class PositionMode(Mode):
         if x == 0.0 and y == 0.0 and z == 0.0 and r == 0.0:
             if self.hold is None:
                 self.hold = inp.here()
-            return hold_setpoint(inp, self.hold)
+            return hold_setpoint(inp, self.hold, self._hover)
         self.hold = None
         yaw = inp.est.yaw_rad
         v_max = inp.horizontal_speed_limit()
