@@ -23,8 +23,9 @@ pytestmark = pytest.mark.e2e
 
 STRANGERS = 300
 FLOOD_VEHICLE_MS = 3000
-"""Vehicle time the flood lasts, judged by the ATTITUDE stamps (a real-time vehicle on a loaded
-machine runs slower than the wall clock, so a wall-time flood would be shorter in vehicle time)."""
+"""Vehicle time the flood lasts at least, judged by the ATTITUDE stamps (a real-time vehicle on a
+loaded machine runs slower than the wall clock, so a wall-time flood would be shorter in vehicle
+time); it also lasts until more strangers than the link table holds were served."""
 FLOOD_GUARD_S = 120.0
 """Wall seconds after which the flood stops whatever the vehicle time: a hang guard only."""
 ATTITUDE_US = 20_000
@@ -119,16 +120,17 @@ def test_an_idle_ground_station_keeps_its_link_streams_and_override_through_a_fl
     flood = threading.Thread(target=_flood, args=(v.gcs_port, stop, served))
     flood.start()
     flood_guard = time.monotonic() + FLOOD_GUARD_S
+
+    def flooded() -> bool:
+        if time.monotonic() > flood_guard:
+            return True
+        if len(gcs.attitude_ms) <= start:
+            return False
+        flood_ms = gcs.attitude_ms[-1] - gcs.attitude_ms[start]
+        return flood_ms >= FLOOD_VEHICLE_MS and len(served) > MAX_LEARNED_LINKS
+
     try:
-        gcs.spin(
-            lambda: (
-                (
-                    len(gcs.attitude_ms) > start
-                    and gcs.attitude_ms[-1] - gcs.attitude_ms[start] >= FLOOD_VEHICLE_MS
-                )
-                or time.monotonic() > flood_guard
-            )
-        )
+        gcs.spin(flooded)
     finally:
         stop.set()
         flood.join()

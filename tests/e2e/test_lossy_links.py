@@ -4,8 +4,12 @@ intact, and arms, takes off and lands, with no command executed twice.
 
 Every bound is in vehicle time. The proxy delays in wall time, so against a lockstep vehicle a
 delay is worth more vehicle time the faster the vehicle runs: the timed upload runs the vehicle
-paced at half speed, where the client's wall-clock latency counts half (docs/testing.md,
-"Lossy links: the impairment proxy").
+paced at half speed, where the client's wall-clock latency counts half, and the 30 % link runs
+it paced at four times real time, so that a resend the proxy holds back 20 ms (or a starved test
+thread longer) still reaches the vehicle within its command-repeat window of vehicle time, as on
+a real link; against a lockstep vehicle running 50 times real time the same 20 ms are a vehicle
+second, and such a late copy was executed a second time (docs/testing.md, "Lossy links: the
+impairment proxy").
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ pytestmark = pytest.mark.e2e
 
 LOSSY_30 = Impairment(loss=0.3, duplicate=0.05, reorder=0.1, reorder_s=0.02)
 LOSSY_20 = Impairment(loss=0.2, duplicate=0.05, reorder=0.1, reorder_s=0.02)
+LOSSY_30_SPEEDUP = 4.0
+"""Vehicle speed of the 30 % link test: paced, so wall-time delays are bounded in vehicle time."""
 PLAN_ITEMS = 100
 UPLOAD_BOUND_S = 15.0
 """Vehicle seconds a 100-item upload may take through 20 % loss each way (issue 10 item 3)."""
@@ -95,7 +101,7 @@ def _received_commands(tlog) -> int:
 
 def test_30_percent_loss_with_duplicates_and_reordering_loses_and_repeats_nothing(launch, tmp_path):
     tlog = tmp_path / "lossy.tlog"
-    v = launch("--lockstep", "--tlog", str(tlog))
+    v = launch("--speedup", str(LOSSY_30_SPEEDUP), "--tlog", str(tlog))
     direct = v.client()
     reference = direct.fetch_all_params()
     with _proxy(v, LOSSY_30, seed=3) as proxy:
