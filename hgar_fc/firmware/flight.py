@@ -11,6 +11,12 @@ north/east/altitude share one duration (a straight path) set by the speed and ac
 yaw has its own from the yaw-authority rule of docs/model.md 3.5. Velocity setpoints ramp the
 reference
 rates. Attitude setpoints (Altitude mode) replace the position loop's tilt by the sticks' tilt.
+
+Two paths (docs/performance.md 4): ``FlightController.update`` below is the specification of the
+fast loop. On the compiled path a controller runs the typed kernel ``flight_typed.FlightKernel``
+instead (``self.update`` is its ``update``): the same equations in C doubles, in the same
+floating-point order, reading and writing the same controller state, so the same result bit for
+bit.
 """
 
 from __future__ import annotations
@@ -41,6 +47,14 @@ from hgar_fc.interfaces import Quad, Vec3
 VELOCITY_REPLAN_M_S = 0.02
 YAW_RATE_REPLAN_RAD_S = 0.002
 """Smallest change of a commanded velocity / yaw rate that re-plans the reference ramps."""
+
+try:  # only the compiled path's finder (hgar_fc.kernel) knows the module: it has no .py
+    import hgar_fc.firmware.flight_typed as _typed_kernel
+except ModuleNotFoundError as exc:
+    if exc.name != "hgar_fc.firmware.flight_typed":
+        raise
+    _typed_kernel = None
+"""The typed kernel of ``FlightController.update`` on the compiled path, None on the Python path."""
 
 TILT_RATE_MAX_RAD_S = 1.0
 TILT_ACCEL_MAX_RAD_S2 = 4.0
@@ -115,6 +129,33 @@ class FlightController:
         self.ref_pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
         self.ref_euler_rad: Vec3 = (0.0, 0.0, 0.0)
         self.thrust_n = 0.0
+        self._typed = None
+        self._bind_typed()
+
+    def _bind_typed(self) -> None:
+        """On the compiled path, ``update`` becomes the typed kernel's, bound to this controller
+        (it keeps no state of its own: everything it reads and writes is this object's)."""
+        self._typed = None
+        if _typed_kernel is not None:
+            self._typed = _typed_kernel.FlightKernel(self, FlightController.update)
+            self.update = self._typed.update  # type: ignore[method-assign]
+
+    def __getstate__(self) -> dict[str, object]:
+        # a copy binds its own kernel: the bound ``update`` would be copied as is and update
+        # the original controller
+        state = self.__dict__.copy()
+        state.pop("update", None)
+        state["_typed"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._bind_typed()
+
+    @property
+    def typed(self) -> bool:
+        """True when ``update`` runs the typed kernel (the compiled path)."""
+        return self._typed is not None
 
     # -- configuration
     def set_mass(self, mass: MassProperties) -> None:

@@ -63,7 +63,11 @@ KERNEL_MODULES: tuple[str, ...] = (
     "hgar_fc.firmware.estimator.navigator",
 )
 """What runs every tick: the plant step and its parts, the sensor models, the estimator."""
-TYPED_MODULES: tuple[str, ...] = ("hgar_fc.sim.plant_typed", "hgar_fc.sim.sensors_typed")
+TYPED_MODULES: tuple[str, ...] = (
+    "hgar_fc.sim.plant_typed",
+    "hgar_fc.sim.sensors_typed",
+    "hgar_fc.firmware.flight_typed",
+)
 """Typed kernels (``.pyx``): the same equations as a Python module, in C doubles, in the same
 floating-point order. They have no ``.py``: only the compiled path's finder imports them (the
 Python module they mirror looks for its kernel and runs its own code without one), and that

@@ -4,7 +4,8 @@
 where the plant module was loaded from, and the full state every 0.25 s of vehicle time -- every
 float of the true ``PlantState`` and of the firmware's telemetry snapshot (its estimate), plus the
 discrete facts (landed, configuration, mode), and whether the plant and the sensors ran their
-typed kernels. The run uses everything the kernel compiles: noisy
+typed kernels (for the flight controller: how many updates its kernel computed and how many it
+handed back to the Python spec). The run uses everything the kernel compiles: noisy
 sensors and the estimator (EKF_EN = 1), wind with turbulence and drag, the ground model, the
 arms unfolding under rotor thrust, lift-off, flight and a touchdown.
 """
@@ -35,6 +36,8 @@ def run() -> dict[str, object]:
     from hgar_fc.sim import plant
 
     sim = Simulation(configuration="ground", sensors="noisy", seed=7, params=PARAMS)
+    # the test reaches past the facade on purpose: it asks which code flew the vehicle
+    flight = sim.firmware._core.flight
     samples: list[dict[str, object]] = []
     next_sample = [0.0]
 
@@ -93,6 +96,9 @@ def run() -> dict[str, object]:
         "plant_module": plant.__file__,
         "plant_typed": sim.vehicle.plant.typed,
         "sensors_typed": sim.vehicle.sensors.typed,
+        "flight_typed": flight.typed,
+        "flight_typed_updates": flight._typed.updates if flight.typed else 0,
+        "flight_handed_back": flight._typed.handed_back if flight.typed else 0,
         "flew": any(not s["facts"][0] for s in samples),
         "touched_down": samples[-1]["facts"][0],
         "samples": samples,

@@ -3,11 +3,11 @@ fly the same 60 s closed-loop scenario to the same state, within 1e-9 in every f
 
 Each path runs in a fresh interpreter (the switch is read once, at import), chosen by
 ``HGAR_FC_KERNEL``; the child reports which path ran and where the plant module came from, so the
-test fails when the compiled path silently fell back to Python, or its plant or sensors to their
-Python code instead of the typed kernels (``hgar_fc/sim/plant_typed.pyx``,
-``sensors_typed.pyx``). The scenario (``tests/integration/kernel_scenario.py``) uses noisy
-sensors and the estimator, wind, the ground model, the arms unfolding, lift-off, flight and
-touchdown.
+test fails when the compiled path silently fell back to Python, or its plant, sensors or flight
+controller to their Python code instead of the typed kernels (``hgar_fc/sim/plant_typed.pyx``,
+``sensors_typed.pyx``, ``hgar_fc/firmware/flight_typed.pyx``). The scenario
+(``tests/integration/kernel_scenario.py``) uses noisy sensors and the estimator, wind, the ground
+model, the arms unfolding, lift-off, flight and touchdown.
 """
 
 from __future__ import annotations
@@ -54,10 +54,15 @@ def test_each_path_is_the_one_asked_for(runs) -> None:
     python, compiled = runs
     assert python["kernel"] == "python" and python["plant_module"].endswith(".py")
     assert not python["plant_typed"] and not python["sensors_typed"]
+    assert not python["flight_typed"]
     assert compiled["kernel"] == "compiled"
     assert compiled["plant_module"].endswith(tuple(importlib.machinery.EXTENSION_SUFFIXES))
     assert compiled["plant_typed"]  # the plant stepped with the typed kernel, not its spec
     assert compiled["sensors_typed"]
+    assert compiled["flight_typed"]  # the flight controller updated with its typed kernel
+    # every flight update of the scenario ran in the kernel, none handed back to the spec
+    # (about 18 s of the 60 are flown: over 5000 updates at 500 Hz)
+    assert compiled["flight_typed_updates"] > 5000 and compiled["flight_handed_back"] == 0
 
 
 def test_the_scenario_exercises_the_kernel(runs) -> None:
