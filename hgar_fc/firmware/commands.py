@@ -235,12 +235,16 @@ def _drive_to(core: FirmwareCore, s: VehicleStatus, cmd: DriveTo) -> CommandResu
 
 
 def _stationary_refusal(core: FirmwareCore, s: VehicleStatus) -> str | None:
+    """Why the vehicle is not at rest (docs/model.md 6.4), or None. The odometry is the low-passed
+    one (``rest.RestFilter``: one raw sample is encoder noise); "not below" rather than "above", so
+    that a NaN is never at rest."""
     est = s.estimate
     assert est is not None
     p = core.params
-    if abs(est.ground_speed_m_s) >= p["HGAR_STILL_V"] or est.speed_m_s >= p["HGAR_STILL_V"]:
+    still_v = p["HGAR_STILL_V"]
+    if not (abs(s.rest_ground_speed_m_s) < still_v and est.speed_m_s < still_v):
         return "vehicle is moving"
-    if abs(est.ground_yaw_rate_rad_s) >= p["HGAR_STILL_R"]:
+    if not abs(s.rest_yaw_rate_rad_s) < p["HGAR_STILL_R"]:
         return "vehicle is turning"
     if s.wheels_driven:
         return "wheels are driven"

@@ -29,6 +29,7 @@ from hgar_fc.firmware.payload import EstimateUse, PayloadBelief
 from hgar_fc.firmware.payload_estimator import PayloadEstimate, PayloadEstimator
 from hgar_fc.firmware.pilot import PilotInputs
 from hgar_fc.firmware.plans import MissionStore
+from hgar_fc.firmware.rest import RestFilter
 from hgar_fc.firmware.router import SetpointRouter
 from hgar_fc.firmware.setpoints import IDLE, Drive, DriveTo, Idle, Setpoint
 from hgar_fc.firmware.status import VehicleStatus, landed_state
@@ -100,6 +101,8 @@ class FirmwareCore:
             self.payload.mass, rotor, airframe.gravity_m_s2, airframe.rotor_spin
         )
         self.driver = GroundDriver(airframe.ground)
+        self.rest = RestFilter()
+        """The odometry the at-rest test reads (docs/model.md 6.4), stepped once per tick."""
         self.router = SetpointRouter(self.flight, self.driver, rotor)
         self.sequencer = TransformSequencer(
             airframe.arm, rotor, params["HGAR_ARM_KP"], params["HGAR_ARM_KD"]
@@ -394,6 +397,7 @@ class FirmwareCore:
         supervisor = self.supervisor
         payload = self.payload
         ekf = self.ekf_enabled
+        rest = self.rest
         # tuple.__new__ directly: the NamedTuple's generated __new__ is one more Python call
         # per tick (the fast loop, docs/architecture.md 2); the field order is VehicleStatus's.
         status = self.status = _new_status(
@@ -432,6 +436,8 @@ class FirmwareCore:
                 self.estimator.status if ekf else None,
                 self.estimator_ready() if ekf else True,  # on the truth: ready (EKF_EN = 0)
                 setpoint,
+                rest.ground_speed_m_s,
+                rest.yaw_rate_rad_s,
             ),
         )
         return status

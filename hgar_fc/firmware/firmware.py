@@ -105,6 +105,7 @@ class Firmware:
             est = c.est = estimate_from(sensors, ground.wheel_radius_m, ground.track_width_m)
         if not c.home_set and est.valid:
             c.set_home(est)
+        c.rest.update(est.ground_speed_m_s, est.ground_yaw_rate_rad_s, dt_s)
         c.update_payload(t_s, sensors)
         seq = c.sequencer
         transforming = seq.active

@@ -74,6 +74,10 @@ class VehicleStatus(NamedTuple):
     setpoint: Setpoint = IDLE
     """What the current mode asked of the controllers in the tick (its position target is the
     telemetry's POSITION_TARGET_*)."""
+    rest_ground_speed_m_s: float = 0.0
+    """The odometry speed low-passed for the at-rest test (``rest.RestFilter``) [m/s]."""
+    rest_yaw_rate_rad_s: float = 0.0
+    """The odometry yaw rate low-passed for the at-rest test, > 0 turns right [rad/s]."""
 
 
 _TAKEOFF_MODE = ModeId.TAKEOFF

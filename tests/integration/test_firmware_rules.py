@@ -121,6 +121,27 @@ def test_transform_refused_while_moving_then_accepted_at_rest() -> None:
     assert sim.firmware.handle_command(Transform(Configuration.AIR)).result is Result.IN_PROGRESS
 
 
+def test_a_parked_vehicle_on_noisy_odometry_is_at_rest_and_transforms() -> None:
+    """The default (noisy) vehicle, armed and parked: one raw odometry sample in about eleven is
+    above HGAR_STILL_R (encoder noise), which once refused a transformation at random; the
+    at-rest test reads the low-passed odometry, which stays below it on every tick."""
+    sim = Simulation(sensors="noisy", seed=5)
+    sim.run_until(lambda s: sim.firmware.status.estimator_ready, timeout_s=10.0)
+    sim.arm()
+    still_r = sim.params["HGAR_STILL_R"]
+    raw_over = 0
+    ticks = 2500
+    for _ in range(ticks):
+        sim.run_for(0.002)
+        status = sim.firmware.status
+        raw_over += abs(status.estimate.ground_yaw_rate_rad_s) >= still_r
+        assert abs(status.rest_yaw_rate_rad_s) < 0.5 * still_r
+        assert abs(status.rest_ground_speed_m_s) < 0.5 * sim.params["HGAR_STILL_V"]
+    assert raw_over > 0.02 * ticks  # the noise is really there
+    answer = sim.firmware.handle_command(Transform(Configuration.GROUND))
+    assert answer.result is Result.IN_PROGRESS, answer.reason
+
+
 def test_transform_refused_with_the_manipulator_out() -> None:
     sim = Simulation(params={"SIM_MANIP_FAULT": 1})
     sim.arm()
