@@ -26,6 +26,9 @@ from ground_station.client import Client, VehicleError, connect
 POSITION_TOLERANCE_M = 0.15
 ALTITUDE_TOLERANCE_M = 0.1
 PARKED_SPEED_M_S = 0.02
+HOVER_SPEED_M_S = 0.1
+"""Settled in the hover: a vehicle told to land while still flying at speed lands where it
+stops, past the point."""
 
 
 class MissionRefusedError(RuntimeError):
@@ -46,7 +49,8 @@ def _arrive(c: Client, north_m: float, east_m: float, down_m: float | None, what
         n, e, d = c.position_ned_m
         close = math.dist((n, e), (north_m, east_m)) < POSITION_TOLERANCE_M
         level = down_m is None or abs(d - down_m) < POSITION_TOLERANCE_M
-        slow = down_m is not None or math.hypot(*c.velocity_ned_m_s[:2]) < PARKED_SPEED_M_S
+        limit = PARKED_SPEED_M_S if down_m is None else HOVER_SPEED_M_S
+        slow = math.hypot(*c.velocity_ned_m_s[:2]) < limit
         return close and level and slow
 
     c.wait_for(there, timeout_s=60.0, what=what)
