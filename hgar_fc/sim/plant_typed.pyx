@@ -793,6 +793,7 @@ cdef class PlantKernel:
         _set(out, "payload_kg", payload)
         _set(out, "gripper_closed", gripper)
         _set(out, "specific_force_frd_m_s2", _t3(sf))
+        _set(out, "_euler_rad", None)  # the dataclass's default: its cache, empty until a read
         return out
 
     cdef tuple _ground_step(

@@ -94,6 +94,10 @@ _NOISE_DRAWS = 18
 """Per sample: accelerometer 3, gyroscope 3, GPS position 3, GPS velocity 3, barometer 1,
 magnetometer 3, wheel odometry 2 (the GPS draws are used only when a fix is delivered)."""
 
+_FAULT_NONE, _FAULT_OFF, _FAULT_CUT = BatteryFault.NONE, BatteryFault.OFF, BatteryFault.CUT
+"""Bound once: reading an enum member through its class costs ~1,700 instructions on CPython
+3.11, a module name ~20, and ``_battery`` runs in every sample (docs/performance.md 6)."""
+
 ENCODER_STEP_RAD = 2.0 * math.pi / 4096.0
 """One count of a 12-bit absolute arm encoder."""
 
@@ -221,19 +225,20 @@ class Sensors:
 
     def _battery(self, state: PlantState, fault: BatteryFault) -> BatterySample:
         """The pack monitor; SIM_BAT_FAIL off or cut reads an empty pack, stuck a frozen one."""
-        if fault is BatteryFault.OFF or fault is BatteryFault.CUT:
+        if fault is _FAULT_NONE:  # every tick of a healthy pack: the cheapest test first
+            self._stuck_battery = None
+            # positional, in BatterySample's field order (voltage, current, consumed, charge)
+            return BatterySample(
+                state.voltage_v, state.current_a, state.consumed_ah, state.battery_soc
+            )
+        if fault is _FAULT_OFF or fault is _FAULT_CUT:
             self._stuck_battery = None
             return BatterySample(0.0, 0.0, state.consumed_ah, 0.0)
         reading = self._stuck_battery
-        if fault is BatteryFault.STUCK and reading is not None:
-            return reading
-        reading = BatterySample(
-            voltage_v=state.voltage_v,
-            current_a=state.current_a,
-            consumed_ah=state.consumed_ah,
-            remaining_frac=state.battery_soc,
-        )
-        self._stuck_battery = reading if fault is BatteryFault.STUCK else None
+        if reading is None:  # stuck from now on: the reading of this sample is the one kept
+            reading = self._stuck_battery = BatterySample(
+                state.voltage_v, state.current_a, state.consumed_ah, state.battery_soc
+            )
         return reading
 
     def sample(self, state: PlantState, t_us: int) -> SensorFrame:

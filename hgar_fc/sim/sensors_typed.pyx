@@ -7,7 +7,8 @@ doubles (the rules of ``plant_typed.pyx``: no fast-math, ``-ffp-contract=off``, 
 ``math`` makes, Python's ``round`` half to even), so each ``SensorFrame`` is the Python one bit
 for bit. What keeps state between samples stays in the spec's own methods, called from here:
 the GPS receiver (``Sensors._gps_fix``: history, latency, fix epochs) and the battery monitor
-(``Sensors._battery``: the stuck reading); the noise is drawn from the same generator, in the
+(``Sensors._battery``: the stuck reading) in every case but a healthy pack's, whose reading
+(and the clearing of a stuck one) is built here, since it is every sample's; the noise is drawn from the same generator, in the
 same call, as in the spec. The frozen frame types are built by setting their slots directly
 (the way their generated ``__init__`` does, without the Python frames).
 
@@ -15,22 +16,26 @@ Every part below names the Python code it mirrors; a change to one is a change t
 ``tests/unit/test_sensors_typed.py`` compares the two.
 """
 
-from libc.math cimport fabs, isfinite, pow, round
+from libc.math cimport asin, atan2, fabs, isfinite, pow, round
 from cpython.object cimport PyObject_GenericSetAttr
 
 import builtins
 import dataclasses
+import math
 import sys
 
 from hgar_fc.interfaces import (
     ArmSample,
     BaroSample,
+    BatterySample,
     IdealState,
     ImuSample,
     MagSample,
     SensorFrame,
     WheelSample,
 )
+from hgar_fc.sim.params import BatteryFault
+
 _spec = sys.modules["hgar_fc.sim.sensors"]  # imported by it, so not yet an attribute of the package
 
 cdef object _new = object.__new__
@@ -52,6 +57,8 @@ cdef tuple MAG = _names(MagSample)
 cdef tuple BARO = _names(BaroSample)
 cdef tuple ARMS = _names(ArmSample)
 cdef tuple WHEELS = _names(WheelSample)
+cdef tuple BATTERY = _names(BatterySample)
+cdef object FAULT_NONE = BatteryFault.NONE
 cdef tuple IDEAL = _names(IdealState)
 cdef tuple FRAME = _names(SensorFrame)
 
@@ -65,6 +72,25 @@ cdef object _make(type cls, tuple names, tuple values):
     for i in range(len(names)):
         PyObject_GenericSetAttr(obj, names[i], values[i])
     return obj
+
+
+cdef double PI = math.pi
+cdef tuple _NAN3 = (math.nan, math.nan, math.nan)  # frames.quat_to_euler's
+
+
+cdef tuple _quat_to_euler(double w, double x, double y, double z):
+    """frames.quat_to_euler: the same operations in the same order."""
+    cdef double ww = w * w, xx = x * x, yy = y * y, zz = z * z
+    cdef double norm_sq = ww + xx + yy + zz
+    if not norm_sq > 0.0:
+        return _NAN3
+    cdef double roll = atan2(2.0 * (w * x + y * z), ww - xx - yy + zz)
+    cdef double sin_pitch = 2.0 * (w * y - x * z) / norm_sq
+    cdef double pitch = asin(1.0 if sin_pitch > 1.0 else (-1.0 if sin_pitch < -1.0 else sin_pitch))
+    cdef double yaw = atan2(2.0 * (w * z + x * y), ww + xx - yy - zz)
+    if yaw <= -PI:
+        yaw = PI
+    return (roll, pitch, yaw)
 
 
 cdef double _round_half_even(double x):
@@ -198,10 +224,23 @@ cdef class SensorKernel:
             gps = fix
         ideal = None
         if self.ideal:
+            euler = state._euler_rad  # PlantState.euler_rad, computed here in C at its first read
+            if euler is None:
+                euler = _quat_to_euler(w, x, y, z)
+                PyObject_GenericSetAttr(state, "_euler_rad", euler)  # the frozen state's cache
             ideal = _make(
                 IdealState, IDEAL,
-                (state.pos_ned_m, vel, state.quat_wxyz, state.euler_rad, state.omega_frd_rad_s),
+                (state.pos_ned_m, vel, state.quat_wxyz, euler, state.omega_frd_rad_s),
             )
+        if self._fault is FAULT_NONE:  # Sensors._battery's first branch
+            spec = self._sensors
+            if spec._stuck_battery is not None:
+                spec._stuck_battery = None
+            battery = _make(BatterySample, BATTERY, (
+                state.voltage_v, state.current_a, state.consumed_ah, state.battery_soc
+            ))
+        else:
+            battery = self._battery(state, self._fault)
         closed = state.gripper_closed
         return _make(SensorFrame, FRAME, (
             t_us,
@@ -214,7 +253,7 @@ cdef class SensorKernel:
             _make(ArmSample, ARMS, (arm_angle, state.arm_rate_rad_s, state.arm_locked)),
             _make(WheelSample, WHEELS, (wheel_omega, state.wheel_angle_rad)),
             state.rotor_omega_rad_s,
-            self._battery(state, self._fault),
+            battery,
             closed,
             state.payload_kg * self.gravity if closed else 0.0,
             self.manipulator_home,

@@ -9,7 +9,7 @@ docs/model.md 1.2, yaw wrapped to (-pi, pi] (``hgar_fc.frames``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from hgar_fc.frames import quat_to_euler
 from hgar_fc.interfaces import Quad, QuadBool, Quat, Vec3
@@ -67,7 +67,17 @@ class PlantState:
     specific_force_frd_m_s2: Vec3
     """Non-gravitational acceleration a - g in FRD [m/s^2], what an ideal accelerometer reads."""
 
+    _euler_rad: Vec3 | None = field(default=None, init=False, repr=False, compare=False)
+    """``euler_rad`` once computed, at its first read (on the compiled path the typed sensor
+    kernel computes it in C, the same operations, when it samples the state). Not an
+    ``__init__`` argument, so ``dataclasses.replace`` never carries it over to a changed
+    attitude."""
+
     @property
     def euler_rad(self) -> Vec3:
-        """(roll, pitch, yaw) [rad], ZYX order, yaw in (-pi, pi]."""
-        return quat_to_euler(self.quat_wxyz)
+        """(roll, pitch, yaw) [rad], ZYX order, yaw in (-pi, pi] (``frames.quat_to_euler``)."""
+        euler = self._euler_rad
+        if euler is None:
+            euler = quat_to_euler(self.quat_wxyz)
+            object.__setattr__(self, "_euler_rad", euler)  # frozen: a cache, not a change
+        return euler

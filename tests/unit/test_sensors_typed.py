@@ -51,10 +51,15 @@ class Pair:
         self.fast.reconfigure(config)
 
     def sample(self, state: PlantState, t_us: int) -> SensorFrame:
+        # each side its own copy: PlantState caches its Euler angles at the first read, and the
+        # kernel computes them itself (in C) only when the cache is empty
+        own = dataclasses.replace(state)
         a = Sensors.sample(self.spec, state, t_us)
-        b = self.kernel.sample(state, t_us)
+        b = self.kernel.sample(own, t_us)
         assert type(b) is SensorFrame
         assert bits(a) == bits(b), f"t_us = {t_us}:\n{a}\n{b}"
+        if b.ideal is not None:
+            assert own._euler_rad is b.ideal.euler_rad  # computed once, kept in the state
         return a
 
 
