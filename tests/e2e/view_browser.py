@@ -162,16 +162,21 @@ def drawn(img: np.ndarray) -> bool:
     return int(np.count_nonzero(region(img).max(axis=2) < 110)) >= VEHICLE_PIXELS
 
 
-def settled_screenshot(page: Any, tries: int = 8) -> np.ndarray:
-    """A screenshot once the vehicle is drawn in the arm region and two shots in a row agree
-    there (the software renderer has caught up with the scene); after ``tries`` the last one."""
+def settled_screenshot(page: Any, tries: int = 120) -> np.ndarray:
+    """A screenshot once the vehicle is drawn in the arm region and three shots in a row, 0.5 s
+    apart, agree there (the software renderer has caught up with the scene and stays there);
+    after ``tries`` the last one. The budget is a minute: on a loaded machine (two CPU burners
+    beside the suite) the renderer has taken more than the 4 s this once allowed, and a shot of
+    a scene not yet redrawn compared like no reference at all."""
     last = screenshot(page)
+    agreed = 0
     for _ in range(tries):
         page.wait_for_timeout(500)
         now = screenshot(page)
-        if drawn(now) and region_distance(now, last) < 0.5:
-            return now
+        agreed = agreed + 1 if drawn(now) and region_distance(now, last) < 0.5 else 0
         last = now
+        if agreed >= 2:
+            return now
     return last
 
 
