@@ -162,21 +162,24 @@ def drawn(img: np.ndarray) -> bool:
     return int(np.count_nonzero(region(img).max(axis=2) < 110)) >= VEHICLE_PIXELS
 
 
-def settled_screenshot(page: Any, tries: int = 120) -> np.ndarray:
-    """A screenshot once the vehicle is drawn in the arm region and three shots in a row, 0.5 s
-    apart, agree there (the software renderer has caught up with the scene and stays there);
-    after ``tries`` the last one. The budget is a minute: on a loaded machine (two CPU burners
-    beside the suite) the renderer has taken more than the 4 s this once allowed, and a shot of
-    a scene not yet redrawn compared like no reference at all."""
+SETTLE_S = 60.0
+"""Budget of ``settled_screenshot``, in wall seconds (a liveness bound, not a timing)."""
+
+
+def settled_screenshot(page: Any, budget_s: float = SETTLE_S) -> np.ndarray:
+    """A screenshot once the vehicle is drawn in the arm region and two shots in a row agree
+    there (the software renderer has caught up with the scene); when ``budget_s`` runs out, the
+    last one. The budget is wall time, not a number of shots: on a loaded machine (two CPU
+    burners beside the suite) one shot takes seconds, and 8 shots 0.5 s apart once ran out
+    before the fold was redrawn, so the "after" shot compared like no reference at all."""
+    deadline = time.monotonic() + budget_s
     last = screenshot(page)
-    agreed = 0
-    for _ in range(tries):
+    while time.monotonic() < deadline:
         page.wait_for_timeout(500)
         now = screenshot(page)
-        agreed = agreed + 1 if drawn(now) and region_distance(now, last) < 0.5 else 0
-        last = now
-        if agreed >= 2:
+        if drawn(now) and region_distance(now, last) < 0.5:
             return now
+        last = now
     return last
 
 
