@@ -49,14 +49,12 @@ import itertools
 import multiprocessing
 import os
 import selectors
-import signal
 import socket
 import time
 
-from hgar_fc.app import parse_summary
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
-from tools.benchmarks.emulator import _free_instance, _start, nan_if_none
+from tools.benchmarks.emulator import _free_instance, _start, _summary, nan_if_none
 from tools.benchmarks.timing import host_sample, host_shares
 
 hgar = register_hgar_dialect()
@@ -220,13 +218,9 @@ class _Links:
             s.close()
 
 
-def _summary(proc) -> dict[str, float]:
-    proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=60)
-    try:
-        got = parse_summary(out)
-    except ValueError:
-        raise RuntimeError(f"no summary from hgar-fc: {out!r} {err!r}") from None
+def _summary_figures(proc) -> dict[str, float]:
+    """Stop the vehicle and read its exit summary's figures (``emulator._summary``)."""
+    got = _summary(proc, stop=True)
     return {
         "overrun_frac": nan_if_none(got.overrun_share),
         "work_overrun_frac": nan_if_none(got.work_overrun_share),
@@ -268,7 +262,7 @@ def _run(flood: bool) -> dict[str, float]:
         figures["rss_after"] = _rss_mb(proc.pid)
     finally:
         links.close()
-        figures.update(_summary(proc))
+        figures.update(_summary_figures(proc))
     rates, gaps, lost = [], [], 0
     period_ms = 1000 // STREAM_HZ
     for samples in links.samples:
