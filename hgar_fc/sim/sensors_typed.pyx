@@ -8,9 +8,10 @@ doubles (the rules of ``plant_typed.pyx``: no fast-math, ``-ffp-contract=off``, 
 for bit. What keeps state between samples stays in the spec's own methods, called from here:
 the GPS receiver (``Sensors._gps_fix``: history, latency, fix epochs) and the battery monitor
 (``Sensors._battery``: the stuck reading) in every case but a healthy pack's, whose reading
-(and the clearing of a stuck one) is built here, since it is every sample's; the noise is drawn from the same generator, in the
-same call, as in the spec. The frozen frame types are built by setting their slots directly
-(the way their generated ``__init__`` does, without the Python frames).
+(and the clearing of a stuck one) is built here, since it is every sample's; the noise is
+drawn from the same generator, in the same call, as in the spec. The frozen frame types are
+built by setting their slots directly (the way their generated ``__init__`` does, without the
+Python frames).
 
 Every part below names the Python code it mirrors; a change to one is a change to both, and
 ``tests/unit/test_sensors_typed.py`` compares the two.
