@@ -5,7 +5,7 @@ creates a ``VehicleView`` for every new sysid and plans, into an ``Outbox``, wha
 nodes and the panel must show (status and texts at ``PANEL_PERIOD_S`` or at once when a stepwise
 field such as the mode changed, plots at ``PLOT_PERIOD_S``); after the lock it sends the plan in
 one viser atomic block (none when nothing changed) and, when "follow" is on, moves every
-browser's camera that is more than ``FOLLOW_DEADBAND_M`` off the chosen vehicle. ``Viewer.run``
+browser's camera off the chosen vehicle (``hgar_view.camera``). ``Viewer.run``
 calls it at ``rate_hz`` until stopped and counts frames and CPU for the exit summary.
 
 Sources: ``LiveSource`` (``hgar_view.link``, wall clock) and ``ReplaySource`` (below: a
@@ -15,13 +15,13 @@ Sources: ``LiveSource`` (``hgar_view.link``, wall clock) and ``ReplaySource`` (b
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 from hgar_view import geometry as g
+from hgar_view.camera import CameraFollower, look_point, placed_position
 from hgar_view.outbox import Outbox
 from hgar_view.panel import Panel, ReplayControls, status_key
 from hgar_view.replay import Replay
@@ -39,15 +39,6 @@ PLOT_PERIOD_S = 0.5
 largest message the page gets, and a 30 s window moves 1.7 % of its width in 0.5 s."""
 REPLAY_TIME_PERIOD_S = 0.2
 """The replay's slider and log time move five times a second while it plays."""
-CAMERA_OFFSET_M = (0.6, -0.9, 0.5)
-"""Initial camera position relative to the point it looks at, just above the CG (scene axes:
-east, north, up): from the south-east, above."""
-CAMERA_LOOK_UP_M = 0.05
-FOLLOW_DEADBAND_M = 0.01
-"""The following camera re-centres when the vehicle is more than this off its look-at point:
-a vehicle standing still with a wandering position estimate (about 1 cm at 10 Hz) leaves the
-camera, and its websocket messages, at rest; one moving faster than 0.25 m/s is re-centred at
-every frame."""
 
 
 class Source(Protocol):
@@ -142,16 +133,14 @@ class Viewer:
         self.rate_hz = rate_hz
         self.server = viser.ViserServer(host=host, port=port, label="hgar-view", verbose=False)
         add_world(self.server.scene)
-        look_z = g.CG_HEIGHT_M + CAMERA_LOOK_UP_M
-        ox, oy, oz = CAMERA_OFFSET_M
-        self.server.initial_camera.position = (ox, oy, look_z + oz)
-        self.server.initial_camera.look_at = (0.0, 0.0, look_z)
+        origin = look_point((0.0, 0.0, g.CG_HEIGHT_M))
+        self.server.initial_camera.position = placed_position(origin)
+        self.server.initial_camera.look_at = origin
         self.server.on_client_connect(self._on_connect)
         self.outbox = Outbox()
         self.panel = Panel(self.server.gui, title, self.outbox)
         self._status_key: tuple[Any, ...] | None = None
-        self._placed: set[int] = set()
-        """Clients whose camera a followed frame has placed (see ``_follow``)."""
+        self.cameras = CameraFollower()
         self.views: dict[int, VehicleView] = {}
         self.stats = Stats()
         self._panel_due = 0.0
@@ -257,49 +246,18 @@ class Viewer:
         """A new browser starts at CAMERA_OFFSET_M from the followed vehicle (or the origin)."""
         with self.source.lock:
             track = self._chosen_track()
-            look = (0.0, 0.0, g.CG_HEIGHT_M)
+            cg = (0.0, 0.0, g.CG_HEIGHT_M)
             if track is not None and track.has_position:
-                look = g.ned_to_scene(track.pos_ned_m)
-        _place(client, (look[0], look[1], look[2] + CAMERA_LOOK_UP_M))
+                cg = g.ned_to_scene(track.pos_ned_m)
+        self.cameras.connect(client, look_point(cg))
 
     def _chosen_track(self) -> Any:
         chosen = self.panel.selected()
         return self.source.fleet.tracks.get(chosen) if chosen is not None else None
 
-    def _follow(self, target: tuple[float, float, float]) -> None:
-        """Keep each browser's camera at its own offset from the vehicle, looking at it, once
-        the vehicle is more than ``FOLLOW_DEADBAND_M`` off the point it looks at.
-
-        viser moves look_at with the position, so translating the camera by (look - look_at)
-        keeps the offset and orbit a person chose and re-centres it on the vehicle."""
-        look = (target[0], target[1], target[2] + CAMERA_LOOK_UP_M)
-        for client_id, client in self.server.get_clients().items():
-            if client_id not in self._placed:
-                # Placed again at its first followed frame: the pose sent on connect can be
-                # overtaken in the page by its start-up camera, and a vehicle standing still
-                # within the deadband would never move it back.
-                self._placed.add(client_id)
-                _place(client, look)
-                continue
-            cam = client.camera
-            old = cam.look_at
-            if math.dist(old, look) <= FOLLOW_DEADBAND_M:
-                continue
-            pos = cam.position
-            with client.atomic():  # position and the look-at it drags: one wake-up of viser
-                cam.position = (
-                    pos[0] + look[0] - old[0],
-                    pos[1] + look[1] - old[1],
-                    pos[2] + look[2] - old[2],
-                )
-
-
-def _place(client: Any, look: tuple[float, float, float]) -> None:
-    """Put a browser's camera at CAMERA_OFFSET_M from ``look``, looking at it."""
-    ox, oy, oz = CAMERA_OFFSET_M
-    with client.atomic():
-        client.camera.position = (look[0] + ox, look[1] + oy, look[2] + oz)
-        client.camera.look_at = look
+    def _follow(self, cg_scene_m: tuple[float, float, float]) -> None:
+        """Every browser's camera on the followed vehicle (``hgar_view.camera``)."""
+        self.cameras.follow(self.server.get_clients(), look_point(cg_scene_m))
 
 
 def describe(source: Any) -> str:

@@ -30,6 +30,7 @@ from tests.e2e.view_browser import (
     open_page,
     panel_value,
     region_distance,
+    save_png,
     settled_screenshot,
     start_viewer,
     wait_panel,
@@ -91,6 +92,8 @@ def test_fold_seen_in_the_browser_matches_the_reported_angles(launch, tmp_path: 
             assert wait_panel(page, "configuration", lambda v: v != "?") == "AIR"
             before_deg = _angles_deg(wait_panel(page, "arm angles", lambda v: "deg" in v))
             before = settled_screenshot(page)
+            # Every shot stays in tmp_path, so a failure can be looked at, not only read.
+            save_png(before, tmp_path / "live_before.png")
             q = gcs.wait_message("ATTITUDE_QUATERNION")
             yaw = 2.0 * math.atan2(q.q4, q.q1)  # level on the ground: a rotation about z only
 
@@ -108,9 +111,12 @@ def test_fold_seen_in_the_browser_matches_the_reported_angles(launch, tmp_path: 
             )
             wait_panel(page, "rotor speeds", lambda v: v.startswith("0 0 0 0"))
             after = settled_screenshot(page)
+            save_png(after, tmp_path / "live_after.png")
             page.close()
             changed = region_distance(before, after)
-            assert changed > 2.0, f"the arm region did not change on the fold ({changed:.2f})"
+            assert changed > 2.0, (
+                f"the arm region did not change on the fold ({changed:.2f}; shots in {tmp_path})"
+            )
 
             ref_log = tmp_path / "reference.tlog"
             write_reference_log(ref_log, vehicle.sysid, yaw)
@@ -129,10 +135,12 @@ def test_fold_seen_in_the_browser_matches_the_reported_angles(launch, tmp_path: 
                         "AIR" if deg == 0 else "GROUND" if deg == 85 else ("TRANSFORMING_TO_GROUND")
                     )
                     refs.append(settled_screenshot(ref_page))
+                    save_png(refs[-1], tmp_path / f"reference_{deg:.0f}deg.png")
             finally:
-                ref_viewer.stop()
+                (tmp_path / "ref_viewer.log").write_text(ref_viewer.stop())
     finally:
         log = live.stop()
+        (tmp_path / "live_viewer.log").write_text(log)
     assert "hgar-view stopped on SIGTERM" in log, log
 
     def nearest(img) -> tuple[float, list[float]]:
@@ -141,6 +149,7 @@ def test_fold_seen_in_the_browser_matches_the_reported_angles(launch, tmp_path: 
 
     angle_before, d_before = nearest(before)
     angle_after, d_after = nearest(after)
-    assert angle_before == pytest.approx(max(before_deg), abs=10.0), d_before
-    assert angle_after == pytest.approx(min(after_deg), abs=10.0), d_after
-    assert sorted(d_after)[0] < 0.5 * sorted(d_after)[1], d_after  # clearly the folded one
+    where = f"(screenshots in {tmp_path})"
+    assert angle_before == pytest.approx(max(before_deg), abs=10.0), (d_before, where)
+    assert angle_after == pytest.approx(min(after_deg), abs=10.0), (d_after, where)
+    assert sorted(d_after)[0] < 0.5 * sorted(d_after)[1], (d_after, where)  # clearly folded

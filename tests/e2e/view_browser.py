@@ -19,6 +19,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ PAGE_TIMEOUT_S = 120.0
 """Generous waits: the page renders in software on a shared machine; nothing is timed."""
 ARM_REGION = (slice(120, 560), slice(420, 860))
 """(rows, columns) of the screenshot around the followed vehicle: the camera looks at it from
-``hgar_view.app.CAMERA_OFFSET_M``, so the folded arms rise into this box; the panel (right) and
+``hgar_view.camera.CAMERA_OFFSET_M``, so the folded arms rise into this box; the panel (right) and
 the notifications (top left) are outside it."""
 
 
@@ -83,7 +84,7 @@ class ViewerProcess:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             out, _ = self.proc.communicate()
-        return "\n".join(self.lines) + (out or "")
+        return "\n".join(self.lines) + "\n" + (out or "")
 
 
 def start_viewer(*args: str) -> ViewerProcess:
@@ -152,6 +153,13 @@ def screenshot(page: Any) -> np.ndarray:
 
     png = page.screenshot(timeout=PAGE_TIMEOUT_S * 1000)
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.float32)
+
+
+def save_png(img: np.ndarray, path: Path) -> None:
+    """Write a screenshot (as ``screenshot`` returns it) to ``path``."""
+    from PIL import Image
+
+    Image.fromarray(img.astype(np.uint8)).save(path)
 
 
 VEHICLE_PIXELS = 2000

@@ -1,0 +1,181 @@
+"""The following camera (``hgar_view.camera``, docs/viewer.md 6): a placement counts once the
+browser reported it, so a page that mounts its own start-up camera after the placement arrived
+is placed again; a confirmed browser's orbit is kept while the vehicle moves; a standing vehicle
+sends nothing.
+
+The browser is a fake with viser 1.1's ``CameraHandle`` semantics: the server caches the camera,
+a setter sends nothing when the value equals the cache, the position setter drags the look-at by
+the same offset, and each report from the page replaces the cache. The page applies what was
+sent when ``deliver`` is called, then reports.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable
+
+import pytest
+
+from hgar_view.camera import (
+    FOLLOW_DEADBAND_M,
+    CameraFollower,
+    look_point,
+    placed_position,
+)
+
+Vec3 = tuple[float, float, float]
+VISER_DEFAULT = ((3.0, 3.0, 3.0), (0.0, 0.0, 0.0))
+"""The camera a viser page mounts with when it has no initial camera yet."""
+
+
+def _close(a: Vec3, b: Vec3) -> bool:
+    return math.dist(a, b) < 1e-9
+
+
+class FakeCamera:
+    def __init__(self, browser: FakeBrowser) -> None:
+        self.client = browser
+        self._pos, self._look = browser.page
+        self.callbacks: list[Callable[[FakeCamera], None]] = []
+
+    @property
+    def position(self) -> Vec3:
+        return self._pos
+
+    @position.setter
+    def position(self, p: Vec3) -> None:
+        p = tuple(float(v) for v in p)
+        if _close(p, self._pos):
+            return
+        offset = [a - b for a, b in zip(p, self._pos, strict=True)]
+        self._pos = p
+        self.client.sent.append(("position", p))
+        self.look_at = tuple(a + d for a, d in zip(self._look, offset, strict=True))
+
+    @property
+    def look_at(self) -> Vec3:
+        return self._look
+
+    @look_at.setter
+    def look_at(self, q: Vec3) -> None:
+        q = tuple(float(v) for v in q)
+        if _close(q, self._look):
+            return
+        self._look = q
+        self.client.sent.append(("look_at", q))
+
+    def on_update(self, cb: Callable[[FakeCamera], None]) -> None:
+        self.callbacks.append(cb)
+
+
+class FakeBrowser:
+    """The page's camera (``page``), what the server sent it (``sent``) and its report."""
+
+    def __init__(self, client_id: int, page: tuple[Vec3, Vec3]) -> None:
+        self.client_id = client_id
+        self.page = page
+        self.sent: list[tuple[str, Vec3]] = []
+        self.camera = FakeCamera(self)
+
+    def atomic(self) -> contextlib.AbstractContextManager[None]:
+        return contextlib.nullcontext()
+
+    def report(self) -> None:
+        cam = self.camera
+        cam._pos, cam._look = self.page
+        for cb in cam.callbacks:
+            cb(cam)
+
+    def deliver(self, report: bool = True) -> None:
+        """The page applies every message sent so far, in order, and reports if it moved."""
+        pos, look = self.page
+        for kind, v in self.sent:
+            if kind == "position":
+                pos = v
+            else:
+                look = v
+        self.sent.clear()
+        moved = (pos, look) != self.page
+        self.page = (pos, look)
+        if moved and report:
+            self.report()
+
+    def mount_own_camera(self) -> None:
+        """The page resets to its start-up camera (after what it had applied) and reports."""
+        self.page = VISER_DEFAULT
+        self.report()
+
+
+LOOK = look_point((2.0, -1.0, 0.1))
+
+
+def _placed(b: FakeBrowser, look: Vec3) -> bool:
+    return _close(b.page[0], placed_position(look)) and _close(b.page[1], look)
+
+
+def test_a_page_that_mounts_its_own_camera_after_the_placement_is_placed_again() -> None:
+    """The loaded browser test's sequence (logged from the viewer): placed on connect, placed
+    once more by the first followed frame (a no-op: the cache already holds it), then the page
+    mounts viser's default camera over the placement before it reported it, and reports that;
+    the follower must not take it for the user's choice."""
+    f = CameraFollower()
+    b = FakeBrowser(7, VISER_DEFAULT)
+    f.connect(b, LOOK)
+    f.follow({7: b}, LOOK)
+    b.deliver(report=False)  # the page applies the placement ...
+    b.mount_own_camera()  # ... and its start-up camera overtakes it
+    assert b.sent, "a differing report before confirmation is answered with the placement"
+    f.follow({7: b}, LOOK)
+    b.deliver()
+    assert _placed(b, LOOK), b.page
+    assert f.confirmed(7)
+    for _ in range(5):  # standing vehicle: nothing more is sent
+        f.follow({7: b}, LOOK)
+    assert b.sent == []
+
+
+def test_a_confirmed_browser_keeps_its_users_orbit_while_the_vehicle_moves() -> None:
+    f = CameraFollower()
+    b = FakeBrowser(1, (placed_position(LOOK), LOOK))  # mounted at the initial camera
+    f.connect(b, LOOK)
+    assert f.confirmed(1) and b.sent == []
+    user_offset = (-1.5, 0.4, 2.0)
+    b.page = (tuple(a + o for a, o in zip(LOOK, user_offset, strict=True)), LOOK)
+    b.report()  # the user orbited and zoomed
+    assert b.sent == []
+    moved = (LOOK[0] + 3.0, LOOK[1] - 1.0, LOOK[2])
+    f.follow({1: b}, moved)
+    b.deliver()
+    pos, look = b.page
+    assert _close(look, moved)
+    assert [p - q for p, q in zip(pos, look, strict=True)] == pytest.approx(user_offset, abs=1e-12)
+
+
+def test_an_unconfirmed_browser_is_placed_where_the_vehicle_went() -> None:
+    f = CameraFollower()
+    b = FakeBrowser(2, VISER_DEFAULT)
+    f.connect(b, LOOK)  # sent, not yet applied
+    moved = (LOOK[0], LOOK[1] + 2.0 * FOLLOW_DEADBAND_M, LOOK[2])
+    f.follow({2: b}, moved)
+    b.deliver()
+    assert _placed(b, moved), b.page
+    assert f.confirmed(2)
+
+
+@pytest.mark.parametrize("wander_m", [0.0, 0.5 * FOLLOW_DEADBAND_M, 0.99 * FOLLOW_DEADBAND_M])
+def test_a_standing_vehicle_inside_the_deadband_sends_nothing(wander_m: float) -> None:
+    f = CameraFollower()
+    b = FakeBrowser(3, (placed_position(LOOK), LOOK))
+    f.connect(b, LOOK)
+    f.follow({3: b}, (LOOK[0] + wander_m, LOOK[1], LOOK[2]))
+    assert b.sent == []
+
+
+def test_a_browser_that_left_is_forgotten() -> None:
+    f = CameraFollower()
+    b = FakeBrowser(4, (placed_position(LOOK), LOOK))
+    f.connect(b, LOOK)
+    assert f.confirmed(4)
+    f.follow({}, LOOK)
+    assert not f.confirmed(4)
