@@ -16,9 +16,11 @@ line: degrees and metres AMSL (``--home``), kg (``--payload``), simulated second
 from __future__ import annotations
 
 import argparse
+import ctypes
 import gc
 import importlib.util
 import logging
+import os
 import signal
 import subprocess
 import sys
@@ -260,6 +262,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"sign MAVLink 2 frames with this {SECRET_KEY_LEN}-byte key (hex); unsigned "
         "input other than HEARTBEAT/RADIO_STATUS is then dropped",
     )
+    p.add_argument(
+        "--exit-with-parent",
+        action="store_true",
+        help="stop as on SIGTERM when the process that started this one ends (Linux); for "
+        "test harnesses, so a killed test run leaves no vehicle behind",
+    )
     p.add_argument("--log-level", choices=LOG_LEVELS, default="info")
     p.add_argument(
         "--view",
@@ -319,6 +327,25 @@ class _StopOnSignal:
         signal.set_wakeup_fd(self._emulator.wakeup_fd, warn_on_full_buffer=False)
 
 
+PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal this process gets when its parent (the thread that forked it)
+ends."""
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """``--exit-with-parent``: SIGTERM (the installed clean stop) when the parent ends. A parent
+    that ended before this call (we were already re-parented) stops us at once."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG)")
+    except (OSError, AttributeError) as exc:  # not Linux, or no prctl
+        LOG.warning("--exit-with-parent is not available here: %s", exc)
+        return
+    if os.getppid() != parent_pid:
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
 def _print(line: str) -> None:
     print(line, flush=True)
 
@@ -351,6 +378,7 @@ def _stop_view(view: subprocess.Popen[bytes] | None) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    parent_pid = os.getppid()
     args = parser.parse_args(argv)
     logging.basicConfig(
         level=getattr(logging, args.log_level.upper()),
@@ -373,6 +401,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_RUNTIME_ERROR
     stopper = _StopOnSignal(emulator)
     stopper.install()
+    if args.exit_with_parent:
+        _exit_with_parent(parent_pid)
     status = EXIT_OK
     view: subprocess.Popen[bytes] | None = None
     try:

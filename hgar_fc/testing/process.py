@@ -11,6 +11,7 @@ Ports. A test vehicle runs ``hgar-fc --instance N --no-default-targets`` with N 
 the instance's two local ports are probed (``PortPlan.can_bind``), the search starts at an offset
 drawn from the process id so that parallel pytest-xdist workers rarely probe the same numbers,
 and a start that still loses the race for a port ("cannot bind") is retried on the next number.
+``--exit-with-parent`` stops it when the test process ends, however that ends.
 ``--no-default-targets`` keeps the vehicle from ever sending to 14550 / 14540+N, so a
 QGroundControl or MAVSDK open on the same machine does not see test vehicles; clients reach it
 with ``udpout:127.0.0.1:<port>`` and become links with their first heartbeat (docs/mavlink.md).
@@ -50,6 +51,9 @@ STOP_TIMEOUT_S = 600.0
 a hang, not a speed limit, since a lockstep run takes as long as the machine's load makes it."""
 START_ATTEMPTS = 5
 NO_DEFAULT_TARGETS = "--no-default-targets"
+EXIT_WITH_PARENT = "--exit-with-parent"
+"""Every test vehicle stops when the test process ends: a test run killed by a signal (or a
+CI time-out) leaves no vehicle holding its ports."""
 BIND_FAILURE = "cannot bind"
 STDOUT_FILE = "stdout.txt"
 STDERR_FILE = "stderr.txt"
@@ -286,7 +290,7 @@ def start_vehicle(
     directory = Path(tempfile.mkdtemp(prefix="hgar-fc-")) if log_dir is None else log_dir
     directory.mkdir(parents=True, exist_ok=True)
     end = running_line()
-    extra = () if default_targets else (NO_DEFAULT_TARGETS,)
+    extra = (EXIT_WITH_PARENT, *(() if default_targets else (NO_DEFAULT_TARGETS,)))
     failure = ""
     for _ in range(attempts):
         n = INSTANCES.take() if instance is None else instance

@@ -4,15 +4,18 @@ port clashes, signals and summary, --home, --configuration, --autopilot, --paylo
 from __future__ import annotations
 
 import math
+import os
 import signal
 import socket
 import subprocess
+import sys
+import time
 
 import pytest
 
 from ground_station.client import CommandError, connect, mavlink
 from hgar_fc.dialect import use_hgar_dialect
-from tests.e2e.conftest import hgar_fc_command, start_vehicle
+from tests.e2e.conftest import INSTANCES, hgar_fc_command, start_vehicle
 
 mavutil = use_hgar_dialect()
 
@@ -180,3 +183,57 @@ def test_listen_opens_another_endpoint_whose_peers_become_links(launch, tmp_path
     v.clients.append(c)
     assert c.target_system == v.sysid
     assert c.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE, 148).accepted
+
+
+_PARENT = """
+import subprocess, sys, time
+out = open(sys.argv[1], "wb")
+proc = subprocess.Popen(sys.argv[2:], stdout=out, stderr=subprocess.STDOUT)
+print(proc.pid, flush=True)
+time.sleep(3600)
+"""
+STOP_GUARD_S = 120.0
+"""A hang guard for the vehicle's exit, not a speed limit."""
+
+
+def _gone(pid: int) -> bool:
+    """The process ended (a zombie nobody reaped counts as ended)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+def test_exit_with_parent_stops_the_vehicle_when_its_parent_is_killed(tmp_path) -> None:
+    """A parent that starts ``hgar-fc --exit-with-parent`` and is then SIGKILLed (a test run
+    killed by CI) takes the vehicle with it, which stops as on SIGTERM, with its summary."""
+    from hgar_fc.cli import RUNNING_LINE
+
+    out = tmp_path / "vehicle.txt"
+    n = INSTANCES.take()
+    cmd = [*hgar_fc_command(), "--instance", str(n), "--no-default-targets", "--lockstep"]
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _PARENT, str(out), *cmd, "--exit-with-parent"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert parent.stdout is not None
+        pid = int(parent.stdout.readline())
+        deadline = time.monotonic() + STOP_GUARD_S
+        while RUNNING_LINE not in out.read_text() and time.monotonic() < deadline:
+            assert not _gone(pid), out.read_text()
+            time.sleep(0.05)
+        assert RUNNING_LINE in out.read_text()
+        assert not _gone(pid)
+    finally:
+        parent.kill()
+        parent.wait()
+    deadline = time.monotonic() + STOP_GUARD_S
+    while not _gone(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if not _gone(pid):
+        os.kill(pid, signal.SIGKILL)
+        pytest.fail("the vehicle outlived its parent")
+    assert "hgar-fc stopped on SIGTERM: " in out.read_text()
