@@ -22,6 +22,7 @@ bit.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from hgar_fc.airframe import MassProperties, RotorConstants
 from hgar_fc.firmware.control.altitude import altitude_thrust
@@ -43,17 +44,13 @@ from hgar_fc.firmware.trajectory import (
     ReferenceLimits,
 )
 from hgar_fc.interfaces import Quad, Vec3
+from hgar_fc.typed_kernel import TypedKernelBound, find_typed_kernel
 
 VELOCITY_REPLAN_M_S = 0.02
 YAW_RATE_REPLAN_RAD_S = 0.002
 """Smallest change of a commanded velocity / yaw rate that re-plans the reference ramps."""
 
-try:  # only the compiled path's finder (hgar_fc.kernel) knows the module: it has no .py
-    import hgar_fc.firmware.flight_typed as _typed_kernel
-except ModuleNotFoundError as exc:
-    if exc.name != "hgar_fc.firmware.flight_typed":
-        raise
-    _typed_kernel = None
+_typed_kernel = find_typed_kernel("hgar_fc.firmware.flight_typed")
 """The typed kernel of ``FlightController.update`` on the compiled path, None on the Python path."""
 
 TILT_RATE_MAX_RAD_S = 1.0
@@ -93,8 +90,10 @@ class FlightGains:
     """Integral gains of the robust option (docs/payload_estimation.md 6); 0 is off."""
 
 
-class FlightController:
+class FlightController(TypedKernelBound):
     """Stateful flight control chain; ``update`` is the 500 Hz fast loop."""
+
+    _kernel_method = "update"
 
     def __init__(
         self,
@@ -129,33 +128,14 @@ class FlightController:
         self.ref_pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
         self.ref_euler_rad: Vec3 = (0.0, 0.0, 0.0)
         self.thrust_n = 0.0
-        self._typed = None
         self._bind_typed()
 
-    def _bind_typed(self) -> None:
-        """On the compiled path, ``update`` becomes the typed kernel's, bound to this controller
-        (it keeps no state of its own: everything it reads and writes is this object's)."""
-        self._typed = None
-        if _typed_kernel is not None:
-            self._typed = _typed_kernel.FlightKernel(self, FlightController.update)
-            self.update = self._typed.update  # type: ignore[method-assign]
-
-    def __getstate__(self) -> dict[str, object]:
-        # a copy binds its own kernel: the bound ``update`` would be copied as is and update
-        # the original controller
-        state = self.__dict__.copy()
-        state.pop("update", None)
-        state["_typed"] = None
-        return state
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__dict__.update(state)
-        self._bind_typed()
-
-    @property
-    def typed(self) -> bool:
-        """True when ``update`` runs the typed kernel (the compiled path)."""
-        return self._typed is not None
+    def _new_kernel(self) -> Any:
+        """On the compiled path ``update`` is the typed kernel's (``hgar_fc.typed_kernel``): it
+        keeps no state of its own, everything it reads and writes is this object's."""
+        if _typed_kernel is None:
+            return None
+        return _typed_kernel.FlightKernel(self, FlightController.update)
 
     # -- configuration
     def set_mass(self, mass: MassProperties) -> None:

@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from hgar_fc.airframe import HGAR, Airframe, MassProperties, mass_properties
 from hgar_fc.frames import level_quat, yaw_of_level_quat
@@ -55,6 +56,7 @@ from hgar_fc.sim.rotors import (
 )
 from hgar_fc.sim.state import PlantState
 from hgar_fc.sim.wheels import GroundModel
+from hgar_fc.typed_kernel import TypedKernelBound, find_typed_kernel
 
 DEFAULT_DT_S = 1e-3
 """Integration step of docs/model.md 4.5 [s]."""
@@ -67,12 +69,7 @@ _ALL_TRUE = (True, True, True, True)
 _PAYLOAD_CACHE_SIZE = 64
 """Distinct payload values kept; SIM_PAYLOAD_KG takes few values in a run."""
 
-try:  # only the compiled path's finder (hgar_fc.kernel) knows the module: it has no .py
-    import hgar_fc.sim.plant_typed as _typed_kernel
-except ModuleNotFoundError as exc:
-    if exc.name != "hgar_fc.sim.plant_typed":
-        raise
-    _typed_kernel = None
+_typed_kernel = find_typed_kernel("hgar_fc.sim.plant_typed")
 """The typed kernel of ``Plant.step`` on the compiled path, None on the pure-Python path."""
 
 
@@ -86,40 +83,21 @@ class PayloadModels:
     ground: GroundModel
 
 
-class Plant:
+class Plant(TypedKernelBound):
     """The HGAR plant for one configuration (``PlantConfig``) and one airframe."""
+
+    _kernel_method = "step"
 
     def __init__(self, config: PlantConfig, airframe: Airframe = HGAR) -> None:
         self._airframe = airframe
         self._models: dict[float, PayloadModels] = {}
         self._config = config
-        self._typed = None
         self.reconfigure(config)
         self._bind_typed()
 
-    def _bind_typed(self) -> None:
-        """On the compiled path, ``step`` becomes the typed kernel's, bound to this plant."""
-        self._typed = None
-        if _typed_kernel is not None:
-            self._typed = _typed_kernel.PlantKernel(self, Plant.step)
-            self.step = self._typed.step  # type: ignore[method-assign]
-
-    def __getstate__(self) -> dict[str, object]:
-        # a copy (copy.deepcopy of a vehicle) binds its own kernel: the bound ``step`` would
-        # be copied as is and step with the original plant's configuration
-        state = self.__dict__.copy()
-        state.pop("step", None)
-        state["_typed"] = None
-        return state
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__dict__.update(state)
-        self._bind_typed()
-
-    @property
-    def typed(self) -> bool:
-        """True when ``step`` runs the typed kernel (the compiled path)."""
-        return self._typed is not None
+    def _new_kernel(self) -> Any:
+        """On the compiled path ``step`` is the typed kernel's (``hgar_fc.typed_kernel``)."""
+        return None if _typed_kernel is None else _typed_kernel.PlantKernel(self, Plant.step)
 
     @property
     def config(self) -> PlantConfig:

@@ -32,10 +32,9 @@ between samples): the same readings bit for bit; ``Sensors.sample`` stays what t
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections import deque
-from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +53,7 @@ from hgar_fc.interfaces import (
 )
 from hgar_fc.sim.params import BatteryFault, PlantConfig
 from hgar_fc.sim.state import PlantState
+from hgar_fc.typed_kernel import TypedKernelBound, find_typed_kernel
 
 EARTH_RADIUS_M = 6378137.0
 """Flat-earth map radius of docs/model.md 1.4 (WGS-84 equatorial radius)."""
@@ -112,8 +112,10 @@ def isa_temperature_c(alt_amsl_m: float) -> float:
     return ISA_T0_K - ISA_LAPSE_K_M * alt_amsl_m - _KELVIN_OFFSET
 
 
-class Sensors:
+class Sensors(TypedKernelBound):
     """Samples a ``PlantState`` into a ``SensorFrame`` about a fixed origin (home)."""
+
+    _kernel_method = "sample"
 
     def __init__(
         self,
@@ -155,23 +157,9 @@ class Sensors:
         """SIM_BAT_FAIL stuck: the reading frozen when the fault began."""
         self._bind_typed()
 
-    def _bind_typed(self) -> None:
-        """On the compiled path, ``sample`` becomes the typed kernel's, bound to these sensors."""
-        self.typed = _typed_kernel is not None
-        """True when ``sample`` runs the typed kernel (the compiled path)."""
-        if _typed_kernel is not None:
-            self.sample = _typed_kernel.SensorKernel(self).sample  # type: ignore[method-assign]
-
-    def __getstate__(self) -> dict[str, object]:
-        # a copy binds its own kernel: the bound ``sample`` would be copied as is and draw from
-        # the original's generator and GPS receiver
-        state = self.__dict__.copy()
-        state.pop("sample", None)
-        return state
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__dict__.update(state)
-        self._bind_typed()
+    def _new_kernel(self) -> Any:
+        """On the compiled path ``sample`` is the typed kernel's (``hgar_fc.typed_kernel``)."""
+        return None if _typed_kernel is None else _typed_kernel.SensorKernel(self)
 
     @property
     def origin(self) -> tuple[float, float, float]:
@@ -325,16 +313,6 @@ class Sensors:
         )
 
 
-def _find_typed_kernel() -> ModuleType | None:
-    """The typed kernel of ``Sensors.sample``: only the compiled path's finder (hgar_fc.kernel)
-    knows it (it has no .py); imported after this module's constants, which it reads."""
-    try:
-        return importlib.import_module("hgar_fc.sim.sensors_typed")
-    except ModuleNotFoundError as exc:
-        if exc.name != "hgar_fc.sim.sensors_typed":
-            raise
-        return None
-
-
-_typed_kernel = _find_typed_kernel()
+# Imported after this module's constants, which the typed kernel reads.
+_typed_kernel = find_typed_kernel("hgar_fc.sim.sensors_typed")
 """The typed kernel of ``Sensors.sample`` on the compiled path, None on the pure-Python path."""
