@@ -27,14 +27,13 @@ import signal
 import socket
 import statistics
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 from hgar_fc.app import SummaryFigures, parse_summary
 from hgar_fc.cli import RUNNING_LINE
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
+from hgar_fc.testing.process import EXIT_WITH_PARENT, hgar_fc_command
 from tools.benchmarks.timing import host_sample, host_shares
 
 hgar = register_hgar_dialect()
@@ -69,10 +68,9 @@ def _free_instance() -> int:
 
 def _start(*args: str) -> tuple[subprocess.Popen[str], int]:
     n = _free_instance()
-    script = Path(sys.executable).parent / "hgar-fc"
-    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "hgar_fc"]
+    # --exit-with-parent: a bench that dies half-way leaves no vehicle running beside the next
     proc = subprocess.Popen(
-        [*cmd, "--instance", str(n), *args],
+        [*hgar_fc_command(), "--instance", str(n), EXIT_WITH_PARENT, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

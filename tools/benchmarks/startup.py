@@ -36,6 +36,7 @@ from pathlib import Path
 from hgar_fc import kernel
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE, PortPlan
+from hgar_fc.testing.process import EXIT_WITH_PARENT, hgar_fc_command
 
 hgar = register_hgar_dialect()
 RUNS = 3
@@ -60,8 +61,7 @@ def _cpu_s(pid: int) -> float:
 def _first_heartbeat_s() -> tuple[float, float]:
     """Wall time to the first HEARTBEAT of a fresh ``hgar-fc``, and its CPU time by then."""
     instance = next(n for n in range(200, 255) if PortPlan.for_instance(n).can_bind())
-    script = Path(sys.executable).parent / "hgar-fc"
-    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "hgar_fc"]
+    cmd = [*hgar_fc_command(), EXIT_WITH_PARENT]
     mav = hgar.MAVLink(None, 255, 190)
     hb = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 4, 3).pack(mav)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -25,13 +25,12 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 from hgar_fc.app import parse_summary
 from hgar_fc.mavlink.transport import PortPlan
+from hgar_fc.testing.process import EXIT_WITH_PARENT, hgar_fc_command
 
 SWARM_RUN_S = float(os.environ.get("HGAR_BENCH_SWARM_S", "60"))
 MAX_OVERRUN_SHARE = 0.01
@@ -51,8 +50,7 @@ def _free_first_instance(count: int) -> int:
 
 
 def _run(count: int, run_s: float, *extra: str) -> str:
-    script = Path(sys.executable).parent / "hgar-fc"
-    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "hgar_fc"]
+    cmd = [*hgar_fc_command(), EXIT_WITH_PARENT]
     first = _free_first_instance(count)
     out = subprocess.run(
         [
