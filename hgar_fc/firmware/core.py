@@ -370,6 +370,7 @@ class FirmwareCore:
                 self.payload.grabbing,
                 self.params,
                 self.pilot,
+                not self.ekf_enabled or self.estimator.status.position_valid,
             ),
         )
 

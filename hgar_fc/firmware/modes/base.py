@@ -79,6 +79,9 @@ class ModeInputs(NamedTuple):
     gripper_busy: bool
     params: ParamRegistry
     pilot: PilotInputs
+    position_valid: bool
+    """The horizontal position estimate can be flown on (always on the ground truth, EKF_EN 0);
+    False after GPS loss, when a mode must not steer to a point."""
 
     def here(self) -> Target:
         est = self.est
