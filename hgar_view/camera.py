@@ -66,12 +66,14 @@ class CameraFollower:
         and listen to its reports."""
         with self._lock:
             cam = client.camera
+            # Listening first, under the lock: a report that comes while this runs waits for
+            # the lock and then finds the browser, so none is missed.
+            cam.on_update(self.report)
             state = _Browser(look_m)
             state.confirmed = _matches(cam, look_m)
             self._browsers[client.client_id] = state
             if not state.confirmed:
                 _place(client, look_m)
-        client.camera.on_update(self.report)
 
     def report(self, cam: Any) -> None:
         """A browser reported its camera (viser's ``on_update``): until the placement is
