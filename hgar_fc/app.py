@@ -63,7 +63,7 @@ from hgar_fc.airframe import PRESETS
 from hgar_fc.firmware.parameters import GAIN_PARAM_NAMES, PRESET_NAMES
 from hgar_fc.firmware.types import GeoOrigin, MissionType, Severity, UploadPlan
 from hgar_fc.mavlink import streams
-from hgar_fc.mavlink.endpoint import EndpointConfig, MavlinkEndpoint
+from hgar_fc.mavlink.endpoint import COMMAND_DEDUPE_US, EndpointConfig, MavlinkEndpoint
 from hgar_fc.mavlink.heartbeat import AUTOPILOTS
 from hgar_fc.mavlink.link_params import LINK_PARAMS
 from hgar_fc.mavlink.logs import LogStore
@@ -429,6 +429,14 @@ class Emulator:
             # Signing time is UNIX time, as the clients' (docs/mavlink.md 3.8): on vehicle time it
             # would run ahead of every client in lockstep and --speedup runs.
             unix_clock_us=_unix_clock_us if signing is not None else None,
+            # Clients resend on their wall clocks: the window is 1.5 s of wall time at the
+            # requested speed (in lockstep the ratio is not known ahead: 1.5 s of vehicle time,
+            # and numbered resends still extend it; docs/mavlink.md 3.2).
+            command_dedupe_us=(
+                COMMAND_DEDUPE_US
+                if cfg.lockstep
+                else round(COMMAND_DEDUPE_US * max(1.0, cfg.speedup))
+            ),
         )
         self.warnings.extend(endpoint_config.warnings())
         # The vehicle's logs are the tlogs in the --tlog file's directory (docs/mavlink.md 3.11);

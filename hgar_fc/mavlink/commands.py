@@ -390,6 +390,8 @@ class _Remembered:
     last_seen_us: int
     pinned: bool
     """True while a long command runs: its entry must outlive the window."""
+    confirmation: int = 0
+    """The highest ``confirmation`` seen of this command's copies."""
 
 
 class CommandDeduper:
@@ -399,7 +401,11 @@ class CommandDeduper:
     it waits for that command's ACK, so a different command in between means the earlier one is
     done -- ARM, DISARM, ARM within the window therefore arms again. A resend arriving within
     ``window_us`` of the previous copy refreshes the entry, so a whole resend train (MAVSDK: every
-    0.5 s) maps onto one execution; a running long command's entry does not expire.
+    0.5 s) maps onto one execution; a running long command's entry does not expire. A client that
+    numbers its resends (``confirmation`` 1, 2, ...: MAVSDK and ``ground_station.client``) says how
+    many copies it sent since the last one seen: a copy whose ``confirmation`` is k above it may
+    come k windows after it (copies lost on the way, or a client that stalled between them), and
+    is still that train, never a new command (docs/mavlink.md 3.2).
     """
 
     def __init__(self, window_us: int) -> None:
@@ -410,28 +416,34 @@ class CommandDeduper:
     def _sender(key: bytes) -> bytes:
         return key[-2:]
 
-    def lookup(self, link: object, key: bytes, t_us: int) -> CommandResult | None:
+    def lookup(
+        self, link: object, key: bytes, t_us: int, confirmation: int = 0
+    ) -> CommandResult | None:
         """The remembered result if ``key`` resends the sender's last command, else None."""
         slot = (link, self._sender(key))
         entry = self._last.get(slot)
         if entry is None or entry.key != key:
             return None
-        if not entry.pinned and t_us - entry.last_seen_us > self._window_us:
+        windows = max(1, confirmation - entry.confirmation)
+        if not entry.pinned and t_us - entry.last_seen_us > windows * self._window_us:
             del self._last[slot]
             return None
         entry.last_seen_us = t_us
+        entry.confirmation = max(entry.confirmation, confirmation)
         return entry.result
 
-    def remember(self, link: object, key: bytes, t_us: int, result: CommandResult) -> None:
+    def remember(
+        self, link: object, key: bytes, t_us: int, result: CommandResult, confirmation: int = 0
+    ) -> None:
         pinned = result.result is Result.IN_PROGRESS
-        self._last[(link, self._sender(key))] = _Remembered(key, result, t_us, pinned)
+        self._last[(link, self._sender(key))] = _Remembered(key, result, t_us, pinned, confirmation)
 
     def finish(self, link: object, key: bytes, t_us: int, result: CommandResult) -> None:
         """The final result of a long command: its resends get it, within the window."""
         slot = (link, self._sender(key))
         entry = self._last.get(slot)
         if entry is not None and entry.key == key:
-            self._last[slot] = _Remembered(key, result, t_us, False)
+            self._last[slot] = _Remembered(key, result, t_us, False, entry.confirmation)
 
     def forget_link(self, link: object) -> None:
         for slot in [s for s in self._last if s[0] == link]:

@@ -132,6 +132,12 @@ class FirmwareFacade(Protocol):
     def drain_events(self) -> list[Event]: ...
 
 
+COMMAND_DEDUPE_US = 1_500_000
+"""A client's resend within this of its previous copy is answered, not executed again: 1.5 s of
+the client's time (MAVSDK resends every 0.5 s, QGC every 1.5 s or so). A paced run at xN gets N
+times this in vehicle time (``Emulator``), since the clients resend on their wall clocks."""
+
+
 @dataclass(frozen=True)
 class EndpointConfig:
     """Identity and protocol tuning of the endpoint (docs/mavlink.md 1, 3)."""
@@ -152,7 +158,9 @@ class EndpointConfig:
     mission_retry_max_us: int = 250_000
     """Bounds of a link's adaptive re-request timeout (PX4 re-requests after 250 ms)."""
     mission_max_items: int = 1000
-    command_dedupe_us: int = 1_500_000
+    command_dedupe_us: int = COMMAND_DEDUPE_US
+    """The resend window in vehicle time (``CommandDeduper``); the app scales it with the speed
+    of a paced run."""
     progress_interval_us: int = 500_000
     """IN_PROGRESS re-announcement of a long command: 2 Hz."""
     param_interval_us: int = 1_000
@@ -1030,7 +1038,7 @@ class MavlinkEndpoint:
                 self._notify(link, Severity.WARNING, result.reason)
             return
         key = args.dedupe_key()
-        cached = self._dedupe.lookup(link.key, key, t_us)
+        cached = self._dedupe.lookup(link.key, key, t_us, args.confirmation)
         raw, numbered = frame
         if cached is None and numbered and raw in link.recent_commands:
             cached = link.recent_commands[raw][1]
@@ -1042,7 +1050,7 @@ class MavlinkEndpoint:
             return
         result = self._execute(args, t_us)
         self.stats.commands_executed += 1
-        self._dedupe.remember(link.key, key, t_us, result)
+        self._dedupe.remember(link.key, key, t_us, result, args.confirmation)
         if raw:
             recent = link.recent_commands
             recent[raw] = (key, result)

@@ -169,3 +169,30 @@ def test_tlog_holds_only_frames_the_endpoint_accepted(peer, tmp_path) -> None:
             from_gcs.append(frame)
         i = frame_start + size
     assert from_gcs == [heartbeat]
+
+
+@pytest.mark.parametrize(("speedup", "executed"), [(1.0, 2), (4.0, 1)])
+def test_the_resend_window_is_wall_time_at_the_requested_speed(peer, speedup, executed) -> None:
+    """Clients resend on their wall clocks. The same ARM again 3 s of vehicle time after the
+    first is 3 s of the client's time at x1 (beyond the 1.5 s window: a new command) but 0.75 s
+    at x4 (a resend, answered and not executed again). Ticks are stepped, not paced."""
+    config = EmulatorConfig(
+        instance=INSTANCES.take(), speedup=speedup, default_targets=False, sensors="ideal"
+    )
+    with Emulator(config) as emu:
+        emu.scheduler.run_lockstep(ticks=20)
+        gcs = Address(*emu.transport.local_addresses()["gcs"])
+        mav = hgar.MAVLink(None, 255, 190)
+        for _ in range(2):
+            arm = hgar.MAVLink_command_long_message(
+                emu.sysid, 1, hgar.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+            )
+            peer.sendto(arm.pack(mav), gcs)  # a new sequence number: no network duplicate
+            assert emu.transport.wait(ARRIVAL_GUARD_S)
+            emu.mark_readable()
+            emu.scheduler.tick()
+            emu.scheduler.run_lockstep(ticks=3000)
+        acks = [m for m in _frames(_drain(peer)) if m.get_type() == "COMMAND_ACK"]
+        assert [a.result for a in acks] == [hgar.MAV_RESULT_ACCEPTED] * 2
+        assert emu.endpoint.stats.commands_executed == executed
+        assert emu.endpoint.stats.command_repeats == 2 - executed

@@ -242,6 +242,28 @@ def test_resend_is_answered_again_and_executed_once():
     assert len(fw.commands) == 2
 
 
+def test_a_numbered_resend_after_lost_copies_is_answered_not_executed():
+    """Copies 1-3 of a numbered resend train lost (or the client stalled between them): copy 4
+    comes 2.0 s after copy 0, beyond one 1.5 s window, and its confirmation says three copies
+    were sent in between, so it is the same train."""
+    ep, fw, gcs = quiet_setup()
+    first = _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND), 1_000)
+    late = _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND, confirmation=4), 2_001_000)
+    assert fw.commands == [Land()]
+    acks = [of_type(r, "COMMAND_ACK")[0].result for r in (first, late)]
+    assert acks == [hgar.MAV_RESULT_ACCEPTED] * 2
+    assert ep.stats.command_repeats == 1
+
+
+def test_a_numbered_copy_too_late_for_its_number_is_a_new_command():
+    """Confirmation 1 ten seconds after the last copy: one copy in between cannot span that,
+    so this is a new train whose first copy was lost (the vehicle may have landed meanwhile)."""
+    ep, fw, gcs = quiet_setup()
+    _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND), 1_000)
+    _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_LAND, confirmation=1), 10_001_000)
+    assert fw.commands == [Land(), Land()]
+
+
 def test_a_different_command_in_between_ends_the_resend_window():
     ep, fw, gcs = quiet_setup()
     for t, p1 in ((1000, 1), (200_000, 0), (400_000, 1)):  # arm, disarm, arm again
