@@ -45,6 +45,7 @@ LEAF_MODULES = (
     "hgar_fc/frames.py",
     "hgar_fc/version.py",
     "hgar_fc/geomag.py",
+    "hgar_fc/typed_kernel.py",
 )
 ALLOWED_FOR_CORE = (
     "hgar_fc.interfaces",
@@ -52,6 +53,7 @@ ALLOWED_FOR_CORE = (
     "hgar_fc.airframe",
     "hgar_fc.frames",
     "hgar_fc.geomag",
+    "hgar_fc.typed_kernel",
 )
 CLIENT_FACE = ("hgar_fc.dialect",)
 """All that ground_station (a client) may import of hgar_fc."""
