@@ -49,7 +49,8 @@ def look_point(cg_scene_m: Vec3) -> Vec3:
 @dataclass
 class _Browser:
     look_m: Vec3
-    """The look-at point last sent (or confirmed)."""
+    """The placement last sent (read until the browser confirms it; then the camera follows
+    from its own look-at)."""
     confirmed: bool = False
     """The browser reported the placement: its later reports are its user's."""
 
@@ -110,7 +111,6 @@ class CameraFollower:
                 old = tuple(cam.look_at)
                 if math.dist(old, look_m) <= FOLLOW_DEADBAND_M:
                     continue
-                state.look_m = look_m
                 pos = cam.position
                 with client.atomic():  # position and the look-at it drags: one wake-up of viser
                     cam.position = (
