@@ -13,6 +13,15 @@ sent (within ``MATCH_TOL_M``), every report that differs is answered with the pl
 after that, reports are the user's orbit and zoom, kept by translating the camera with the
 vehicle (``follow``).
 
+A report is read from viser's cache of the camera, and viser runs the callbacks (and the connect
+callback) on a thread pool: a callback submitted for the page's report can run after this
+viewer's next write replaced that report in the cache, and would then read the placement back
+as if the page had confirmed it. That happened under load: the first report's callback ran
+after ``connect`` placed the camera, the page was taken as confirmed while it still showed its
+own start-up camera, and that camera was then kept as the user's. So a callback that finds the
+cache as this viewer last wrote it (the cache's ``update_timestamp`` is that write's) is not a
+report and is ignored; the page reports again once it applies the placement.
+
 viser caches each browser's camera: its setters send nothing when the value equals the cache,
 and each report from the browser replaces the cache. ``report`` runs on viser's threads and
 ``connect``/``follow`` on the render loop; one lock orders them.
@@ -53,6 +62,14 @@ class _Browser:
     from its own look-at)."""
     confirmed: bool = False
     """The browser reported the placement: its later reports are its user's."""
+    own_stamp: float | None = None
+    """viser's ``update_timestamp`` of the cache after this viewer's last write that changed
+    it: a callback that finds it there reads that write, not a report (module docstring)."""
+
+    def placed(self, stamp: float | None) -> None:
+        """Record the stamp ``_place`` returned (None: the write changed nothing)."""
+        if stamp is not None:
+            self.own_stamp = stamp
 
 
 class CameraFollower:
@@ -74,19 +91,19 @@ class CameraFollower:
             state.confirmed = _matches(cam, look_m)
             self._browsers[client.client_id] = state
             if not state.confirmed:
-                _place(client, look_m)
+                state.placed(_place(client, look_m))
 
     def report(self, cam: Any) -> None:
         """A browser reported its camera (viser's ``on_update``): until the placement is
         confirmed, answer a report that differs with the placement again."""
         with self._lock:
             state = self._browsers.get(cam.client.client_id)
-            if state is None or state.confirmed:
+            if state is None or state.confirmed or cam.update_timestamp == state.own_stamp:
                 return
             if _matches(cam, state.look_m):
                 state.confirmed = True
             else:
-                _place(cam.client, state.look_m)
+                state.placed(_place(cam.client, state.look_m))
 
     def follow(self, clients: dict[int, Any], look_m: Vec3) -> None:
         """Keep every browser looking at ``look_m``: re-centre a camera that is more than
@@ -100,12 +117,12 @@ class CameraFollower:
                 state = self._browsers.get(cid)
                 if state is None:  # connected between viser's callback and this frame
                     state = self._browsers[cid] = _Browser(look_m)
-                    _place(client, look_m)
+                    state.placed(_place(client, look_m))
                     continue
                 if not state.confirmed:
                     if math.dist(state.look_m, look_m) > FOLLOW_DEADBAND_M:
                         state.look_m = look_m
-                        _place(client, look_m)
+                        state.placed(_place(client, look_m))
                     continue
                 cam = client.camera
                 old = tuple(cam.look_at)
@@ -132,11 +149,17 @@ def placed_position(look_m: Vec3) -> Vec3:
     return (look_m[0] + ox, look_m[1] + oy, look_m[2] + oz)
 
 
-def _place(client: Any, look_m: Vec3) -> None:
-    """Put a browser's camera at CAMERA_OFFSET_M from ``look_m``, looking at it."""
+def _place(client: Any, look_m: Vec3) -> float | None:
+    """Put a browser's camera at CAMERA_OFFSET_M from ``look_m``, looking at it; the cache's
+    ``update_timestamp`` after the write, or None when the cache already held the placement
+    (viser's setters then send and stamp nothing)."""
+    cam = client.camera
+    before = cam.update_timestamp
     with client.atomic():
-        client.camera.position = placed_position(look_m)
-        client.camera.look_at = look_m
+        cam.position = placed_position(look_m)
+        cam.look_at = look_m
+    after = cam.update_timestamp
+    return None if after == before else after
 
 
 def _matches(cam: Any, look_m: Vec3) -> bool:

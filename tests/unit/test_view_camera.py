@@ -5,13 +5,16 @@ sends nothing.
 
 The browser is a fake with viser 1.1's ``CameraHandle`` semantics: the server caches the camera,
 a setter sends nothing when the value equals the cache, the position setter drags the look-at by
-the same offset, and each report from the page replaces the cache. The page applies what was
-sent when ``deliver`` is called, then reports.
+the same offset, each report from the page replaces the cache, and both stamp it
+(``update_timestamp``). The page applies what was sent when ``deliver`` is called, then reports.
+viser runs the report callbacks on a thread pool, so a callback may run after a later write:
+``report(deferred=True)`` updates the cache and returns the callbacks to run later.
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 from collections.abc import Callable
 
@@ -33,11 +36,15 @@ def _close(a: Vec3, b: Vec3) -> bool:
     return math.dist(a, b) < 1e-9
 
 
+_STAMPS = itertools.count(1)
+
+
 class FakeCamera:
     def __init__(self, browser: FakeBrowser) -> None:
         self.client = browser
         self._pos, self._look = browser.page
         self.callbacks: list[Callable[[FakeCamera], None]] = []
+        self.update_timestamp = float(next(_STAMPS))
 
     @property
     def position(self) -> Vec3:
@@ -50,6 +57,7 @@ class FakeCamera:
             return
         offset = [a - b for a, b in zip(p, self._pos, strict=True)]
         self._pos = p
+        self.update_timestamp = float(next(_STAMPS))
         self.client.sent.append(("position", p))
         self.look_at = tuple(a + d for a, d in zip(self._look, offset, strict=True))
 
@@ -63,6 +71,7 @@ class FakeCamera:
         if _close(q, self._look):
             return
         self._look = q
+        self.update_timestamp = float(next(_STAMPS))
         self.client.sent.append(("look_at", q))
 
     def on_update(self, cb: Callable[[FakeCamera], None]) -> None:
@@ -81,11 +90,20 @@ class FakeBrowser:
     def atomic(self) -> contextlib.AbstractContextManager[None]:
         return contextlib.nullcontext()
 
-    def report(self) -> None:
+    def report(self, deferred: bool = False) -> Callable[[], None]:
+        """The page reports its camera: the cache takes it, then the callbacks run (now, or
+        when the returned function is called: a thread pool that ran them late)."""
         cam = self.camera
         cam._pos, cam._look = self.page
-        for cb in cam.callbacks:
-            cb(cam)
+        cam.update_timestamp = float(next(_STAMPS))
+
+        def run() -> None:  # viser reads the callback list when it runs them, as here
+            for cb in list(cam.callbacks):
+                cb(cam)
+
+        if not deferred:
+            run()
+        return run
 
     def deliver(self, report: bool = True) -> None:
         """The page applies every message sent so far, in order, and reports if it moved."""
@@ -179,3 +197,20 @@ def test_a_browser_that_left_is_forgotten() -> None:
     assert f.confirmed(4)
     f.follow({}, LOOK)
     assert not f.confirmed(4)
+
+
+def test_a_report_whose_callback_runs_after_the_placement_is_not_its_confirmation() -> None:
+    """The loaded browser test of this stop: viser runs the connect callback and the camera
+    callbacks on its thread pool, so the first report's callback ran after ``connect`` had
+    placed the camera, read the placement back from viser's cache and confirmed it while the
+    page still showed its start-up camera; the page's default was then kept as the user's."""
+    b = FakeBrowser(1, VISER_DEFAULT)
+    f = CameraFollower()
+    late = b.report(deferred=True)  # the page's first report; its callback waits in the pool
+    f.connect(b, LOOK)  # the connect callback ran first and placed the camera
+    late()  # the report's callback: the cache now holds the placement, not the page's camera
+    assert not f.confirmed(1)
+    b.mount_own_camera()  # the page mounts its start-up camera over the placement and reports
+    assert not f.confirmed(1)
+    b.deliver()  # the page applies the placement sent in answer, and reports it
+    assert f.confirmed(1) and _placed(b, LOOK)
