@@ -7,7 +7,8 @@ tool runs the suite ``--runs`` times in a row (default 5) while ``--burners`` pr
 (default 2, one per core of a 2-core machine) each run ``while True: pass``, and stops at the
 first run that fails: the result is how many passed *in a row*. Each run's output goes to its
 own log, and a table of the runs is printed at the end. The exit code is 0 when every run
-passed, 1 otherwise, 2 for bad arguments.
+passed, 1 otherwise, 2 for bad arguments. Ctrl-C or SIGTERM stops the running step and the
+burners with it.
 
 Run it from the repository root, in a private network namespace as the suite wants, with the
 environment CI gives the suite (the compiled kernel, docs/performance.md 4)::
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -109,6 +111,17 @@ class Burners:
             p.kill()
         for p in self.procs:
             p.wait()
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM end the tool as Ctrl-C does, through ``finally`` blocks: the running step is
+    killed (``subprocess.run`` does that on the way out) and the burners are stopped, instead
+    of being left running as Python's default SIGTERM would leave them."""
+
+    def _exit(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _exit)
 
 
 def _load_1min() -> float:
@@ -215,6 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         steps.append(
             Step("example project", (sys.executable, "-m", "pytest", *parallel), EXAMPLE_PROJECT)
         )
+    stop_on_sigterm()
     print(f"loaded_suite: {args.runs} runs beside {args.burners} burners; logs in {log_dir}")
     results = run_series(steps, args.runs, args.burners, log_dir)
     print(table(results, [s.name for s in steps]))

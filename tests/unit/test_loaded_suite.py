@@ -3,6 +3,9 @@ failed run (with stand-in commands, not the suite itself)."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import sys
 from pathlib import Path
 
@@ -104,3 +107,27 @@ def test_the_command_line_passes_pytest_arguments_after_the_separator(
     with pytest.raises(SystemExit) as exc:
         ls.main(["--runs", "0"])
     assert exc.value.code == 2
+
+
+def test_sigterm_stops_the_burners_too() -> None:
+    """Python's default SIGTERM skips ``finally``: without ``stop_on_sigterm`` the burner of a
+    terminated tool would go on running."""
+    root = Path(ls.__file__).resolve().parents[1]
+    code = (
+        "import sys, time\n"
+        "from tools import loaded_suite as ls\n"
+        "ls.stop_on_sigterm()\n"
+        "with ls.Burners(1) as b:\n"
+        "    print(b.procs[0].pid, flush=True)\n"
+        "    time.sleep(600)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], cwd=root, stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout is not None
+    burner = int(proc.stdout.readline())
+    os.kill(burner, 0)  # running
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+    with pytest.raises(ProcessLookupError):
+        os.kill(burner, 0)
