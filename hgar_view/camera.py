@@ -66,8 +66,11 @@ class _Browser:
     """viser's ``update_timestamp`` of the cache after this viewer's last write that changed
     it: a callback that finds it there reads that write, not a report (module docstring)."""
 
-    def placed(self, stamp: float | None) -> None:
-        """Record the stamp ``_place`` returned (None: the write changed nothing)."""
+    def place(self, client: Any) -> None:
+        """Place the browser's camera looking at ``look_m`` and keep the stamp of the write
+        (unchanged when the cache already held the placement: viser's setters then send and
+        stamp nothing)."""
+        stamp = _place(client, self.look_m)
         if stamp is not None:
             self.own_stamp = stamp
 
@@ -91,7 +94,7 @@ class CameraFollower:
             state.confirmed = _matches(cam, look_m)
             self._browsers[client.client_id] = state
             if not state.confirmed:
-                state.placed(_place(client, look_m))
+                state.place(client)
 
     def report(self, cam: Any) -> None:
         """A browser reported its camera (viser's ``on_update``): until the placement is
@@ -103,7 +106,7 @@ class CameraFollower:
             if _matches(cam, state.look_m):
                 state.confirmed = True
             else:
-                state.placed(_place(cam.client, state.look_m))
+                state.place(cam.client)
 
     def follow(self, clients: dict[int, Any], look_m: Vec3) -> None:
         """Keep every browser looking at ``look_m``: re-centre a camera that is more than
@@ -117,12 +120,12 @@ class CameraFollower:
                 state = self._browsers.get(cid)
                 if state is None:  # connected between viser's callback and this frame
                     state = self._browsers[cid] = _Browser(look_m)
-                    state.placed(_place(client, look_m))
+                    state.place(client)
                     continue
                 if not state.confirmed:
                     if math.dist(state.look_m, look_m) > FOLLOW_DEADBAND_M:
                         state.look_m = look_m
-                        state.placed(_place(client, look_m))
+                        state.place(client)
                     continue
                 cam = client.camera
                 old = tuple(cam.look_at)
