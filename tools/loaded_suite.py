@@ -132,19 +132,19 @@ def _load_1min() -> float:
 
 
 def run_once(index: int, steps: Sequence[Step], log: Path) -> RunResult:
-    """Run ``steps`` in order into ``log``, stopping at the first that fails."""
+    """Run ``steps`` in order, their output going straight into ``log`` (so a long run can be
+    followed with ``tail -f``), stopping at the first that fails."""
     load = _load_1min()
     start = time.monotonic()
     results = []
-    with log.open("w") as out:
+    with log.open("w+") as out:
         for step in steps:
             out.write(f"$ (cd {step.cwd}) {' '.join(step.argv)}\n")
             out.flush()
-            proc = subprocess.run(
-                step.argv, cwd=step.cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-            )
-            out.write(proc.stdout)
-            results.append(StepResult(step.name, proc.returncode, summary_line(proc.stdout)))
+            begin = out.tell()
+            proc = subprocess.run(step.argv, cwd=step.cwd, stdout=out, stderr=subprocess.STDOUT)
+            out.seek(begin)
+            results.append(StepResult(step.name, proc.returncode, summary_line(out.read())))
             if proc.returncode != 0:
                 break
     return RunResult(index, tuple(results), time.monotonic() - start, load, log)
