@@ -133,9 +133,12 @@ def is_loopback_host(host: str) -> bool:
         return False
 
 
-@dataclass(frozen=True, slots=True)
-class LinkId:
-    """One conversation: our socket's bound address and the peer's address."""
+class LinkId(NamedTuple):
+    """One conversation: our socket's bound address and the peer's address.
+
+    A tuple, like ``Address``, so that its hash is computed in C: the receive path looks a
+    link up several times per datagram (docs/performance.md 2.1), and a dataclass's generated
+    ``__hash__`` is a Python call each time."""
 
     local: Address
     remote: Address
