@@ -57,7 +57,14 @@ from hgar_fc.mavlink import commands as cmds
 from hgar_fc.mavlink import convert, streams
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.failure_injection import inject_failure
-from hgar_fc.mavlink.framing import IFLAG_SIGNED, STX_V2, payload, split_frames, with_sequence
+from hgar_fc.mavlink.framing import (
+    IFLAG_SIGNED,
+    STX_V2,
+    is_whole_frame,
+    payload,
+    split_frames,
+    with_sequence,
+)
 from hgar_fc.mavlink.ftp import FtpServer
 from hgar_fc.mavlink.ftp_files import vehicle_tree
 from hgar_fc.mavlink.heartbeat import (
@@ -544,6 +551,10 @@ class MavlinkEndpoint:
         """The CRC-valid frames completed by ``data`` on ``lk`` (partial ones kept)."""
         try:
             rx = lk.rx
+            if not rx and data and is_whole_frame(data):
+                # Nothing held from earlier datagrams and one whole frame: that frame, without
+                # the buffer's copies (split_frames would give the same).
+                return [bytes(data)]
             rx += data
             overflow = len(rx) - self.config.rx_buffer_max
             if overflow > 0:

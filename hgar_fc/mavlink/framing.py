@@ -76,6 +76,13 @@ def _candidate(buf: bytes | bytearray, pos: int) -> int:
     return total if crc == buf[end] | (buf[end + 1] << 8) else _INVALID
 
 
+def is_whole_frame(data: bytes | bytearray) -> bool:
+    """True when ``data`` is exactly one CRC-valid frame, nothing before or after it: what a
+    MAVLink client sends in nearly every datagram. ``split_frames(data)`` would give the same
+    frame; this is the receive path's shortcut for it (docs/performance.md 2.1)."""
+    return (data[0] == STX_V2 or data[0] == STX_V1) and _candidate(data, 0) == len(data)
+
+
 def _later_frame(buf: bytes | bytearray, pos: int) -> int:
     """Start of the first complete valid frame after ``pos``, or -1."""
     q = _next_marker(buf, pos + 1)

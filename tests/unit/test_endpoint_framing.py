@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from hgar_fc.firmware.types import Arm, OffboardSetpoint
 from hgar_fc.mavlink.dialect import hgar
 from hgar_fc.mavlink.endpoint import EndpointConfig
-from hgar_fc.mavlink.framing import split_frames
+from hgar_fc.mavlink.framing import is_whole_frame, split_frames
 from tests.unit.mavlink_helpers import Gcs, endpoint, exchange, of_type, quiet_setup
 
 ARM = hgar.MAV_CMD_COMPONENT_ARM_DISARM
@@ -134,6 +134,38 @@ def test_random_noise_never_raises_and_never_hides_the_next_frame(noise):
     assert len(_acks(replies)) == 3
     assert fw.commands[:1] == [Arm(force=False)]
     assert ep.stats.handler_errors == 0
+
+
+_WHOLE_FRAMES = {
+    "v2": Gcs().command_long(ARM, 1),
+    "v1": hgar.MAVLink_command_long_message(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(
+        hgar.MAVLink(None, 255, 190), force_mavlink1=True
+    ),
+    "signed": Gcs(key=b"k" * 32, sign=True).command_long(ARM, 1),
+}
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    which=st.sampled_from(["v2", "v1", "signed"]),
+    cut=st.integers(min_value=0, max_value=8),
+    flip=st.one_of(st.none(), st.integers(min_value=0, max_value=60)),
+    before=st.binary(max_size=4),
+    after=st.binary(max_size=4),
+)
+def test_the_whole_frame_shortcut_agrees_with_the_framer(which, cut, flip, before, after):
+    """``is_whole_frame`` (the receive path's shortcut) is true exactly when the framer cuts
+    the datagram into that one frame, consuming everything and skipping nothing."""
+    frame = bytearray(_WHOLE_FRAMES[which])
+    if cut:
+        del frame[-cut:]
+    if flip is not None and flip < len(frame):
+        frame[flip] ^= 0x5A
+    data = bytes(before + frame + after)
+    if not data:
+        return
+    frames, consumed, skipped = split_frames(bytearray(data))
+    assert is_whole_frame(data) == (frames == [data] and consumed == len(data) and not skipped)
 
 
 def test_links_are_independent_and_removable():
