@@ -177,13 +177,15 @@ class EndpointConfig:
     outbox_max: int = 4096
     """Frames kept for a link that is not pumped (oldest dropped)."""
     rx_buffer_max: int = 65536
-    rx_budget_frames: int = 16
+    rx_budget_frames: int = 6
     """Receive work per tick, all links together (``receive_datagrams``), counted in frames of
     the cheapest kind: framing and pre-filtering a datagram costs 1, decoding and handling a
-    frame ``RX_HANDLE_COST`` more (docs/mavlink.md 2, "Load"). 16 is 16 frames counted without
-    a decode, or 3 handled ones (16,000 or 3,200 per vehicle second, many times a ground
-    station's traffic), about a third of a 1 ms tick on an idle machine: the tick's own work
-    keeps its time."""
+    frame ``RX_HANDLE_COST`` more (docs/mavlink.md 2, "Load"). 6 serves six frames counted
+    without a decode, or a datagram with two frames to handle (a request and a command sent
+    together are answered in the same tick; the last item served may overdraw), per tick:
+    6,000 or 1,000-2,000 per vehicle second, many times a ground station's traffic. Under a
+    flood the served work is then a bounded part of the tick; reading every datagram is what
+    still costs (docs/performance.md 2.1)."""
     rx_queue_datagrams: int = 512
     rx_queue_bytes: int = 262_144
     """Datagrams, and their bytes, waiting for the budget per link: a ground station's burst
