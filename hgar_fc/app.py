@@ -622,10 +622,14 @@ class Emulator:
         left queued) within its per-tick receive budget."""
         key_of = self._key_of
         batch = []
+        last: LinkId | None = None
+        key: Hashable = None
         for link, data in datagrams:
-            key = key_of.get(link)
-            if key is None:
-                key = self._adopt(link, t_us)
+            if link is not last:  # a run of one peer's datagrams (a flood's) is looked up once
+                last = link
+                key = key_of.get(link)
+                if key is None:
+                    key = self._adopt(link, t_us)
             batch.append((key, data))
         accepted = self.endpoint.receive_datagrams(batch, t_us)
         recorder = self._recorder

@@ -508,9 +508,13 @@ class MavlinkEndpoint:
         while ``rx_backlog`` to serve it. Returns the frames accepted by this call (those
         counted by the pre-filter and those handled), for the log; never raises."""
         queue = self._rx_queue
+        push = queue.push
+        last: Hashable = None
         for key, data in datagrams:
-            self._link(key, t_us)
-            queue.push(key, (_DATAGRAM, data), t_us, len(data))
+            if key is not last:  # a run of one link's datagrams: its link is made once
+                last = key
+                self._link(key, t_us)
+            push(key, (_DATAGRAM, data), t_us, len(data))
         accepted: list[bytes] = []
         links = self._links
         for key, (kind, item) in queue.serve(t_us, _rx_cost):

@@ -56,6 +56,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from hgar_fc.typed_kernel import find_typed_kernel
+
 LOOPBACK_HOST = "127.0.0.1"
 WILDCARD_HOST = "0.0.0.0"
 
@@ -93,6 +95,38 @@ came after the gap, is read at the next tick as before. Vehicle time is not invo
 client receives per vehicle second does not change."""
 _RECV_BUFFER_BYTES = 65535
 _FD_SETSIZE = 1024
+
+
+def recv_batch(
+    sock: socket.socket, view: memoryview, limit: int
+) -> tuple[list[tuple[tuple[str, int], bytes]], int]:
+    """The datagrams waiting on the non-blocking ``sock``: ((host, port), bytes) in arrival
+    order, and how many receive errors were met; at most ``limit`` tries, each one
+    ``recvfrom_into`` (into ``view``) that gives one datagram (an empty one is left out) or one
+    error (counted, as ECONNREFUSED from an earlier send is), until the socket is empty.
+
+    The specification: on the compiled path ``udp_typed.recv_batch`` replaces it, with the same
+    result from one ``recvmmsg(2)`` per 32 datagrams and one address tuple per peer
+    (docs/performance.md 2.1)."""
+    out: list[tuple[tuple[str, int], bytes]] = []
+    errors = 0
+    recvfrom_into = sock.recvfrom_into
+    for _ in range(limit):
+        try:
+            n, addr = recvfrom_into(view)
+        except BlockingIOError:
+            break
+        except OSError:
+            errors += 1
+            continue
+        if n:
+            out.append((addr, bytes(view[:n])))
+    return out, errors
+
+
+_udp_typed = find_typed_kernel("hgar_fc.mavlink.udp_typed")
+_recv_batch = recv_batch if _udp_typed is None else _udp_typed.recv_batch
+"""What ``UdpTransport.receive`` reads with: the spec, or its typed kernel (compiled path)."""
 
 
 class TransportError(OSError):
@@ -384,7 +418,6 @@ class UdpTransport:
         out: list[tuple[LinkId, bytes]] = []
         if self._closed:
             return out
-        buf = self._buf
         view = self._view
         learned = self._learned
         protected = self._protected
@@ -398,32 +431,35 @@ class UdpTransport:
         else:  # the wake-up pipe has no endpoint: ``wait`` drains it
             ep_of_fd = self._ep_of_fd
             ready = [ep_of_fd[fd] for fd in self._wait_ready(0.0) if fd in ep_of_fd]
+        append = out.append
         for ep in ready:
-            recvfrom_into = ep.sock.recvfrom_into
+            got, errors = _recv_batch(ep.sock, view, MAX_DATAGRAMS_PER_SOCKET)
+            if errors:
+                self._recv_errors += errors
             peers = ep.peers
-            for _ in range(MAX_DATAGRAMS_PER_SOCKET):
-                try:
-                    n, addr = recvfrom_into(buf)
-                except BlockingIOError:
-                    break
-                except OSError:
-                    self._recv_errors += 1
-                    continue
-                if n == 0:
-                    continue
-                link = peers.get(addr)
-                if link is None:
-                    link = self._learn(ep, addr)
+            last_addr: object = None
+            link: LinkId | None = None
+            known = False
+            # A run of one peer's datagrams (a flood's) is looked up once: the links are only
+            # learned, forgotten or protected when the address changes (a peer refused a place
+            # tries again with each datagram, as before).
+            for addr, data in got:
+                if link is None or addr != last_addr:
+                    last_addr = addr
+                    link = peers.get(addr)
                     if link is None:
-                        continue
-                if link in learned:
+                        link = self._learn(ep, addr)
+                    known = link in learned
+                    if known and link in protected:
+                        protected[link] = now_s
+                if link is None:
+                    continue
+                if known:
                     self._heard_seq += 1
                     learned[link] = self._heard_seq
-                    if link in protected:
-                        protected[link] = now_s
                 self._datagrams_in += 1
-                self._bytes_in += n
-                out.append((link, bytes(view[:n])))
+                self._bytes_in += len(data)
+                append((link, data))
         return out
 
     def receive_due(self, gap_s: float = LOCKSTEP_POLL_GAP_S) -> list[tuple[LinkId, bytes]]:

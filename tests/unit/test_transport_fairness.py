@@ -100,3 +100,41 @@ def test_unprotected_links_go_least_recently_heard_first(peers):
         (c,) = _send(t, peers[2])
         assert set(t.links()) == {a, c}
         assert t.take_forgotten() == [b]
+
+
+def test_runs_of_one_peer_in_one_read_learn_and_evict_as_single_datagrams_do(peers):
+    """A flood comes as runs of one peer's datagrams, which ``receive`` looks up once per run:
+    the links, the evictions and the refusals must be those of the datagrams one by one."""
+    clock = FakeClock()
+    with UdpTransport(
+        [EndpointSpec("gcs", Address("127.0.0.1", 0))], max_learned_links=2, clock_s=clock
+    ) as t:
+        dest = t.local_addresses()["gcs"]
+        a, b, c = peers[:3]
+        order = [a, a, a, b, b, c, c, a, b]
+        for sock in order:
+            sock.sendto(b"hb", dest)
+        got = []
+        deadline = time.monotonic() + 5.0  # a guard against a slow machine, not a bound
+        while len(got) < len(order):
+            assert time.monotonic() < deadline, f"{len(got)} of {len(order)} datagrams"
+            t.wait(0.05)
+            got += t.receive()
+        assert [link.remote for link, _ in got] == [_addr(s) for s in order]
+        # a and b learned; c takes a's place (a heard before b's last), a then b's (b heard
+        # before c), b then c's: the table ends with a and b, and forgot a, b, c in turn
+        assert [f.remote for f in t.take_forgotten()] == [_addr(a), _addr(b), _addr(c)]
+        assert {link.remote for link in t.links()} == {_addr(a), _addr(b)}
+        assert t.counters().refused_peers == 0
+        # every link protected, nobody silent for the hold: a newcomer's run is refused once
+        # per datagram, as separate datagrams would be
+        for link in t.links():
+            t.protect(link)
+        for _ in range(3):
+            peers[3].sendto(b"hb", dest)
+        seen: list = []
+        while t.counters().refused_peers < 3:
+            assert time.monotonic() < deadline + 5.0, "datagrams never arrived"
+            t.wait(0.05)
+            seen += t.receive()
+        assert seen == []
