@@ -13,8 +13,11 @@ the type through the table of ``hgar_fc.firmware.commands``. Outcomes (``Result`
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from enum import Enum, IntEnum
+from types import MappingProxyType
+from typing import NamedTuple
 
 from hgar_fc.firmware.estimator.status import EstimatorStatus
 from hgar_fc.firmware.results import ACCEPTED as ACCEPTED
@@ -358,9 +361,16 @@ class Health:
     """The estimator is flying but not ready (aligning, or a measurement failing its gate)."""
 
 
-@dataclass(frozen=True)
-class TelemetrySnapshot:
-    """All the telemetry streams read: one consistent view of the vehicle at ``t_us``."""
+_NO_PLANS: Mapping[MissionType, tuple[MissionItem, ...]] = MappingProxyType({})
+"""A snapshot's plans when none are given (read-only: a tuple's default is shared)."""
+
+
+class TelemetrySnapshot(NamedTuple):
+    """All the telemetry streams read: one consistent view of the vehicle at ``t_us``.
+
+    A named tuple, not a frozen dataclass: the streams ask for one in most ticks, and a frozen
+    dataclass of 65 fields costs about 25 us to build (one ``object.__setattr__`` per field),
+    a tuple about 2 (docs/performance.md 6). Change a copy with ``_replace``."""
 
     t_us: int
     armed: bool
@@ -414,7 +424,7 @@ class TelemetrySnapshot:
     new plan): MISSION_CURRENT mission_state COMPLETE."""
     target_pos_ned_m: Vec3 | None
     failsafe_active: str | None
-    plans: dict[MissionType, tuple[MissionItem, ...]] = field(default_factory=dict)
+    plans: Mapping[MissionType, tuple[MissionItem, ...]] = _NO_PLANS
     truth: IdealState | None = None
     """The simulator's ground truth (SIM_STATE), None when SIM_IDEAL_EN = 0."""
     estimator: EstimatorStatus | None = None

@@ -50,9 +50,7 @@ def run() -> dict[str, object]:
                 for field in dataclasses.fields(truth)
                 for f in _floats(getattr(truth, field.name))
             ]
-            floats += [
-                f for field in dataclasses.fields(snap) for f in _floats(getattr(snap, field.name))
-            ]
+            floats += [f for value in snap for f in _floats(value)]
             st = sim.state
             samples.append(
                 {

@@ -9,7 +9,6 @@ decodes the endpoint's replies, checking CRC (and signatures when it has the key
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import struct
 from collections.abc import Callable, Iterable
@@ -135,7 +134,7 @@ class FakeFacade:
         if isinstance(cmd, UploadPlan) and result.result is Result.ACCEPTED:
             plans = dict(self.snap.plans)
             plans[cmd.mission_type] = cmd.items
-            self.snap = dataclasses.replace(self.snap, plans=plans)
+            self.snap = self.snap._replace(plans=plans)
         return result
 
     def snapshot(self) -> TelemetrySnapshot:

@@ -3,7 +3,6 @@ final ACK each, resends executed once, long commands with progress, cancel, stre
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import types
 
@@ -149,7 +148,7 @@ def test_command_int_reposition_uses_dege7_and_the_frame():
 
 def test_amsl_altitudes_are_taken_above_home_not_above_the_origin():
     ep, fw, gcs = quiet_setup()
-    fw.snap = dataclasses.replace(fw.snap, home_ned_m=(0.0, 0.0, -2.0))  # home 490 m AMSL
+    fw.snap = fw.snap._replace(home_ned_m=(0.0, 0.0, -2.0))  # home 490 m AMSL
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_NAV_TAKEOFF, *([NAN] * 6), 500.0))
     assert fw.commands == [Takeoff(10.0)]
 
@@ -297,7 +296,7 @@ def test_fold_is_in_progress_at_two_hz_then_accepted():
     assert _progress_acks(first) == [(hgar.MAV_RESULT_IN_PROGRESS, 0)]
     seen = []
     for t in range(10_000, 2_000_001, 10_000):
-        fw.snap = type(fw.snap)(**{**fw.snap.__dict__, "transform_progress": t // 25_000})
+        fw.snap = fw.snap._replace(transform_progress=t // 25_000)
         for result, progress in _progress_acks(gcs.decode(ep.pump(t))):
             seen.append((t, result, progress))
     times = [t for t, _, _ in seen]
@@ -315,7 +314,7 @@ def test_resend_during_a_long_command_is_not_executed_again():
     ep, fw, gcs = quiet_setup()
     fw.results[Transform] = CommandResult(Result.IN_PROGRESS, progress=0)
     _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 2), 0)
-    fw.snap = type(fw.snap)(**{**fw.snap.__dict__, "transform_progress": 30})
+    fw.snap = fw.snap._replace(transform_progress=30)
     again = _send(ep, gcs, gcs.command_long(C.MAV_CMD_HGAR_TRANSFORM, 2, confirmation=1), 300_000)
     assert _progress_acks(again) == [(hgar.MAV_RESULT_IN_PROGRESS, 30)]
     assert len(fw.of_type(Transform)) == 1

@@ -3,7 +3,6 @@ message intervals, REQUEST_MESSAGE, identity, standard modes, field contents, ev
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import Counter
 
@@ -239,7 +238,7 @@ def test_heartbeat_identity_and_state():
     assert hb.base_mode & hgar.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     assert not hb.base_mode & hgar.MAV_MODE_FLAG_SAFETY_ARMED
     assert hb.system_status == hgar.MAV_STATE_STANDBY
-    fw.snap = dataclasses.replace(fw.snap, armed=True, mode=ModeId.HOLD)
+    fw.snap = fw.snap._replace(armed=True, mode=ModeId.HOLD)
     hb = _first(gcs.decode(ep.pump(1_000_000)), "HEARTBEAT")
     assert hb.base_mode & hgar.MAV_MODE_FLAG_SAFETY_ARMED
     assert hb.custom_mode == (4 << 16) | (3 << 24)  # AUTO/LOITER
@@ -250,7 +249,7 @@ def test_heartbeat_identity_and_state():
 
 def test_field_contents_follow_model_1_4():
     ep, fw = endpoint(epoch_unix_us=1_767_225_600_000_000)
-    fw.snap = dataclasses.replace(fw.snap, euler_rad=(0.05, -0.02, 4.0))
+    fw.snap = fw.snap._replace(euler_rad=(0.05, -0.02, 4.0))
     t = 2_345_000
     msgs = gcs_msgs = Gcs().decode(ep.pump(t))
     att = _first(msgs, "ATTITUDE")
@@ -296,9 +295,7 @@ def test_field_contents_follow_model_1_4():
 
 def test_health_bits():
     ep, fw = endpoint()
-    fw.snap = dataclasses.replace(
-        fw.snap, health=Health(gps_unhealthy=True, battery_low=True), prearm_ok=False
-    )
+    fw.snap = fw.snap._replace(health=Health(gps_unhealthy=True, battery_low=True), prearm_ok=False)
     msgs = Gcs().decode(ep.pump(0))
     s = _first(msgs, "SYS_STATUS")
     for bit in (hgar.MAV_SYS_STATUS_SENSOR_GPS, hgar.MAV_SYS_STATUS_PREARM_CHECK):
@@ -313,7 +310,7 @@ def test_extended_sys_state_is_also_sent_on_change():
     ep, fw = endpoint()
     gcs = Gcs()
     _run(ep, gcs, 0, 0.3)
-    fw.snap = dataclasses.replace(fw.snap, landed_state=LandedState.IN_AIR)
+    fw.snap = fw.snap._replace(landed_state=LandedState.IN_AIR)
     seen = [
         (t, m.landed_state)
         for t in range(300_000, 1_000_000, 1000)
@@ -381,8 +378,7 @@ def test_pump_at_1khz_snapshots_only_when_due():
 def test_mission_current_state(count, active, finished, state):
     """MAVSDK's is_mission_finished is true only on COMPLETE (issue 9 item 1)."""
     ep, fw = endpoint()
-    fw.snap = dataclasses.replace(
-        fw.snap,
+    fw.snap = fw.snap._replace(
         mission_count=count,
         mission_current_seq=3 if count else 0,
         mission_active=active,

@@ -8,7 +8,6 @@ snapshot reports is the point commanded.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import struct
 
@@ -38,7 +37,7 @@ POSITION_TARGET_LOCAL_NED_ID = 85
 
 def _frames(snap_target: PositionTarget | None, t_us: int = 2_345_000) -> tuple[list, list]:
     ep, fw = endpoint()
-    fw.snap = dataclasses.replace(fw.snap, position_target=snap_target)
+    fw.snap = fw.snap._replace(position_target=snap_target)
     gcs = Gcs()
     raw = list(ep.pump(t_us))
     return raw, gcs.decode(raw)
@@ -111,7 +110,7 @@ def test_default_rates_are_px4s_order():
     assert len(of_type(msgs, "POSITION_TARGET_LOCAL_NED")) == 20  # 2 Hz
     assert of_type(msgs, "POSITION_TARGET_GLOBAL_INT") == []  # the fake is idle
     ep2, fw2 = endpoint()
-    fw2.snap = dataclasses.replace(fw2.snap, position_target=target)
+    fw2.snap = fw2.snap._replace(position_target=target)
     msgs = []
     for t in range(0, 10_000_000, 1000):
         msgs += gcs.decode(ep2.pump(t))
