@@ -508,13 +508,21 @@ class MavlinkEndpoint:
         while ``rx_backlog`` to serve it. Returns the frames accepted by this call (those
         counted by the pre-filter and those handled), for the log; never raises."""
         queue = self._rx_queue
-        push = queue.push
-        last: Hashable = None
+        # Runs of one link's datagrams (a flood's) are queued in one call each.
+        run_key: Hashable = None
+        run: list[tuple[int, bytes]] = []
+        sizes: list[int] = []
         for key, data in datagrams:
-            if key is not last:  # a run of one link's datagrams: its link is made once
-                last = key
+            if key is not run_key or not run:
+                if run:
+                    queue.push_all(run_key, run, sizes, t_us)
+                    run, sizes = [], []
+                run_key = key
                 self._link(key, t_us)
-            push(key, (_DATAGRAM, data), t_us, len(data))
+            run.append((_DATAGRAM, data))
+            sizes.append(len(data))
+        if run:
+            queue.push_all(run_key, run, sizes, t_us)
         accepted: list[bytes] = []
         links = self._links
         for key, (kind, item) in queue.serve(t_us, _rx_cost):

@@ -21,7 +21,7 @@ No units beyond ``t_us`` (the tick's simulation time, us); no docs/model.md equa
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Hashable, Iterator
+from collections.abc import Callable, Hashable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
@@ -74,19 +74,36 @@ class FairQueue(Generic[T]):
     def push(self, key: Hashable, item: T, t_us: int, size: int = 0) -> bool:
         """Queue ``item`` (of ``size`` bytes) last on ``key``'s queue at ``t_us``; False
         (counted) when the queue holds ``queue_max`` items or would exceed ``bytes_max``."""
+        return self.push_all(key, (item,), (size,), t_us) == 1
+
+    def push_all(self, key: Hashable, items: Sequence[T], sizes: Sequence[int], t_us: int) -> int:
+        """``push`` each of ``items`` (``sizes[i]`` bytes each) in order; how many were queued.
+        One call for a run of one link's datagrams (a flood's): once the queue holds
+        ``queue_max`` items the rest are counted dropped at once. An empty queue takes its
+        first item whatever its size (so a datagram above ``bytes_max`` is not refused
+        forever)."""
         q = self._queues.get(key)
-        held = self._bytes.get(key, 0)
-        if q is not None and (
-            len(q) >= self.queue_max
-            or (self.bytes_max is not None and held + size > self.bytes_max)
-        ):
-            self.counters.dropped += 1
-            return False
-        self._queue(key).append((t_us, item))
-        if size:
-            self._bytes[key] = held + size
-        self._queued += 1
-        return True
+        held = start = self._bytes.get(key, 0)
+        bytes_max, queue_max = self.bytes_max, self.queue_max
+        n = 0 if q is None else len(q)
+        queued = 0
+        for item, size in zip(items, sizes, strict=True):
+            if n:
+                if n >= queue_max:
+                    break
+                if bytes_max is not None and held + size > bytes_max:
+                    continue  # this one does not fit; a smaller one after it may
+            if q is None:
+                q = self._queue(key)
+            q.append((t_us, item))
+            held += size
+            n += 1
+            queued += 1
+        if held != start:
+            self._bytes[key] = held
+        self._queued += queued
+        self.counters.dropped += len(items) - queued
+        return queued
 
     def release(self, key: Hashable, size: int) -> None:
         """``size`` bytes of ``key``'s pushed items were served: room for as many."""

@@ -671,11 +671,21 @@ def default_interval_us(registry: ParamRegistry, rate: ParamDef | None) -> int:
 
 
 class StreamSchedule:
-    """Intervals and due times of every producible message on one link (mutable)."""
+    """Intervals and due times of every producible message on one link (mutable).
 
-    __slots__ = ("_defaults", "_interval", "_next", "_override", "earliest_us")
+    Every stream of a link lies on the link's grid: a stream of interval ``T`` is due at
+    ``anchor + k * T`` (vehicle time), ``anchor`` being the link's creation. A stream switched on
+    or changed later (SET_MESSAGE_INTERVAL, a new ``SR_*`` rate) sends its first message at once
+    and joins the grid at the next point, less than ``T`` later. So the streams of one rate leave
+    together on a link, whatever tick each was asked for in: the endpoint takes a telemetry
+    snapshot and sends the link a datagram once per rate point, not once per request's phase
+    (docs/mavlink.md 3.5). A stream pumped late skips the points it missed instead of bursting.
+    """
+
+    __slots__ = ("_anchor_us", "_defaults", "_interval", "_next", "_override", "earliest_us")
 
     def __init__(self, registry: ParamRegistry, t_us: int = 0) -> None:
+        self._anchor_us = t_us
         self._defaults = [default_interval_us(registry, m.rate) for m in MESSAGES]
         self._override: list[int | None] = [None] * len(MESSAGES)
         self._interval = list(self._defaults)
@@ -683,18 +693,19 @@ class StreamSchedule:
         self.earliest_us = min(self._next)
 
     def due(self, t_us: int) -> list[int]:
-        """Indices into ``MESSAGES`` due at ``t_us``, their next times advanced. Phase is kept
-        (next += interval) so rates are exact; a stream more than a period late restarts."""
+        """Indices into ``MESSAGES`` due at ``t_us``, each next time advanced to the link's grid
+        point after ``t_us`` (class docstring)."""
         if t_us < self.earliest_us:
             return []
         nxt = self._next
         interval = self._interval
+        since = t_us - self._anchor_us
         out = []
         for i, when in enumerate(nxt):
             if when <= t_us:
                 out.append(i)
-                later = when + interval[i]
-                nxt[i] = later if later > t_us else t_us + interval[i]
+                step = interval[i]
+                nxt[i] = t_us - since % step + step
         self.earliest_us = min(nxt)
         return out
 

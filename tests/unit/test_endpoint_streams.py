@@ -77,14 +77,16 @@ def test_set_get_interval_off_and_default():
     gcs = Gcs()
     att = hgar.MAVLINK_MSG_ID_ATTITUDE
     assert _get_interval(ep, gcs, att, 0) == 50_000
+    # the link was created at 0: asked at 1 ms, the stream sends at once, then on the link's
+    # grid, 100, 200, ... 2000 ms (docs/mavlink.md 3.5)
     ep.receive(_interval(gcs, att, 100_000), 1000)
-    assert _count(_run(ep, gcs, 1000, 2.0), "ATTITUDE") == 20
+    assert _count(_run(ep, gcs, 1000, 2.0), "ATTITUDE") == 1 + 20
     assert _get_interval(ep, gcs, att, 2_001_000) == 100_000
     ep.receive(_interval(gcs, att, -1), 2_002_000)
     assert _count(_run(ep, gcs, 2_002_000, 1.0), "ATTITUDE") == 0
     assert _get_interval(ep, gcs, att, 3_003_000) == -1
-    ep.receive(_interval(gcs, att, 0), 3_004_000)
-    assert _count(_run(ep, gcs, 3_004_000, 1.0), "ATTITUDE") == 20
+    ep.receive(_interval(gcs, att, 0), 3_004_000)  # at once, then 3.05, 3.10, ... 4.00 s
+    assert _count(_run(ep, gcs, 3_004_000, 1.0), "ATTITUDE") == 1 + 20
     assert _get_interval(ep, gcs, att, 4_005_000) == 50_000
     assert _get_interval(ep, gcs, 9999, 4_006_000) == 0  # not available
 
@@ -120,7 +122,42 @@ def test_any_producible_message_can_be_streamed():
     gcs = Gcs()
     quiet_streams(ep, gcs)
     ep.receive(_interval(gcs, hgar.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 500_000), 1000)
-    assert _count(_run(ep, gcs, 1000, 3.0), "AUTOPILOT_VERSION") == 6
+    # at once (1 ms), then on the link's grid: 0.5, 1.0, ... 3.0 s
+    assert _count(_run(ep, gcs, 1000, 3.0), "AUTOPILOT_VERSION") == 1 + 6
+
+
+def test_streams_asked_for_in_different_ticks_leave_together():
+    """docs/mavlink.md 3.5: a stream asked for sends at once, then on its link's grid (multiples
+    of its interval since the link was created), so three 50 Hz streams asked for in three
+    ticks leave in the same ticks from their second message on, and one pumped late skips the
+    points it missed instead of catching up."""
+    ep, _ = endpoint()
+    gcs = Gcs()
+    quiet_streams(ep, gcs)  # creates the link at 0
+    names = {
+        1_000: "ATTITUDE",
+        7_000: "LOCAL_POSITION_NED",
+        13_000: "VFR_HUD",
+    }
+    sent_at: dict[str, list[int]] = {n: [] for n in names.values()}
+    for t in range(1_000, 200_001, 1_000):
+        for asked_at, name in names.items():
+            if t == asked_at:
+                msg_id = getattr(hgar, f"MAVLINK_MSG_ID_{name}")
+                ep.receive(_interval(gcs, msg_id, 20_000), t)
+        for m in gcs.decode(ep.pump(t)):
+            if m.get_type() in sent_at:
+                sent_at[m.get_type()].append(t)
+    grid = list(range(20_000, 200_001, 20_000))
+    assert sent_at == {name: [asked_at, *grid] for asked_at, name in names.items()}
+    # pumped late: nothing between 200 and 265 ms, then one message, back on the grid at 280
+    late = [
+        t
+        for t in (265_000, *range(266_000, 300_001, 1_000))
+        for m in gcs.decode(ep.pump(t))
+        if m.get_type() == "ATTITUDE"
+    ]
+    assert late == [265_000, 280_000, 300_000]
 
 
 def test_intervals_are_per_link():

@@ -6,6 +6,8 @@ queue drops and counts, and the counters reach the exit summary."""
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hgar_fc.app import RunSummary
 from hgar_fc.firmware.types import Arm
@@ -86,6 +88,60 @@ def test_take_all_and_forget_leave_the_other_links_queued():
     q.push("a", 3, 0)
     assert q.take_all("a") == [1, 3]
     assert q.forget("b") == 1 and len(q) == 0 and list(q.serve(0, _one)) == []
+
+
+class _PerItemModel:
+    """The queueing rule item by item, written out here (the spec ``push_all`` must match for
+    a run): an empty queue takes any item, a queue of ``queue_max`` items none, and an item
+    whose bytes would pass ``bytes_max`` is refused while later smaller ones may fit."""
+
+    def __init__(self, queue_max: int, bytes_max: int | None) -> None:
+        self.queue_max, self.bytes_max = queue_max, bytes_max
+        self.queues: dict[str, list[str]] = {}
+        self.bytes: dict[str, int] = {}
+        self.dropped = 0
+
+    def push(self, key: str, item: str, size: int) -> None:
+        q = self.queues.get(key, [])
+        held = self.bytes.get(key, 0)
+        if q and (
+            len(q) >= self.queue_max
+            or (self.bytes_max is not None and held + size > self.bytes_max)
+        ):
+            self.dropped += 1
+            return
+        self.queues[key] = [*q, item]
+        self.bytes[key] = held + size
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    runs=st.lists(
+        st.tuples(
+            st.sampled_from("abc"),
+            st.lists(st.integers(min_value=0, max_value=120), min_size=1, max_size=30),
+        ),
+        max_size=12,
+    ),
+    queue_max=st.integers(min_value=1, max_value=20),
+    bytes_max=st.none() | st.integers(min_value=1, max_value=400),
+)
+def test_a_run_is_queued_as_its_items_one_by_one(runs, queue_max, bytes_max):
+    q: FairQueue[str] = FairQueue(budget=1000, queue_max=queue_max, bytes_max=bytes_max)
+    model = _PerItemModel(queue_max, bytes_max)
+    for r, (key, sizes) in enumerate(runs):
+        items = [f"{key}{r}.{i}" for i in range(len(sizes))]
+        for item, size in zip(items, sizes, strict=True):
+            model.push(key, item, size)
+        q.push_all(key, items, sizes, 0)
+    assert q.counters.dropped == model.dropped
+    assert len(q) == sum(len(v) for v in model.queues.values())
+    # round robin from the first link queued: the model's links in their first push's order
+    served: dict[str, list[str]] = {}
+    for key, item in q.serve(0, _one):
+        served.setdefault(key, []).append(item)
+    assert served == model.queues
+    assert list(served) == list(model.queues)
 
 
 def test_bad_budget_is_refused():
