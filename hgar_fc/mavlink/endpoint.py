@@ -60,10 +60,11 @@ from hgar_fc.mavlink.failure_injection import inject_failure
 from hgar_fc.mavlink.framing import (
     IFLAG_SIGNED,
     STX_V2,
+    UnsignedSender,
     is_whole_frame,
     payload,
+    restamp,
     split_frames,
-    with_sequence,
 )
 from hgar_fc.mavlink.ftp import FtpServer
 from hgar_fc.mavlink.ftp_files import vehicle_tree
@@ -281,7 +282,8 @@ class _Link:
         self.key = key
         self.mav = mav
         self.outbox = outbox
-        self.send: Callable[[Any], None] = mav.send
+        # pymavlink packs what a signature covers; an unsigned link packs the same frames faster
+        self.send: Callable[[Any], None] = mav.send if signed else UnsignedSender(mav).send
         self.rx = bytearray()
         self.streams: streams.StreamSchedule = sched
         self.param_cursor = ParamListCursor()
@@ -833,6 +835,8 @@ class MavlinkEndpoint:
         send = link.send
         table = streams.MESSAGES
         signed = link.signed
+        stamp: list[bytes] = []
+        """Frames packed for an earlier link, to restamp for this one, in order."""
         for i in due:
             try:
                 msgs = built.get(i)
@@ -847,16 +851,21 @@ class MavlinkEndpoint:
                 for entry in msgs:
                     frame = entry[1]
                     if frame is None or signed:
+                        if stamp:
+                            self._send_restamped(link, stamp)
+                            stamp = []
                         send(entry[0])
                         if not signed:
                             last = link.outbox.frames[-1]
                             if last[0] == STX_V2 and not last[2] & IFLAG_SIGNED:
                                 entry[1] = last
                     else:
-                        self._send_restamped(link, frame)
+                        stamp.append(frame)
             except Exception as exc:
                 self.stats.encode_errors += 1
                 self._fault(f"{table[i].name} stream", exc, t_us)
+        if stamp:
+            self._send_restamped(link, stamp)
         landed = int(snap.landed_state)
         if landed != link.last_landed:
             ess = hgar.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
@@ -866,15 +875,15 @@ class MavlinkEndpoint:
             link.last_landed = landed
 
     @staticmethod
-    def _send_restamped(link: _Link, frame: bytes) -> None:
-        """Queue ``frame`` on ``link`` with the link's next sequence number, as ``mav.send``
-        would have packed it."""
+    def _send_restamped(link: _Link, frames: list[bytes]) -> None:
+        """Queue ``frames`` on ``link`` with the link's next sequence numbers, as ``mav.send``
+        would have packed them."""
         mav = link.mav
-        out = with_sequence(frame, mav.seq)
-        link.outbox.write(out)
-        mav.seq = (mav.seq + 1) % 256
-        mav.total_packets_sent += 1
-        mav.total_bytes_sent += len(out)
+        out = restamp(frames, mav.seq)
+        link.outbox.frames.extend(out)
+        mav.seq = (mav.seq + len(out)) % 256
+        mav.total_packets_sent += len(out)
+        mav.total_bytes_sent += sum(map(len, out))
 
     def _poll(self, t_us: int) -> None:
         """Once per distinct pump time: firmware events to every link, long-command progress."""

@@ -12,7 +12,9 @@ No units; no docs/model.md equation.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable
+from typing import Any
 
 from fastcrc.crc16 import mcrf4xx
 
@@ -136,16 +138,23 @@ def _next_marker(buf: bytes | bytearray, start: int) -> int:
     return a if b < 0 or a < b else b
 
 
-def with_sequence(frame: bytes, seq: int) -> bytes:
-    """An unsigned MAVLink 2 ``frame`` with sequence number ``seq`` and its CRC recomputed:
-    byte for byte what the sender's packer gives for the same message at that sequence number
-    (the CRC covers the header). The endpoint packs a stream message once per tick and stamps
-    this copy for each further link (docs/performance.md 2.1)."""
-    end = HEADER_V2 + frame[1]
-    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
-    body = frame[1:4] + bytes((seq,)) + frame[5:end]
-    crc = _crc(_CRC_EXTRAS[msg_id], _crc(body, _CRC_INIT))
-    return b"\xfd" + body + crc.to_bytes(2, "little")
+_SEQ_BYTES = tuple(bytes((i,)) for i in range(256))
+
+
+def restamp(frames: list[bytes], seq: int) -> list[bytes]:
+    """Unsigned MAVLink 2 ``frames`` numbered from sequence number ``seq`` (modulo 256), each
+    CRC recomputed: byte for byte what the sender's packer gives for the same messages at those
+    sequence numbers (the CRC covers the header). The endpoint packs a stream message once per
+    tick and restamps those frames for each further link, in one call per link
+    (docs/performance.md 2.1)."""
+    crc, extras, init, seq_bytes = _crc, _CRC_EXTRAS, _CRC_INIT, _SEQ_BYTES
+    out = []
+    for frame in frames:
+        body = frame[1:4] + seq_bytes[seq] + frame[5 : HEADER_V2 + frame[1]]
+        msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
+        out.append(b"\xfd" + body + crc(extras[msg_id], crc(body, init)).to_bytes(2, "little"))
+        seq = (seq + 1) & 0xFF
+    return out
 
 
 def payload(frame: bytes | bytearray, min_len: int) -> bytes:
@@ -153,3 +162,59 @@ def payload(frame: bytes | bytearray, min_len: int) -> bytes:
     hdr = HEADER_V2 if frame[0] == STX_V2 else HEADER_V1
     body = bytes(frame[hdr : hdr + frame[1]])
     return body + bytes(max(0, min_len - len(body)))
+
+
+_EXTRA_BYTES = tuple(bytes((i,)) for i in range(256))
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+"""STX, payload length, incompat and compat flags, sequence, system, component, id (24 bits)."""
+
+
+class UnsignedSender:
+    """``MAVLink.send`` for a link that does not sign: the same frames, packed without
+    pymavlink's per-frame Python (a header object, a byte-by-byte loop stripping trailing
+    zeros, an X.25 object): about a fifth of the CPU per frame (docs/performance.md 2).
+
+    Each message class still builds its own payload (its generated ``pack`` or ours, in
+    ``params``, ``ftp`` and ``logs``); they all hand it to ``MAVLink_message._pack``, which this
+    sender stands in for on the message it sends. What ``_pack`` does for an unsigned MAVLink 2
+    frame, done here: trailing zero bytes of the payload cut (at least one byte kept), the
+    header with the sender's sequence number and ids, the CRC over both and the message's
+    CRC_EXTRA. ``tests/unit/test_unsigned_sender.py`` compares it with pymavlink for every
+    message of the dialect."""
+
+    __slots__ = ("_id", "mav")
+
+    def __init__(self, mav: Any) -> None:
+        """``mav``: the link's pymavlink ``MAVLink`` (its ``file``, sequence and counters)."""
+        if mav.signing.sign_outgoing:
+            raise ValueError("a signing link packs with pymavlink (its signature)")
+        self.mav = mav
+        self._id = 0
+
+    def send(self, msg: Any) -> None:
+        mav = self.mav
+        self._id = msg._header.msgId
+        msg._pack = self._frame  # the instance attribute is what the class's ``pack`` calls
+        try:
+            buf = msg.pack(mav)
+        finally:
+            del msg._pack
+        mav.file.write(buf)
+        mav.seq = (mav.seq + 1) % 256
+        mav.total_packets_sent += 1
+        mav.total_bytes_sent += len(buf)
+
+    def _frame(
+        self, mav: Any, crc_extra: int, payload: bytes, force_mavlink1: bool = False
+    ) -> bytes:
+        if force_mavlink1:
+            raise ValueError("an unsigned sender packs MAVLink 2 frames only")
+        body = payload.rstrip(b"\0") or payload[:1]
+        msg_id = self._id
+        head = _HEADER_V2.pack(
+            STX_V2, len(body), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+            msg_id & 0xFFFF, msg_id >> 16,
+        )  # fmt: skip
+        frame = head + body
+        crc = _crc(_EXTRA_BYTES[crc_extra], _crc(frame[1:], _CRC_INIT))
+        return frame + crc.to_bytes(2, "little")

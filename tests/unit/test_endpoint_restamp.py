@@ -5,7 +5,7 @@ link at its sequence numbers, and a signed vehicle still signs each link's own f
 from __future__ import annotations
 
 from hgar_fc.mavlink.dialect import hgar
-from hgar_fc.mavlink.framing import with_sequence
+from hgar_fc.mavlink.framing import restamp
 from tests.unit.mavlink_helpers import Gcs, endpoint
 from tests.unit.test_endpoint_signing import _setup as signed_setup
 
@@ -40,13 +40,20 @@ def test_restamped_frames_are_what_pymavlink_packs_for_each_link():
     assert attitudes == len(links)
 
 
-def test_with_sequence_matches_a_fresh_pack_at_every_sequence_number():
+def test_restamp_matches_fresh_packs_from_any_sequence_number_across_the_wrap():
     mav = hgar.MAVLink(None, 1, 1)
-    msg = C.MAVLink_attitude_message(1234, 0.1, -0.2, 0.3, 0.0, 0.0, 0.0)
-    first = msg.pack(mav)
-    for seq in (0, 1, 77, 255):
-        mav.seq = seq
-        assert with_sequence(first, seq) == msg.pack(mav)
+    msgs = [
+        C.MAVLink_attitude_message(1234, 0.1, -0.2, 0.3, 0.0, 0.0, 0.0),
+        C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3),
+        C.MAVLink_statustext_message(6, b"hello", 0, 0),
+    ]
+    first = [m.pack(mav) for m in msgs]
+    for seq in (0, 1, 77, 254, 255):
+        fresh = []
+        for k, m in enumerate(msgs):  # numbered seq, seq + 1, ... modulo 256
+            mav.seq = (seq + k) % 256
+            fresh.append(m.pack(mav))
+        assert restamp(first, seq) == fresh
 
 
 def test_a_signed_vehicle_signs_each_links_stream_frames():
