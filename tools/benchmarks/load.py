@@ -51,6 +51,7 @@ import os
 import selectors
 import socket
 import time
+from collections.abc import Callable
 
 from hgar_fc.mavlink.mavutil_setup import register_hgar_dialect
 from hgar_fc.mavlink.transport import GCS_LOCAL_PORT_BASE
@@ -237,9 +238,25 @@ def _summary_figures(proc) -> dict[str, float]:
     }
 
 
+def _generators_aside() -> Callable[[], None]:
+    """Keep the load generators (this process, its five links and the forked flooder) off the
+    first CPU the vehicle may use, on a machine with more than one: otherwise the scheduler
+    wakes a link's reader on the vehicle's core (a waker's core is where a woken thread goes
+    first) and the vehicle waits for its own load generator, which is the host's doing, not
+    the vehicle's. The vehicle itself is not pinned. Returns what undoes it."""
+    if not hasattr(os, "sched_setaffinity"):
+        return lambda: None
+    before = os.sched_getaffinity(0)
+    if len(before) < 2:
+        return lambda: None
+    os.sched_setaffinity(0, set(sorted(before)[1:]))
+    return lambda: os.sched_setaffinity(0, before)
+
+
 def _run(flood: bool) -> dict[str, float]:
     proc, n = _start("--no-default-targets")
     port = GCS_LOCAL_PORT_BASE + n
+    restore = _generators_aside()
     links = _Links(port)
     figures: dict[str, float] = {}
     try:
@@ -262,6 +279,7 @@ def _run(flood: bool) -> dict[str, float]:
         figures["rss_after"] = _rss_mb(proc.pid)
     finally:
         links.close()
+        restore()
         figures.update(_summary_figures(proc))
     rates, gaps, lost = [], [], 0
     period_ms = 1000 // STREAM_HZ
