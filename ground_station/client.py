@@ -47,6 +47,7 @@ from hgar_fc.dialect import (
     MODES,
     GeoOrigin,
     e7_to_deg,
+    enlarge_receive_buffer,
     mode_name,
     ned_to_lat_lon_e7,
     use_hgar_dialect,
@@ -1252,6 +1253,7 @@ def connect(
     conn = mavutil.mavlink_connection(
         url, source_system=source_system, source_component=source_component, dialect="hgar"
     )
+    enlarge_receive_buffer(conn)
     if signing_key is not None:
         conn.setup_signing(signing_key, sign_outgoing=True)
     client = Client(conn, target_system=target_system, **options)

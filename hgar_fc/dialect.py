@@ -5,7 +5,8 @@ a viewer or a script needs, and nothing of the vehicle's internals.
   MAV_CMD_HGAR_* and HGAR_* enums, and every common message;
 * ``register_hgar_dialect()`` / ``use_hgar_dialect()`` -- make pymavlink's ``mavutil`` decode it
   (``mavutil.mavlink_connection(url, dialect="hgar")``); call them when connecting, nothing
-  happens at import;
+  happens at import; ``enlarge_receive_buffer(conn)`` gives a UDP connection a receive buffer
+  sized for a ``--lockstep`` vehicle;
 * wire units: ``deg_to_e7``, ``e7_to_deg``, ``ned_to_lat_lon_e7``, ``lat_lon_e7_to_ned`` (the
   flat-earth map of docs/model.md 1.4 about a ``GeoOrigin``), ``EARTH_RADIUS_M``;
 * the PX4 mode table: ``MODES`` (name -> ``ModeWire``: main/sub mode, custom_mode) and
@@ -29,7 +30,12 @@ from hgar_fc.mavlink.convert import (
 )
 from hgar_fc.mavlink.convert import mode_name as _name_of_mode
 from hgar_fc.mavlink.dialect import hgar as mavlink
-from hgar_fc.mavlink.mavutil_setup import DIALECT_NAME, register_hgar_dialect, use_hgar_dialect
+from hgar_fc.mavlink.mavutil_setup import (
+    DIALECT_NAME,
+    enlarge_receive_buffer,
+    register_hgar_dialect,
+    use_hgar_dialect,
+)
 from hgar_fc.mavlink.transport import API_LOCAL_PORT_BASE, GCS_LOCAL_PORT_BASE
 
 __all__ = [
@@ -43,6 +49,7 @@ __all__ = [
     "ModeWire",
     "deg_to_e7",
     "e7_to_deg",
+    "enlarge_receive_buffer",
     "lat_lon_e7_to_ned",
     "mavlink",
     "mode_name",

@@ -21,11 +21,29 @@ from __future__ import annotations
 
 import runpy
 import shutil
+import socket
 import sys
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 DIALECT_NAME = "hgar"
+CLIENT_RX_BUFFER_BYTES = 4 << 20
+"""Receive buffer a client's UDP socket asks for (the kernel caps it at net.core.rmem_max): a
+``--lockstep`` vehicle sends its telemetry many times faster than real time, and the default
+(208 KiB, a few hundred small datagrams with the kernel's per-datagram overhead) fills in the
+tens of milliseconds a Python client's thread may not run."""
+
+
+def enlarge_receive_buffer(conn: Any) -> None:
+    """Give a pymavlink UDP connection's socket ``CLIENT_RX_BUFFER_BYTES``; other connections
+    (TCP, serial, logs) are left as they are."""
+    sock = getattr(conn, "port", None)
+    if isinstance(sock, socket.socket) and sock.type == socket.SOCK_DGRAM:
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, CLIENT_RX_BUFFER_BYTES)
+        except OSError:
+            pass  # keep the default: a smaller buffer only loses data sooner
 
 
 def register_hgar_dialect() -> ModuleType:
@@ -53,9 +71,28 @@ def use_hgar_dialect() -> ModuleType:
     return mavutil
 
 
+def _udp_with_large_buffers() -> None:
+    """Every ``mavutil.mavudp`` made in this process from now on gets the larger receive
+    buffer (MAVProxy opens its connections itself)."""
+    from pymavlink import mavutil
+
+    if getattr(mavutil.mavudp, "_hgar_large_buffers", False):
+        return
+    original = mavutil.mavudp.__init__
+
+    def init(self: Any, *args: Any, **kwargs: Any) -> None:
+        original(self, *args, **kwargs)
+        enlarge_receive_buffer(self)
+
+    mavutil.mavudp.__init__ = init
+    mavutil.mavudp._hgar_large_buffers = True
+
+
 def run_mavproxy(args: list[str]) -> None:
-    """Run MAVProxy's command line in this process with the HGAR dialect registered."""
+    """Run MAVProxy's command line in this process with the HGAR dialect registered and UDP
+    receive buffers sized for a lockstep vehicle (``CLIENT_RX_BUFFER_BYTES``)."""
     register_hgar_dialect()
+    _udp_with_large_buffers()
     sys.argv = ["mavproxy.py", "--dialect", DIALECT_NAME, *args]
     runpy.run_module("MAVProxy.mavproxy", run_name="__main__", alter_sys=True)
 
