@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import runpy
 import shutil
-import socket
 import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
+
+from hgar_fc.mavlink.transport import size_udp_receive_buffer
 
 DIALECT_NAME = "hgar"
 CLIENT_RX_BUFFER_BYTES = 4 << 20
@@ -38,12 +39,7 @@ tens of milliseconds a Python client's thread may not run."""
 def enlarge_receive_buffer(conn: Any) -> None:
     """Give a pymavlink UDP connection's socket ``CLIENT_RX_BUFFER_BYTES``; other connections
     (TCP, serial, logs) are left as they are."""
-    sock = getattr(conn, "port", None)
-    if isinstance(sock, socket.socket) and sock.type == socket.SOCK_DGRAM:
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, CLIENT_RX_BUFFER_BYTES)
-        except OSError:
-            pass  # keep the default: a smaller buffer only loses data sooner
+    size_udp_receive_buffer(getattr(conn, "port", None), CLIENT_RX_BUFFER_BYTES)
 
 
 def register_hgar_dialect() -> ModuleType:

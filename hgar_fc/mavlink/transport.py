@@ -129,6 +129,20 @@ _recv_batch = recv_batch if _udp_typed is None else _udp_typed.recv_batch
 """What ``UdpTransport.receive`` reads with: the spec, or its typed kernel (compiled path)."""
 
 
+def size_udp_receive_buffer(sock: object, nbytes: int) -> bool:
+    """Ask for an ``nbytes`` receive buffer on ``sock`` if it is a UDP socket (the kernel caps
+    it at net.core.rmem_max); False, and nothing changed, for anything else or on an OS error
+    (the default buffer then only loses data sooner). Clients use it
+    (``mavutil_setup.enlarge_receive_buffer``); this module is where sockets are set up."""
+    if not isinstance(sock, socket.socket) or sock.type != socket.SOCK_DGRAM:
+        return False
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, nbytes)
+    except OSError:
+        return False
+    return True
+
+
 class TransportError(OSError):
     """A socket could not be set up; the message names the endpoint, address and a hint."""
 
