@@ -73,6 +73,11 @@ _INT_LIMITS = {
 }
 
 
+def int_range(c_type: str) -> tuple[int, int]:
+    """The smallest and largest value of a MAVLink integer field type (``uint16_t``, ...)."""
+    return _INT_LIMITS[_C_TYPES[c_type]]
+
+
 _F32 = struct.Struct("<f")
 _F64 = struct.Struct("<d")
 

@@ -20,18 +20,7 @@ from hgar_fc.mavlink.framing import UnsignedSender
 from hgar_fc.mavlink.ftp import FtpMessage
 from hgar_fc.mavlink.logs import LogDataMessage
 from hgar_fc.mavlink.params import BytewiseParamValue
-
-_INT_RANGES = {
-    "int8_t": (-(2**7), 2**7 - 1),
-    "uint8_t": (0, 2**8 - 1),
-    "int16_t": (-(2**15), 2**15 - 1),
-    "uint16_t": (0, 2**16 - 1),
-    "int32_t": (-(2**31), 2**31 - 1),
-    "uint32_t": (0, 2**32 - 1),
-    "int64_t": (-(2**63), 2**63 - 1),
-    "uint64_t": (0, 2**64 - 1),
-    "uint8_t_mavlink_version": (0, 2**8 - 1),
-}
+from tests.fuzz.wire import int_range
 
 
 class _File:
@@ -50,7 +39,7 @@ def _value(rng: random.Random, ftype: str, length: int, zero: bool):
     if ftype in ("float", "double"):
         draw = lambda: 0.0 if zero else rng.choice([0.0, -0.0, 1.5, rng.uniform(-1e6, 1e6)])  # noqa: E731
     else:
-        lo, hi = _INT_RANGES[ftype]
+        lo, hi = int_range(ftype)
         draw = lambda: 0 if zero else rng.choice([0, lo, hi, rng.randint(lo, hi)])  # noqa: E731
     if length:
         return [draw() for _ in range(length)]
