@@ -36,7 +36,13 @@ target in brackets):
   measured in process on the same frames: ``1e6 / load_rx_cost_us`` messages/s is what one
   idle core can take beside the loop;
 * ``load_loadavg_1min``: the machine's load average when the flood run started (the target is
-  for an idle machine; compare with the reference run's figures).
+  for an idle machine; compare with the reference run's figures);
+* ``load_lockstep_*``: the vehicle's own cost under the same load without a host in the way:
+  the five links and the flood (a burst of 100 datagrams before every tenth tick) against an
+  in-process lockstep vehicle, thread CPU per tick over 10,000 ticks: the mean without and with
+  the flood, the p90 of the ticks that read a burst, the ticks over 2 ms, and the work overruns
+  the own-work recursion of docs/performance.md 5.1 gives over the trace (what a host that never
+  delayed the loop would show at real time).
 
 Run it in a private network namespace so that its ports meet nobody (docs/testing.md)::
 
@@ -324,10 +330,85 @@ def _rx_cost_us() -> float:
         emu.close()
 
 
+TRACE_TICKS = 10_000
+TRACE_BURST = 100
+"""``_lockstep_trace``: flood datagrams sent before every tenth tick (10,000 a vehicle second,
+the bursts the real flooder sends every 10 ms)."""
+
+
+def _lockstep_trace(flood: bool) -> dict[str, float]:
+    """The vehicle's own cost per tick under the bench's load, in lockstep in this process: the
+    five links at 50 Hz, with the flood as a burst of ``TRACE_BURST`` datagrams before every
+    tenth tick, thread CPU per tick over ``TRACE_TICKS`` ticks. ``work_overrun_pred`` runs the
+    own-work recursion of docs/performance.md 5.1 over the trace as if each tick had been a
+    real-time one: the work overruns a host that never delays the loop would show."""
+    from hgar_fc.app import Emulator, EmulatorConfig
+
+    emu = Emulator(EmulatorConfig(instance=_free_instance(), default_targets=False, lockstep=True))
+    dest = tuple(emu.transport.local_addresses()["gcs"])
+    socks = []
+    try:
+        for i in range(LINKS):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+            mav = hgar.MAVLink(None, 250 - i, 190)
+            hb = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 0, 3)
+            s.sendto(hb.pack(mav), dest)
+            for msg_id in MAIN_STREAMS:
+                cmd = hgar.MAVLink_command_long_message(
+                    0, 1, hgar.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / STREAM_HZ,
+                    0, 0, 0, 0, 0,
+                )  # fmt: skip
+                s.sendto(cmd.pack(mav), dest)
+        emu.transport.wait(0.5)
+        emu.scheduler.run_lockstep(ticks=2000)  # the links made, the streams running
+        flooder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        socks.append(flooder)
+        frames = _flood_frames()
+        tick = emu.scheduler.tick
+        cpu = time.thread_time_ns
+        costs = []
+        k = 0
+        for n in range(TRACE_TICKS):
+            if flood and n % 10 == 5:
+                for _ in range(TRACE_BURST):
+                    flooder.sendto(frames[k % len(frames)], dest)
+                    k += 1
+            c0 = cpu()
+            tick()
+            costs.append(cpu() - c0)
+    finally:
+        for s in socks:
+            s.close()
+        emu.close()
+    period_ns = 1_000_000
+    own = 0
+    late = 0
+    for c in costs:
+        own = max(0, own + c - period_ns)
+        late += own > period_ns
+    burst = sorted(costs[5::10]) if flood else sorted(costs)
+    return {
+        "mean_us": sum(costs) / len(costs) / 1e3,
+        "burst_p90_us": burst[int(0.9 * len(burst))] / 1e3,
+        "over_2ms": float(sum(c > 2 * period_ns for c in costs)),
+        "work_overrun_pred": late / len(costs),
+    }
+
+
 def bench_load() -> dict[str, float]:
     ref = _run(flood=False)
     run = _run(flood=True)
+    trace_ref = _lockstep_trace(flood=False)
+    trace = _lockstep_trace(flood=True)
     return {
+        "load_lockstep_tick_mean_us_ref": trace_ref["mean_us"],
+        "load_lockstep_tick_mean_us_flood": trace["mean_us"],
+        "load_lockstep_burst_tick_p90_us": trace["burst_p90_us"],
+        "load_lockstep_ticks_over_2ms_flood": trace["over_2ms"],
+        "load_lockstep_work_overrun_pred_ref": trace_ref["work_overrun_pred"],
+        "load_lockstep_work_overrun_pred_flood": trace["work_overrun_pred"],
         "load_rx_cost_us": _rx_cost_us(),
         "load_loadavg_1min": run["loadavg"],
         "load_overrun_frac_ref": ref["overrun_frac"],
