@@ -68,6 +68,7 @@ TYPED_MODULES: tuple[str, ...] = (
     "hgar_fc.sim.sensors_typed",
     "hgar_fc.firmware.flight_typed",
     "hgar_fc.mavlink.udp_typed",
+    "hgar_fc.mavlink.framing_typed",
 )
 """Typed kernels (``.pyx``): the same equations as a Python module, in C doubles, in the same
 floating-point order. They have no ``.py``: only the compiled path's finder imports them (the

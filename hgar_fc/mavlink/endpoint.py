@@ -63,7 +63,7 @@ from hgar_fc.mavlink.framing import (
     UnsignedSender,
     is_whole_frame,
     payload,
-    restamp,
+    restamp_frames,
     split_frames,
 )
 from hgar_fc.mavlink.ftp import FtpServer
@@ -879,7 +879,7 @@ class MavlinkEndpoint:
         """Queue ``frames`` on ``link`` with the link's next sequence numbers, as ``mav.send``
         would have packed them."""
         mav = link.mav
-        out = restamp(frames, mav.seq)
+        out = restamp_frames(frames, mav.seq)
         link.outbox.frames.extend(out)
         mav.seq = (mav.seq + len(out)) % 256
         mav.total_packets_sent += len(out)

@@ -19,6 +19,7 @@ from typing import Any
 from fastcrc.crc16 import mcrf4xx
 
 from hgar_fc.mavlink.dialect import hgar
+from hgar_fc.typed_kernel import find_typed_kernel
 
 STX_V2 = 0xFD
 STX_V1 = 0xFE
@@ -146,7 +147,8 @@ def restamp(frames: list[bytes], seq: int) -> list[bytes]:
     CRC recomputed: byte for byte what the sender's packer gives for the same messages at those
     sequence numbers (the CRC covers the header). The endpoint packs a stream message once per
     tick and restamps those frames for each further link, in one call per link
-    (docs/performance.md 2.1)."""
+    (docs/performance.md 2.1). The specification: the compiled path runs its typed kernel,
+    ``framing_typed.restamp`` (``restamp_frames``)."""
     crc, extras, init, seq_bytes = _crc, _CRC_EXTRAS, _CRC_INIT, _SEQ_BYTES
     out = []
     for frame in frames:
@@ -155,6 +157,13 @@ def restamp(frames: list[bytes], seq: int) -> list[bytes]:
         out.append(b"\xfd" + body + crc(extras[msg_id], crc(body, init)).to_bytes(2, "little"))
         seq = (seq + 1) & 0xFF
     return out
+
+
+_framing_typed = find_typed_kernel("hgar_fc.mavlink.framing_typed")
+restamp_frames: Callable[[list[bytes], int], list[bytes]] = (
+    restamp if _framing_typed is None else _framing_typed.restamp
+)
+"""What the endpoint restamps with: ``restamp``, or its typed kernel on the compiled path."""
 
 
 def payload(frame: bytes | bytearray, min_len: int) -> bytes:
