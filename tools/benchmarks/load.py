@@ -244,25 +244,28 @@ def _summary_figures(proc) -> dict[str, float]:
     }
 
 
-def _generators_aside() -> Callable[[], None]:
-    """Keep the load generators (this process, its five links and the forked flooder) off the
-    first CPU the vehicle may use, on a machine with more than one: otherwise the scheduler
-    wakes a link's reader on the vehicle's core (a waker's core is where a woken thread goes
-    first) and the vehicle waits for its own load generator, which is the host's doing, not
-    the vehicle's. The vehicle itself is not pinned. Returns what undoes it."""
+def _cores_apart(vehicle_pid: int) -> Callable[[], None]:
+    """On a machine with more than one CPU, give the vehicle the first CPU and the load
+    generators (this process, its five links and the forked flooder) the others: the machine
+    is then idle as far as the vehicle can tell, which is what the target is stated for.
+    Without it the scheduler wakes the links' reader on the vehicle's core (a waker's core is
+    where a woken thread goes first), and the vehicle waited 5-10 % of the wall time for a core
+    behind its own load generators. Returns what undoes this process's part."""
     if not hasattr(os, "sched_setaffinity"):
         return lambda: None
     before = os.sched_getaffinity(0)
     if len(before) < 2:
         return lambda: None
-    os.sched_setaffinity(0, set(sorted(before)[1:]))
+    first, *rest = sorted(before)
+    os.sched_setaffinity(vehicle_pid, {first})
+    os.sched_setaffinity(0, set(rest))
     return lambda: os.sched_setaffinity(0, before)
 
 
 def _run(flood: bool) -> dict[str, float]:
     proc, n = _start("--no-default-targets")
     port = GCS_LOCAL_PORT_BASE + n
-    restore = _generators_aside()
+    restore = _cores_apart(proc.pid)
     links = _Links(port)
     figures: dict[str, float] = {}
     try:
