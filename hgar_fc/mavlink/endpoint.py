@@ -515,7 +515,7 @@ class MavlinkEndpoint:
         run: list[tuple[int, bytes]] = []
         sizes: list[int] = []
         for key, data in datagrams:
-            if key is not run_key or not run:
+            if key is not run_key:
                 if run:
                     queue.push_all(run_key, run, sizes, t_us)
                     run, sizes = [], []

@@ -139,7 +139,9 @@ def _next_marker(buf: bytes | bytearray, start: int) -> int:
     return a if b < 0 or a < b else b
 
 
-_SEQ_BYTES = tuple(bytes((i,)) for i in range(256))
+_BYTES = tuple(bytes((i,)) for i in range(256))
+"""``_BYTES[i]`` is the one byte ``i``: a sequence number or a CRC_EXTRA, without a ``bytes``
+call per frame."""
 
 
 def restamp(frames: list[bytes], seq: int) -> list[bytes]:
@@ -149,7 +151,7 @@ def restamp(frames: list[bytes], seq: int) -> list[bytes]:
     tick and restamps those frames for each further link, in one call per link
     (docs/performance.md 2.1). The specification: the compiled path runs its typed kernel,
     ``framing_typed.restamp`` (``restamp_frames``)."""
-    crc, extras, init, seq_bytes = _crc, _CRC_EXTRAS, _CRC_INIT, _SEQ_BYTES
+    crc, extras, init, seq_bytes = _crc, _CRC_EXTRAS, _CRC_INIT, _BYTES
     out = []
     for frame in frames:
         body = frame[1:4] + seq_bytes[seq] + frame[5 : HEADER_V2 + frame[1]]
@@ -173,7 +175,6 @@ def payload(frame: bytes | bytearray, min_len: int) -> bytes:
     return body + bytes(max(0, min_len - len(body)))
 
 
-_EXTRA_BYTES = tuple(bytes((i,)) for i in range(256))
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
 """STX, payload length, incompat and compat flags, sequence, system, component, id (24 bits)."""
 
@@ -225,5 +226,5 @@ class UnsignedSender:
             msg_id & 0xFFFF, msg_id >> 16,
         )  # fmt: skip
         frame = head + body
-        crc = _crc(_EXTRA_BYTES[crc_extra], _crc(frame[1:], _CRC_INIT))
+        crc = _crc(_BYTES[crc_extra], _crc(frame[1:], _CRC_INIT))
         return frame + crc.to_bytes(2, "little")

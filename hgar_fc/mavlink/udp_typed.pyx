@@ -6,11 +6,11 @@ Role: the compiled path's socket read. ``recv_batch`` in ``transport.py`` is the
 up to ``limit`` tries of ``recvfrom_into`` on a non-blocking socket, each giving one datagram
 (an empty one is left out) or one error (counted), until the socket has nothing more. This
 module gives the same datagrams, with the same ``(host, port)`` addresses, in the same order and
-with the same error count, but reads up to ``VLEN`` datagrams per system call with Linux's
-``recvmmsg(2)`` (one ``recvfrom(2)`` per try elsewhere), and hands back the same address tuple
-object for every datagram of one peer, so that the caller can tell a run of one peer's datagrams
-by identity. A flood of small datagrams then costs a system call per ``VLEN`` of them instead of
-one each, and no Python frame per datagram.
+with the same error count, but reads up to 32 datagrams (``HGAR_VLEN``) per system call with
+Linux's ``recvmmsg(2)`` (one ``recvfrom(2)`` per try elsewhere), and hands back the same address
+tuple object for every datagram of one peer, so that the caller can tell a run of one peer's
+datagrams by identity. A flood of small datagrams then costs a system call per 32 of them
+instead of one each, and no Python frame per datagram.
 
 Each slot is 64 KiB, more than any UDP payload (65,507 bytes over IPv4), so nothing is ever
 truncated. The slots are static: the function never releases the interpreter lock (the socket
@@ -95,9 +95,6 @@ cdef extern from *:
     unsigned long long hgar_name_key(int i)
     int hgar_name_port(int i)
     void hgar_name_host(int i, char *out)
-
-VLEN = HGAR_VLEN
-"""Datagrams read per system call at most."""
 
 _ADDRESSES_MAX = 1024
 cdef dict _addresses = {}

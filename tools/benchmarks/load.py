@@ -337,6 +337,8 @@ TRACE_TICKS = 10_000
 TRACE_BURST = 100
 """``_lockstep_trace``: flood datagrams sent before every tenth tick (10,000 a vehicle second,
 the bursts the real flooder sends every 10 ms)."""
+TRACE_BURST_PHASE = 5
+"""Which tick of ten gets the burst."""
 
 
 def _lockstep_trace(flood: bool) -> dict[str, float]:
@@ -348,42 +350,28 @@ def _lockstep_trace(flood: bool) -> dict[str, float]:
     from hgar_fc.app import Emulator, EmulatorConfig
 
     emu = Emulator(EmulatorConfig(instance=_free_instance(), default_targets=False, lockstep=True))
-    dest = tuple(emu.transport.local_addresses()["gcs"])
-    socks = []
+    links = _Links(emu.transport.local_addresses()["gcs"].port)
+    flooder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        for i in range(LINKS):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-            mav = hgar.MAVLink(None, 250 - i, 190)
-            hb = hgar.MAVLink_heartbeat_message(hgar.MAV_TYPE_GCS, 8, 0, 0, 0, 3)
-            s.sendto(hb.pack(mav), dest)
-            for msg_id in MAIN_STREAMS:
-                cmd = hgar.MAVLink_command_long_message(
-                    0, 1, hgar.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / STREAM_HZ,
-                    0, 0, 0, 0, 0,
-                )  # fmt: skip
-                s.sendto(cmd.pack(mav), dest)
+        links.start_streams()  # the real-time runs' five links, never read here
         emu.transport.wait(0.5)
         emu.scheduler.run_lockstep(ticks=2000)  # the links made, the streams running
-        flooder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        socks.append(flooder)
         frames = _flood_frames()
         tick = emu.scheduler.tick
         cpu = time.thread_time_ns
         costs = []
         k = 0
         for n in range(TRACE_TICKS):
-            if flood and n % 10 == 5:
+            if flood and n % 10 == TRACE_BURST_PHASE:
                 for _ in range(TRACE_BURST):
-                    flooder.sendto(frames[k % len(frames)], dest)
+                    flooder.sendto(frames[k % len(frames)], links.dest)
                     k += 1
             c0 = cpu()
             tick()
             costs.append(cpu() - c0)
     finally:
-        for s in socks:
-            s.close()
+        flooder.close()
+        links.close()
         emu.close()
     period_ns = 1_000_000
     own = 0
@@ -391,7 +379,7 @@ def _lockstep_trace(flood: bool) -> dict[str, float]:
     for c in costs:
         own = max(0, own + c - period_ns)
         late += own > period_ns
-    burst = sorted(costs[5::10]) if flood else sorted(costs)
+    burst = sorted(costs[TRACE_BURST_PHASE::10]) if flood else sorted(costs)
     return {
         "mean_us": sum(costs) / len(costs) / 1e3,
         "burst_p90_us": burst[int(0.9 * len(burst))] / 1e3,
